@@ -13,7 +13,7 @@ use aru_radio::A2gModel;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Trials per Monte Carlo chunk: the unit of parallel work, each with its own RNG seeded from
 /// `(seed, chunk index)`, results combined in chunk order.
@@ -488,7 +488,7 @@ pub fn quantile_with_ci(sorted: &[f64], p: f64) -> (f64, [f64; 2]) {
 }
 
 /// How the large-scale gain of the fronthaul is set per channel draw.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum LargeScale {
     /// LoS drawn with probability `P_LoS`; path loss `FSPL + eta_LoS` or `FSPL + eta_NLoS`

@@ -7,15 +7,16 @@
 //! a decision is `popcount(s ^ s_hat)`.
 
 use crate::C64;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A modulation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Modulation {
     /// Gray QPSK, 2 bits per symbol.
     Qpsk,
     /// Gray square 16-QAM, 4 bits per symbol.
+    #[serde(rename = "16qam")]
     Qam16,
 }
 

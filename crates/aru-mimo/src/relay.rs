@@ -17,10 +17,10 @@ use crate::channel::ChannelModel;
 use crate::modulation::Modulation;
 use crate::{C64, CMatrix, MimoError};
 use rand::{Rng, RngExt};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The receiver nonlinearity at the UAV.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Nonlinearity {
     /// `y = r + (3/2) beta |r|^2 r` per antenna, on the received signal with its noise.

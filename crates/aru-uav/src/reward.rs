@@ -25,7 +25,7 @@
 //! NaN. The inverse sigmoid therefore jumps from about 0 to 1 across `x~ = 0`: with `zscore` it
 //! ranks cells just above the mean best and cells just below it worst. Prefer `minmax` with it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Lower clamp of the min-max normalisation, so that `1/x~ <= 1000`.
@@ -48,7 +48,7 @@ pub enum RewardError {
 }
 
 /// The reward's functional form (paper eq. 14).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RewardForm {
     /// `1 / (1 + e^{-x~})`.
@@ -95,7 +95,7 @@ impl RewardForm {
 }
 
 /// How the metric is normalised before the reward form.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Normalisation {
     /// `(x - min) / (max - min)` clamped to `[1e-3, 1]`.

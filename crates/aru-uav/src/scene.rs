@@ -9,10 +9,10 @@
 
 use crate::layout::{Layout, LayoutSpec};
 use aru_radio::{A2gModel, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A per-position link metric.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Metric {
     /// Access path loss to the served cluster, dB.

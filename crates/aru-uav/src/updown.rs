@@ -33,7 +33,7 @@ use crate::reward::{Normalisation, Reward, RewardForm};
 use crate::scene::{Metric, Scene};
 use aru_rl::{Env, Step};
 use rand::{Rng, RngExt};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Action `up`: lateral `+1` (north, or the next altitude level).
 pub const UP: usize = 0;
@@ -43,7 +43,7 @@ pub const DOWN: usize = 1;
 pub const ACTION_NAMES: [&str; 2] = ["up", "down"];
 
 /// What `up` and `down` move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Axis {
     /// One row along y.
