@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let loaded = config::load(None, &[]).expect("defaults load");
-    let scene = Scene::new(&loaded.config.scene_spec());
+    let scene = aru_cli::runner::build_scene(&loaded.config).unwrap();
     let mut g = c.benchmark_group("map_1m");
     g.sample_size(10);
     for metric in [Metric::AccessPl, Metric::Sinr, Metric::Objective] {

@@ -191,6 +191,28 @@ impl World {
     }
 }
 
+/// The independent random streams of a run: each draws from its own generator, seeded from
+/// the run's seed and the stream, so that (for instance) the number of evaluation flights
+/// cannot change what was learned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    /// Cluster offsets of the layout (seeded from `nodes.layout_seed`).
+    Layout = 1,
+    /// The method's own episodes (learning, or the MDP's flown episodes).
+    Learning = 2,
+    /// Greedy flights of the learned policy.
+    Evaluation = 3,
+}
+
+/// The generator of `stream` for `seed`: Xoshiro256++ seeded (through SplitMix64) from a mix
+/// of the two, so streams of one seed, and one stream of neighbouring seeds, are unrelated.
+pub fn stream_rng(seed: u64, stream: Stream) -> Xoshiro256PlusPlus {
+    let mut z = seed ^ (stream as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    Xoshiro256PlusPlus::seed_from_u64(z ^ (z >> 31))
+}
+
 /// Everything a run needs that does not change with the seed.
 pub struct Setup {
     /// The scenario.
@@ -239,7 +261,10 @@ fn schedule(
 
 /// The scene of a configuration (with the MIMO fronthaul table when configured).
 pub fn build_scene(cfg: &Config) -> Result<Scene> {
-    let mut scene = Scene::new(&cfg.scene_spec());
+    let mut scene = Scene::new(
+        &cfg.scene_spec(),
+        &mut stream_rng(cfg.nodes.layout_seed.max(0) as u64, Stream::Layout),
+    );
     if cfg.radio.fronthaul_model == "mimo-ergodic" {
         let rates = crate::cmd::link::fronthaul_rate_table(
             cfg,
@@ -470,7 +495,7 @@ pub fn run_one(
     seed: u64,
     tick: &(dyn Fn() + Sync),
 ) -> Result<RunOutput> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut rng = stream_rng(seed, Stream::Learning);
     let mut world = setup.world.clone();
     let t0 = Instant::now();
     let (q, episodes, steps_total) = match method {
@@ -494,7 +519,12 @@ pub fn run_one(
         }
     };
     let wall_s = t0.elapsed().as_secs_f64();
-    let trajectory = fly(setup, &mut world, &q, &mut rng);
+    let trajectory = fly(
+        setup,
+        &mut world,
+        &q,
+        &mut stream_rng(seed, Stream::Evaluation),
+    );
     let policy_expected_return =
         aru_rl::horizon::policy_value(&setup.known, &greedy_policy(&q), world.max_steps());
     Ok(RunOutput {

@@ -910,27 +910,29 @@ pub(crate) mod tests {
 
     pub(crate) fn scene() -> Scene {
         let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
-        Scene::new(&SceneSpec {
-            layout: LayoutSpec {
-                x_m: 400.0,
-                y_m: 400.0,
-                subregion_x_m: 80.0,
-                subregion_y_m: 80.0,
-                cluster_offset_m: 30.0,
-                node_height_m: 1.5,
-                towers_xy_m: vec![[0.0, 400.0]],
-                tower_height_m: 25.0,
-                layout_seed: 1,
+        Scene::new(
+            &SceneSpec {
+                layout: LayoutSpec {
+                    x_m: 400.0,
+                    y_m: 400.0,
+                    subregion_x_m: 80.0,
+                    subregion_y_m: 80.0,
+                    cluster_offset_m: 30.0,
+                    node_height_m: 1.5,
+                    towers_xy_m: vec![[0.0, 400.0]],
+                    tower_height_m: 25.0,
+                },
+                access: m,
+                access_by_subregion: vec![],
+                fronthaul: m,
+                bandwidth_hz: 10e6,
+                noise_figure_db: 7.0,
+                node_tx_power_dbm: 20.0,
+                uav_tx_power_dbm: 30.0,
+                tower_antennas: 100,
             },
-            access: m,
-            access_by_subregion: vec![],
-            fronthaul: m,
-            bandwidth_hz: 10e6,
-            noise_figure_db: 7.0,
-            node_tx_power_dbm: 20.0,
-            uav_tx_power_dbm: 30.0,
-            tower_antennas: 100,
-        })
+            &mut Xoshiro256PlusPlus::seed_from_u64(1),
+        )
     }
 
     fn rng() -> Xoshiro256PlusPlus {

@@ -1,10 +1,22 @@
 //! The scenario layout (MODEL.md §1): area, sub-regions, node clusters, towers.
 
-use rand::{RngExt, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
-/// Parameters of a layout. Checked by the caller (the CLI's configuration).
+/// A layout parameter out of its range, or two that do not fit together.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field} = {value} is out of range; allowed {allowed}")]
+pub struct LayoutError {
+    /// The field, e.g. `subregion_x_m`.
+    pub field: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+/// Parameters of a layout, checked by [`LayoutSpec::check`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LayoutSpec {
     /// Area width along x, m.
@@ -23,8 +35,79 @@ pub struct LayoutSpec {
     pub towers_xy_m: Vec<[f64; 2]>,
     /// Tower (array) height, m.
     pub tower_height_m: f64,
-    /// Seed of the cluster offsets.
-    pub layout_seed: u64,
+}
+
+impl LayoutSpec {
+    /// Checks every field: positive finite sides, sub-regions that tile the area, cluster
+    /// offsets that keep each cluster in its sub-region, at least one finite tower.
+    pub fn check(&self) -> Result<(), LayoutError> {
+        let err = |field, value: f64, allowed: String| LayoutError {
+            field,
+            value: value.to_string(),
+            allowed,
+        };
+        for (field, v) in [("x_m", self.x_m), ("y_m", self.y_m)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(field, v, "a finite length > 0 m".into()));
+            }
+        }
+        for (field, sub, side) in [
+            ("subregion_x_m", self.subregion_x_m, self.x_m),
+            ("subregion_y_m", self.subregion_y_m, self.y_m),
+        ] {
+            let n = (side / sub).round();
+            if !(sub.is_finite() && sub > 0.0 && sub <= side)
+                || (n * sub - side).abs() > 1e-6 * side
+            {
+                return Err(err(
+                    field,
+                    sub,
+                    format!("a length in (0, {side}] m that divides the side of {side} m"),
+                ));
+            }
+        }
+        let half = 0.5 * self.subregion_x_m.min(self.subregion_y_m);
+        if !(self.cluster_offset_m.is_finite() && (0.0..=half).contains(&self.cluster_offset_m)) {
+            return Err(err(
+                "cluster_offset_m",
+                self.cluster_offset_m,
+                format!("[0, {half}] m (half a sub-region)"),
+            ));
+        }
+        if !self.node_height_m.is_finite() {
+            return Err(err(
+                "node_height_m",
+                self.node_height_m,
+                "a finite height".into(),
+            ));
+        }
+        if !self.tower_height_m.is_finite() {
+            return Err(err(
+                "tower_height_m",
+                self.tower_height_m,
+                "a finite height".into(),
+            ));
+        }
+        if self.towers_xy_m.is_empty() {
+            return Err(LayoutError {
+                field: "towers_xy_m",
+                value: "[]".into(),
+                allowed: "at least one tower".into(),
+            });
+        }
+        if let Some(t) = self
+            .towers_xy_m
+            .iter()
+            .find(|t| !(t[0].is_finite() && t[1].is_finite()))
+        {
+            return Err(LayoutError {
+                field: "towers_xy_m",
+                value: format!("{t:?}"),
+                allowed: "finite coordinates".into(),
+            });
+        }
+        Ok(())
+    }
 }
 
 /// A concrete layout: cluster and tower positions.
@@ -49,12 +132,12 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// Places one cluster per sub-region at its centre plus a uniform offset drawn from
-    /// `spec.layout_seed` (the draws are x then y for each sub-region in row-major order).
-    pub fn generate(spec: &LayoutSpec) -> Self {
+    /// Places one cluster per sub-region at its centre plus a uniform offset drawn from `rng`
+    /// (the draws are x then y for each sub-region in row-major order; none when the offset
+    /// is 0). `spec` must pass [`LayoutSpec::check`].
+    pub fn generate<R: Rng + ?Sized>(spec: &LayoutSpec, rng: &mut R) -> Self {
         let nx = ((spec.x_m / spec.subregion_x_m).round() as usize).max(1);
         let ny = ((spec.y_m / spec.subregion_y_m).round() as usize).max(1);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.layout_seed);
         let off = spec.cluster_offset_m;
         let mut clusters_m = Vec::with_capacity(nx * ny);
         for iy in 0..ny {
@@ -134,6 +217,12 @@ impl Layout {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn generate(spec: &LayoutSpec, seed: u64) -> Layout {
+        Layout::generate(spec, &mut Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
 
     fn spec() -> LayoutSpec {
         LayoutSpec {
@@ -145,13 +234,12 @@ mod tests {
             node_height_m: 1.5,
             towers_xy_m: vec![[0.0, 400.0]],
             tower_height_m: 25.0,
-            layout_seed: 7,
         }
     }
 
     #[test]
     fn non_square_area_has_right_grid_and_clusters_in_their_boxes() {
-        let l = Layout::generate(&spec());
+        let l = generate(&spec(), 7);
         assert_eq!((l.nx, l.ny), (5, 3));
         assert_eq!(l.clusters_m.len(), 15);
         for (i, c) in l.clusters_m.iter().enumerate() {
@@ -168,20 +256,18 @@ mod tests {
     }
 
     #[test]
-    fn layout_seed_is_reproducible_and_matters() {
-        let a = Layout::generate(&spec());
-        let b = Layout::generate(&spec());
+    fn the_rng_is_reproducible_and_matters() {
+        let a = generate(&spec(), 7);
+        let b = generate(&spec(), 7);
         assert_eq!(a, b);
-        let mut s = spec();
-        s.layout_seed = 8;
-        assert_ne!(a.clusters_m, Layout::generate(&s).clusters_m);
+        assert_ne!(a.clusters_m, generate(&spec(), 8).clusters_m);
     }
 
     #[test]
     fn centres_and_lookup() {
         let mut s = spec();
         s.y_m = 400.0;
-        let l = Layout::generate(&s);
+        let l = generate(&s, 7);
         assert_eq!(l.subregion_centre(0), [40.0, 40.0]);
         assert_eq!(l.subregion_centre(24), [360.0, 360.0]);
         assert_eq!(l.subregion_at(0.0, 0.0), 0);
@@ -198,7 +284,7 @@ mod tests {
     fn handover_box() {
         let mut s = spec();
         s.y_m = 400.0;
-        let l = Layout::generate(&s);
+        let l = generate(&s, 7);
         // Serving sub-region 6 (centre 120, 120).
         assert_eq!(l.handover(6, 150.0, 90.0, 40.0), None);
         assert_eq!(l.handover(6, 161.0, 120.0, 40.0), Some(7), "east neighbour");

@@ -9,6 +9,7 @@
 
 use crate::layout::{Layout, LayoutSpec};
 use aru_radio::{A2gModel, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// A per-position link metric.
@@ -143,9 +144,10 @@ struct FronthaulTable {
 }
 
 impl Scene {
-    /// Builds the layout and the per-sub-region access models.
-    pub fn new(spec: &SceneSpec) -> Self {
-        let layout = Layout::generate(&spec.layout);
+    /// Builds the layout (cluster offsets drawn from `rng`) and the per-sub-region access
+    /// models.
+    pub fn new<R: Rng + ?Sized>(spec: &SceneSpec, rng: &mut R) -> Self {
+        let layout = Layout::generate(&spec.layout, rng);
         let access = if spec.access_by_subregion.len() == layout.subregions() {
             spec.access_by_subregion.clone()
         } else {
@@ -288,6 +290,11 @@ impl Scene {
 mod tests {
     use super::*;
     use aru_radio::{Environment, LosModel};
+    use rand::SeedableRng;
+
+    fn rng() -> rand_xoshiro::Xoshiro256PlusPlus {
+        rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1)
+    }
 
     pub(crate) fn spec() -> SceneSpec {
         SceneSpec {
@@ -300,7 +307,6 @@ mod tests {
                 node_height_m: 1.5,
                 towers_xy_m: vec![[0.0, 400.0]],
                 tower_height_m: 25.0,
-                layout_seed: 1,
             },
             access: A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected),
             access_by_subregion: vec![],
@@ -315,7 +321,7 @@ mod tests {
 
     #[test]
     fn access_pl_overhead_is_free_space_plus_los_excess() {
-        let s = Scene::new(&spec());
+        let s = Scene::new(&spec(), &mut rng());
         // Directly over cluster 12 (centre 200, 200, offsets 0): theta = 90 deg.
         let pl = s.access_pl_db([200.0, 200.0, 151.5]);
         let p = 1.0 / (1.0 + 9.6 * (-0.15f64 * (90.0 - 9.6)).exp());
@@ -325,7 +331,7 @@ mod tests {
 
     #[test]
     fn sinr_counts_the_other_24_clusters() {
-        let s = Scene::new(&spec());
+        let s = Scene::new(&spec(), &mut rng());
         let uav = [200.0, 200.0, 150.0];
         let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
         let mut sig = 0.0;
@@ -345,7 +351,7 @@ mod tests {
     fn fronthaul_picks_the_nearest_tower_and_adds_array_gain() {
         let mut sp = spec();
         sp.layout.towers_xy_m = vec![[0.0, 400.0], [400.0, 0.0]];
-        let s = Scene::new(&sp);
+        let s = Scene::new(&sp, &mut rng());
         assert_eq!(s.metrics([350.0, 50.0, 150.0]).tower, 1);
         assert_eq!(s.metrics([50.0, 350.0, 150.0]).tower, 0);
         let m = s.metrics([50.0, 350.0, 150.0]);
@@ -359,10 +365,10 @@ mod tests {
         let mut sp = spec();
         sp.uav_tx_power_dbm = -50.0; // a fronthaul far weaker than access
         sp.tower_antennas = 1;
-        let s = Scene::new(&sp);
+        let s = Scene::new(&sp, &mut rng());
         let m = s.metrics([380.0, 20.0, 150.0]);
         assert!(!m.feasible && m.objective_bps_hz.is_nan(), "{m:?}");
-        let s = Scene::new(&spec());
+        let s = Scene::new(&spec(), &mut rng());
         let m = s.metrics([380.0, 20.0, 150.0]);
         assert!(m.feasible);
         assert!(

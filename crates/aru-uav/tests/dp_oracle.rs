@@ -13,30 +13,34 @@ use aru_uav::layout::LayoutSpec;
 use aru_uav::reward::RewardForm;
 use aru_uav::scene::{Scene, SceneSpec};
 use aru_uav::updown::{UpDown, UpDownSpec};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn scene(side_m: f64) -> Scene {
     let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
-    Scene::new(&SceneSpec {
-        layout: LayoutSpec {
-            x_m: side_m,
-            y_m: side_m,
-            subregion_x_m: side_m / 5.0,
-            subregion_y_m: side_m / 5.0,
-            cluster_offset_m: 10.0,
-            node_height_m: 1.5,
-            towers_xy_m: vec![[0.0, side_m]],
-            tower_height_m: 25.0,
-            layout_seed: 3,
+    Scene::new(
+        &SceneSpec {
+            layout: LayoutSpec {
+                x_m: side_m,
+                y_m: side_m,
+                subregion_x_m: side_m / 5.0,
+                subregion_y_m: side_m / 5.0,
+                cluster_offset_m: 10.0,
+                node_height_m: 1.5,
+                towers_xy_m: vec![[0.0, side_m]],
+                tower_height_m: 25.0,
+            },
+            access: m,
+            access_by_subregion: vec![],
+            fronthaul: m,
+            bandwidth_hz: 10e6,
+            noise_figure_db: 7.0,
+            node_tx_power_dbm: 20.0,
+            uav_tx_power_dbm: 30.0,
+            tower_antennas: 100,
         },
-        access: m,
-        access_by_subregion: vec![],
-        fronthaul: m,
-        bandwidth_hz: 10e6,
-        noise_figure_db: 7.0,
-        node_tx_power_dbm: 20.0,
-        uav_tx_power_dbm: 30.0,
-        tower_antennas: 100,
-    })
+        &mut Xoshiro256PlusPlus::seed_from_u64(3),
+    )
 }
 
 fn mdp(m: &KnownModel) -> FiniteMdp {

@@ -7,8 +7,6 @@ use crate::output::print_json;
 use crate::runner::{Method, ScenarioKind, fly, setup};
 use anyhow::Result;
 use aru_rl::Env;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -118,7 +116,7 @@ pub fn run(
         ));
     }
     let seed = args.seed.unwrap_or(saved.seed);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut rng = crate::runner::stream_rng(seed, crate::runner::Stream::Evaluation);
     let mut world = setup.world.clone();
     let mut first = None;
     let mut sum = 0.0;

@@ -676,7 +676,7 @@ mod tests {
     fn fronthaul_table_has_one_finite_rate_per_subregion_and_falls_with_distance() {
         let mut cfg = Config::default_config().unwrap();
         cfg.mimo.fronthaul_trials = 300;
-        let scene = aru_uav::scene::Scene::new(&cfg.scene_spec());
+        let scene = crate::runner::build_scene(&cfg).unwrap();
         let a = fronthaul_rate_table(&cfg, &scene, 1).unwrap();
         eprintln!("fronthaul rates (bit/s/Hz, row-major): {a:.2?}");
         assert_eq!(a.len(), scene.layout.subregions());

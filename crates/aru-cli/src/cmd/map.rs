@@ -140,7 +140,7 @@ pub fn run(args: &MapArgs, cfg: &Loaded) -> Result<()> {
         ));
     }
 
-    let scene = Scene::new(&c.scene_spec());
+    let scene = crate::runner::build_scene(c)?;
     let s = sample(&scene, metric, altitude_m, resolution_m);
     let nx = s.xs.len();
     let at = |i: usize| [s.xs[i % nx], s.ys[i / nx]];

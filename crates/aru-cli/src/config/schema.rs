@@ -577,7 +577,6 @@ impl Config {
                 })
                 .collect(),
             tower_height_m: self.towers.height_m,
-            layout_seed: self.nodes.layout_seed.max(0) as u64,
         }
     }
 
