@@ -3,7 +3,7 @@
 use aru_cli::cmd::map::{sample, scene_overlays};
 use aru_cli::config;
 use aru_uav::convexity::{Grid, find_witness};
-use aru_uav::scene::{Metric, Scene};
+use aru_uav::scene::Metric;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
