@@ -27,10 +27,27 @@ pub fn user_error(message: impl Into<String>, hint: Option<String>) -> anyhow::E
     })
 }
 
-/// The first hint in an error's chain.
+/// The first hint in an error's chain: of a [`UserError`], a refused configuration or an
+/// experiment error.
 pub fn find_hint(err: &anyhow::Error) -> Option<&str> {
     err.chain().find_map(|e| {
-        e.downcast_ref::<UserError>()
-            .and_then(|u| u.hint.as_deref())
+        if let Some(u) = e.downcast_ref::<UserError>() {
+            u.hint.as_deref()
+        } else if let Some(x) = e.downcast_ref::<aru_experiment::ExperimentError>() {
+            x.hint()
+        } else if let Some(c) = e.downcast_ref::<aru_experiment::ConfigError>() {
+            c.hint()
+        } else {
+            None
+        }
+    })
+}
+
+/// Whether the error is a closed standard output (`aru ... | head`): the program then ends
+/// quietly, as other Unix tools do.
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|e| {
+        e.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
 }

@@ -7,7 +7,6 @@ pub mod error;
 pub mod figures;
 pub mod output;
 pub mod parse;
-pub mod runner;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -57,16 +56,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Eval(a) = &cli.command {
         return cmd::eval::run(a, cli.config.as_deref(), &cli.sets);
     }
-    let loaded = config::load(cli.config.as_deref(), &cli.sets)?;
+    let base = config::base(cli.config.as_deref(), &cli.sets)?;
     match &cli.command {
-        Command::Config(a) => cmd::config::run(a, &loaded),
-        Command::Pathloss(a) => cmd::pathloss::run(a, &loaded),
-        Command::Map(a) => cmd::map::run(a, &loaded),
+        Command::Config(a) => cmd::config::run(a, base),
+        Command::Pathloss(a) => cmd::pathloss::run(a, base),
+        Command::Map(a) => cmd::map::run(a, base),
         Command::Mdp(a) => cmd::mdp::run(a),
-        Command::Link(a) => cmd::link::run(a, &loaded),
-        Command::Energy(a) => cmd::energy::run(a, &loaded),
-        Command::Train(a) => cmd::train::run(a, &loaded),
-        Command::Reproduce(a) => cmd::reproduce::run(a, &loaded),
+        Command::Link(a) => cmd::link::run(a, base),
+        Command::Energy(a) => cmd::energy::run(a, base),
+        Command::Train(a) => cmd::train::run(a, base),
+        Command::Reproduce(a) => cmd::reproduce::run(a, base),
         Command::Eval(_) => Ok(()),
     }
 }
@@ -83,6 +82,7 @@ pub fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if error::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             if let Some(h) = error::find_hint(&e) {

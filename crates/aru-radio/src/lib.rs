@@ -17,5 +17,7 @@ pub use budget::{
     db_to_linear, dbm_to_mw, linear_to_db, mw_to_dbm, shannon_rate_bps_hz, sinr_db, sinr_linear,
     thermal_noise_dbm,
 };
-pub use propagation::{A2gModel, Environment, LosModel, PathLoss, SPEED_OF_LIGHT_MPS};
+pub use propagation::{
+    A2gModel, Environment, EnvironmentName, LosModel, PathLoss, SPEED_OF_LIGHT_MPS,
+};
 pub use table::{PathLossTable, TableError};

@@ -108,6 +108,51 @@ impl Environment {
     }
 }
 
+/// An environment by name, as typed in the configuration: one of the presets, or `custom`
+/// (the caller's own [`Environment`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EnvironmentName {
+    /// [`Environment::TABLE_I`].
+    TableI,
+    /// [`Environment::SUBURBAN`].
+    Suburban,
+    /// [`Environment::URBAN`].
+    Urban,
+    /// [`Environment::DENSE_URBAN`].
+    DenseUrban,
+    /// [`Environment::HIGHRISE_URBAN`].
+    HighriseUrban,
+    /// The caller's custom environment.
+    Custom,
+}
+
+impl EnvironmentName {
+    /// The environment this name stands for, `custom` standing for `custom`.
+    pub fn environment(self, custom: Environment) -> Environment {
+        match self {
+            Self::TableI => Environment::TABLE_I,
+            Self::Suburban => Environment::SUBURBAN,
+            Self::Urban => Environment::URBAN,
+            Self::DenseUrban => Environment::DENSE_URBAN,
+            Self::HighriseUrban => Environment::HIGHRISE_URBAN,
+            Self::Custom => custom,
+        }
+    }
+
+    /// The name, as typed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TableI => "table-i",
+            Self::Suburban => "suburban",
+            Self::Urban => "urban",
+            Self::DenseUrban => "dense-urban",
+            Self::HighriseUrban => "highrise-urban",
+            Self::Custom => "custom",
+        }
+    }
+}
+
 impl Default for Environment {
     fn default() -> Self {
         Self::TABLE_I

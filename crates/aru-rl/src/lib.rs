@@ -29,7 +29,7 @@ pub use learn::{
 };
 pub use mdp::{FiniteMdp, MdpError, Transition};
 pub use qtable::QTable;
-pub use schedule::Schedule;
+pub use schedule::{Schedule, ScheduleKind};
 
 /// The README's examples, compiled and run as doctests.
 #[cfg(doctest)]

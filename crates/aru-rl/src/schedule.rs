@@ -31,6 +31,18 @@ pub enum Schedule {
     },
 }
 
+/// The shape of a schedule, as typed in the configuration (`alpha_schedule = "linear"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScheduleKind {
+    /// [`Schedule::Constant`].
+    Constant,
+    /// [`Schedule::Linear`].
+    Linear,
+    /// [`Schedule::Exponential`].
+    Exponential,
+}
+
 /// A schedule refused by [`Schedule::check`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScheduleError {
@@ -68,6 +80,31 @@ impl Schedule {
     /// A constant schedule.
     pub fn constant(value: f64) -> Schedule {
         Schedule::Constant { value }
+    }
+
+    /// The schedule of `kind` from `from` towards `to`: constant at `from`; linear from `from`
+    /// to `to` over `ramp_episodes` episodes (at least 1); exponential from `from` by `decay`
+    /// per episode, floored at `min(to, from)`.
+    pub fn of_kind(
+        kind: ScheduleKind,
+        from: f64,
+        to: f64,
+        ramp_episodes: usize,
+        decay: f64,
+    ) -> Schedule {
+        match kind {
+            ScheduleKind::Constant => Schedule::constant(from),
+            ScheduleKind::Linear => Schedule::Linear {
+                from,
+                to,
+                episodes: ramp_episodes.max(1),
+            },
+            ScheduleKind::Exponential => Schedule::Exponential {
+                from,
+                floor: to.min(from),
+                decay,
+            },
+        }
     }
 
     /// The value at episode `episode`.

@@ -13,7 +13,7 @@
 //! over `(0, U_tip]` brackets the minimum, bisection on the analytic derivative's sign refines
 //! it to 1e-9 m/s.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// A parameter of the power model is invalid.
@@ -32,7 +32,8 @@ pub enum EnergyError {
 }
 
 /// The rotary-wing power model; [`Default`] is Zeng et al.'s parameter set.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PowerModel {
     /// Blade profile power in hover `P0`, W.
     pub p0_w: f64,

@@ -7,10 +7,12 @@
 //!
 //! This crate does no file or terminal I/O; every random draw takes an explicit RNG.
 
+pub mod cells;
 pub mod convexity;
 pub mod energy;
 pub mod grid;
 pub mod layout;
 pub mod reward;
+pub mod scenario;
 pub mod scene;
 pub mod updown;

@@ -96,7 +96,7 @@ impl RewardForm {
 
 /// How the metric is normalised before the reward form.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[serde(rename_all = "lowercase")]
 pub enum Normalisation {
     /// `(x - min) / (max - min)` clamped to `[1e-3, 1]`.
     MinMax,

@@ -26,8 +26,9 @@
 //! moves clamp to the same state), expected rewards from the same midpoint quadrature as the
 //! normaliser, plus the bonus; so DP solves the environment exactly (in expectation).
 
-use crate::grid::{
-    CellGrid, CellMetric, KnownModel, ScenarioError, check_common, expected_fields, out_of_range,
+use crate::cells::{
+    CellGrid, CellMetric, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError, check_common,
+    expected_fields, out_of_range,
 };
 use crate::reward::{Normalisation, Reward, RewardForm};
 use crate::scene::{Metric, Scene};
@@ -169,10 +170,10 @@ pub struct UpDown {
 impl UpDown {
     /// Checks `spec` and builds the environment over `scene` (cloned).
     pub fn new(scene: &Scene, spec: &UpDownSpec) -> Result<Self, ScenarioError> {
-        if !(2..=crate::grid::MAX_CELLS_PER_SIDE).contains(&spec.cells_x) {
+        if !(2..=MAX_CELLS_PER_SIDE).contains(&spec.cells_x) {
             return Err(out_of_range("cells_x", spec.cells_x, "2 to 1000"));
         }
-        if !(1..=crate::grid::MAX_CELLS_PER_SIDE).contains(&spec.cells_y) {
+        if !(1..=MAX_CELLS_PER_SIDE).contains(&spec.cells_y) {
             return Err(out_of_range("cells_y", spec.cells_y, "1 to 1000"));
         }
         let heights: &[f64] = match spec.axis {
@@ -726,5 +727,56 @@ mod tests {
         );
         assert_eq!(Axis::from_name("altitude"), Some(Axis::Altitude));
         assert_eq!(Axis::from_name(Axis::Lateral.name()), Some(Axis::Lateral));
+    }
+}
+
+impl crate::scenario::Scenario for UpDown {
+    fn name(&self) -> &'static str {
+        "updown"
+    }
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    fn metric(&self) -> Metric {
+        self.spec.metric
+    }
+    fn action_names(&self) -> &'static [&'static str] {
+        &ACTION_NAMES
+    }
+    fn known_model(&self) -> KnownModel {
+        UpDown::known_model(self)
+    }
+    fn centre_m(&self, state: usize) -> [f64; 3] {
+        self.cell_centre_m(state)
+    }
+    fn max_steps(&self) -> usize {
+        self.spec.cells_x
+    }
+    fn start_state(&self) -> usize {
+        self.start
+    }
+    fn is_goal(&self, state: usize) -> bool {
+        state == self.goal_state()
+    }
+    fn goal_centre_m(&self) -> [f64; 3] {
+        self.cell_centre_m(self.goal_state())
+    }
+    fn shortest_steps(&self) -> usize {
+        self.spec.cells_x - 1
+    }
+    fn expected_metric(&self) -> &[f64] {
+        &self.expected_metric
+    }
+    fn expected_reward(&self) -> &[f64] {
+        &self.expected_reward
+    }
+    fn position_m(&self) -> [f64; 3] {
+        self.position_m
+    }
+    fn last_metric(&self) -> f64 {
+        self.metric_value
+    }
+    fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
+        self.grid.edges_m()
     }
 }

@@ -1,7 +1,7 @@
 //! `aru config`: print the embedded defaults, or the configuration as loaded.
 
-use crate::config::{DEFAULT_TOML, Loaded};
 use anyhow::{Context, Result};
+use aru_experiment::{Builder, DEFAULT_TOML};
 use std::io::Write;
 
 /// Arguments of `aru config`.
@@ -21,10 +21,10 @@ pub enum ConfigAction {
 }
 
 /// Runs `aru config`.
-pub fn run(args: &ConfigArgs, cfg: &Loaded) -> Result<()> {
+pub fn run(args: &ConfigArgs, base: Builder) -> Result<()> {
     let text = match args.action {
         ConfigAction::Default => DEFAULT_TOML.to_string(),
-        ConfigAction::Show => cfg.to_toml(),
+        ConfigAction::Show => base.build()?.to_toml(),
     };
     std::io::stdout()
         .lock()

@@ -1,11 +1,11 @@
 //! `aru eval`: flies a saved greedy policy again, on the configuration it was trained with.
 
-use crate::cmd::train::SavedQ;
-use crate::config;
 use crate::error::user_error;
 use crate::output::print_json;
-use crate::runner::{Method, ScenarioKind, fly, setup};
 use anyhow::Result;
+use aru_experiment::rng::{Stream, stream_rng};
+use aru_experiment::run::fly;
+use aru_experiment::{PolicyFile, Setup};
 use aru_rl::Env;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -19,15 +19,16 @@ pub struct EvalArgs {
     /// Greedy flights to average over.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub episodes: u64,
-    /// Seed of the flights' in-cell positions (and slips); default: the training seed.
+    /// Seed of the flights' evaluation stream (in-cell positions, slips); default: the
+    /// training seed, whose first flight is `aru train`'s trajectory.
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
 }
 
 #[derive(Debug, Serialize)]
 struct EvalOut {
-    scenario: String,
-    algo: String,
+    scenario: &'static str,
+    algo: &'static str,
     episodes: u64,
     seed: u64,
     trajectory: Vec<[f64; 3]>,
@@ -69,12 +70,8 @@ pub fn run(
             Some("give the q_table.json written by `aru train --out DIR`".into()),
         )
     })?;
-    let saved: SavedQ = serde_json::from_str(&text).map_err(|e| {
-        user_error(
-            format!("--q {shown}: not a q_table.json written by `aru train`: {e}"),
-            None,
-        )
-    })?;
+    let saved = PolicyFile::from_json(&text)
+        .map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
     let cfg_path = args
         .q
         .parent()
@@ -89,40 +86,29 @@ pub fn run(
             None,
         ));
     }
-    let loaded = config::load(Some(&cfg_path), sets)?;
-    let kind = ScenarioKind::from_name(&saved.scenario).ok_or_else(|| {
-        user_error(
-            format!("--q {shown}: unknown scenario `{}`", saved.scenario),
-            None,
-        )
-    })?;
-    if Method::from_name(&saved.algo).is_none() {
-        return Err(user_error(
-            format!("--q {shown}: unknown method `{}`", saved.algo),
-            None,
-        ));
-    }
-    let setup = setup(&loaded.config, kind, 1)?;
+    let valid = crate::config::saved(&cfg_path, sets)?.build()?;
+    let setup = Setup::new(&valid, saved.scenario, 1)?;
+    let policy = saved.policy.into_policy();
     let (ns, na) = (setup.world.num_states(), setup.world.num_actions());
-    if saved.q.num_states() != ns || saved.q.num_actions() != na {
+    if policy.num_states() != ns || policy.num_actions() != na {
         return Err(user_error(
             format!(
                 "--q {shown}: the table is {} x {} but the saved configuration's {} scenario has {ns} states x {na} actions",
-                saved.q.num_states(),
-                saved.q.num_actions(),
-                kind.name()
+                policy.num_states(),
+                policy.num_actions(),
+                saved.scenario.name()
             ),
             None,
         ));
     }
     let seed = args.seed.unwrap_or(saved.seed);
-    let mut rng = crate::runner::stream_rng(seed, crate::runner::Stream::Evaluation);
+    let mut rng = stream_rng(seed, Stream::Evaluation);
     let mut world = setup.world.clone();
     let mut first = None;
     let mut sum = 0.0;
     let mut goals = 0u64;
     for _ in 0..args.episodes {
-        let t = fly(&setup, &mut world, &saved.q, &mut rng);
+        let t = fly(&setup, &mut world, policy.as_ref(), &mut rng);
         sum += t.return_;
         goals += u64::from(t.reached_goal);
         if first.is_none() {
@@ -133,8 +119,8 @@ pub fn run(
         return Err(anyhow::anyhow!("no flight"));
     };
     print_json(&EvalOut {
-        scenario: saved.scenario,
-        algo: saved.algo,
+        scenario: saved.scenario.name(),
+        algo: saved.algo.name(),
         episodes: args.episodes,
         seed,
         trajectory: t.points_m.clone(),

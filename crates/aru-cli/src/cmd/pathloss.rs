@@ -1,11 +1,12 @@
 //! `aru pathloss`: one A2G path-loss evaluation, printed as JSON.
 
-use crate::config::{Loaded, environment_names};
+use crate::config::flag;
 use crate::error::user_error;
 use crate::output::print_json;
 use crate::parse;
 use anyhow::Result;
-use aru_radio::{A2gModel, LosModel};
+use aru_experiment::Builder;
+use aru_radio::A2gModel;
 
 /// Arguments of `aru pathloss`.
 #[derive(Debug, clap::Args)]
@@ -17,34 +18,25 @@ pub struct PathlossArgs {
     #[arg(long, value_name = "X,Y,Z", value_parser = parse::triple, allow_hyphen_values = true)]
     pub ground: [f64; 3],
     /// Environment preset (table-i, suburban, urban, dense-urban, highrise-urban, custom);
-    /// default: radio.access_environment.
+    /// sets radio.access_environment.
     #[arg(long, value_name = "PRESET")]
     pub env: Option<String>,
-    /// Carrier frequency in Hz; default: radio.fc_hz.
-    #[arg(long = "fc-hz", value_name = "F", value_parser = parse::positive, allow_hyphen_values = true)]
+    /// Carrier frequency in Hz; sets radio.fc_hz.
+    #[arg(long = "fc-hz", value_name = "F", value_parser = parse::finite, allow_hyphen_values = true)]
     pub fc_hz: Option<f64>,
-    /// Use the paper-literal LoS probability 1/(1 + a exp(-b theta - a)).
+    /// Use the paper-literal LoS probability 1/(1 + a exp(-b theta - a)) (radio.los_model).
     #[arg(long)]
     pub literal: bool,
 }
 
 /// Runs `aru pathloss`.
-pub fn run(args: &PathlossArgs, cfg: &Loaded) -> Result<()> {
-    let c = &cfg.config;
-    let name = args.env.as_deref().unwrap_or(&c.radio.access_environment);
-    let env = c.environment_named(name).ok_or_else(|| {
-        user_error(
-            format!("--env `{name}` is not a known environment"),
-            Some(format!("use one of: {}", environment_names().join(", "))),
-        )
-    })?;
-    let fc_hz = args.fc_hz.unwrap_or(c.radio.fc_hz);
-    if !(1e6..=1e12).contains(&fc_hz) {
-        return Err(user_error(
-            format!("--fc-hz {fc_hz} is out of range; allowed [1e6, 1e12] Hz"),
-            Some("e.g. --fc-hz 6e9".into()),
-        ));
+pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
+    flag(&mut base, "--env", "radio.access_environment", args.env.clone());
+    flag(&mut base, "--fc-hz", "radio.fc_hz", args.fc_hz);
+    if args.literal {
+        flag(&mut base, "--literal", "radio.los_model", Some("paper-literal"));
     }
+    let valid = base.build()?;
     if args.uav[2] <= args.ground[2] {
         return Err(user_error(
             format!(
@@ -54,11 +46,7 @@ pub fn run(args: &PathlossArgs, cfg: &Loaded) -> Result<()> {
             None,
         ));
     }
-    let los = if args.literal {
-        LosModel::PaperLiteral
-    } else {
-        c.los_model()
-    };
-    let pl = A2gModel::new(env, fc_hz, los).evaluate(args.uav, args.ground);
-    print_json(&pl)
+    let r = &valid.spec().radio;
+    let model = A2gModel::new(valid.environment(r.access_environment), r.fc_hz, r.los_model);
+    print_json(&model.evaluate(args.uav, args.ground))
 }

@@ -1,25 +1,24 @@
 //! `aru reproduce`: the paper's study end to end with the embedded defaults: Fig. 5, 6 and 7,
 //! the discount-factor selection, Table I as used, a grid-size study that tests the paper's
-//! claims (MODEL.md §10), the paper-literal reward finding, optimality gaps, the non-convexity
-//! of the objective, and a self-contained HTML report whose every number is in results.json.
+//! claims (docs/model.md §10), the paper-literal reward finding, optimality gaps, the
+//! non-convexity of the objective, and a self-contained HTML report whose every number is in
+//! results.json. The study itself (its sweeps, runs, tables and verdicts) is
+//! `aru_experiment::study`; this module draws and writes it.
 
-use crate::cmd::map::{metric_label, sample, scene_overlays};
-use crate::cmd::train::{Spread, progress, spread, tail_mean};
-use crate::config::{Config, Loaded};
-use crate::figures::{series, smoothing, trajectory_map};
+use crate::cmd::train::progress;
+use crate::figures::{chart, metric_label, scene_overlays, series, trajectory_map};
 use crate::output::{ensure_dir, write_atomic, write_json};
-use crate::runner::{Method, RunOutput, ScenarioKind, Setup, build_scene, run_one, setup};
 use anyhow::{Context, Result};
+use aru_experiment::stats::smoothing;
+use aru_experiment::study::{
+    ClaimVerdict, FORMS, METHODS, MethodStats, Results, Verdict as StudyVerdict, f3, plan_study, pm,
+};
+use aru_experiment::{Builder, MethodKind};
 use aru_report::{Block, Claim, Report, ReportFigure, Section, Table, Verdict};
-use aru_report::{Figure, Heatmap, LineChart, Marker};
-use aru_rl::learn::final_ratio;
-use aru_rl::{Algorithm, EpisodeRecord};
-use aru_uav::convexity::{Grid, Witness, find_witness};
-use aru_uav::scene::Metric;
-use rayon::prelude::*;
-use serde::Serialize;
+use aru_report::{Figure, Heatmap, Marker};
+use aru_rl::EpisodeRecord;
+use aru_uav::scenario::Scenario;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `aru reproduce`.
 #[derive(Debug, clap::Args)]
@@ -32,352 +31,12 @@ pub struct ReproduceArgs {
     pub quick: bool,
 }
 
-const METHODS: [Method; 3] = [
-    Method::Learn(Algorithm::QLearning),
-    Method::Learn(Algorithm::Sarsa),
-    Method::Mdp,
-];
-const FORMS: [&str; 2] = ["sigmoid", "inverse-sigmoid"];
-
-/// A batch of runs: configuration variants (each with its setup) and jobs over them.
-struct Batch {
-    setups: Vec<Setup>,
-    jobs: Vec<(usize, Method, u64)>,
-}
-
-impl Batch {
-    fn new() -> Self {
-        Self {
-            setups: Vec::new(),
-            jobs: Vec::new(),
-        }
-    }
-
-    /// Adds a variant and one job per method and seed; returns the variant index.
-    fn add(
-        &mut self,
-        cfg: &Config,
-        kind: ScenarioKind,
-        episodes: usize,
-        methods: &[Method],
-        seeds: &[u64],
-    ) -> Result<usize> {
-        let i = self.setups.len();
-        self.setups.push(setup(cfg, kind, episodes)?);
-        for &m in methods {
-            for &s in seeds {
-                self.jobs.push((i, m, s));
-            }
-        }
-        Ok(i)
-    }
-
-    fn total_episodes(&self) -> u64 {
-        self.jobs
-            .iter()
-            .map(|(i, _, _)| self.setups[*i].learn.episodes as u64)
-            .sum()
-    }
-}
-
-/// Results of one (variant, method) over its seeds.
-#[derive(Debug, Clone, Serialize)]
-struct MethodStats {
-    method: &'static str,
-    seeds: usize,
-    final_avg_reward: Spread,
-    final_return: Spread,
-    final_ratio: Spread,
-    /// Mean over seeds of the first episode with ratio <= Delta (seeds that never do count
-    /// as the number of episodes); and how many seeds got there.
-    first_episode_ratio_le_delta: f64,
-    seeds_reaching_delta: usize,
-    /// Std over episodes of the per-episode average reward (mean over seeds).
-    avg_reward_std_over_episodes: f64,
-    trajectory_return: Spread,
-    trajectory_steps: Spread,
-    shortest_steps: usize,
-    shortest_path_fraction: f64,
-    reached_goal_fraction: f64,
-    flight_time_s: Spread,
-    flight_energy_j: Spread,
-    best_expected_return: f64,
-    policy_expected_return: Spread,
-    optimality_gap: Spread,
-    episodes_to_converge: Spread,
-    steps_to_converge: Spread,
-    wall_time_s: Spread,
-}
-
-/// The first episode from which the running AR stays within 5% of its range of its final value.
-fn convergence(records: &[EpisodeRecord]) -> (f64, f64) {
-    let Some(last) = records.last() else {
-        return (0.0, 0.0);
-    };
-    let fin = last.running_ar;
-    let (lo, hi) = records
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
-            (a.min(r.running_ar), b.max(r.running_ar))
-        });
-    let tol = 0.05 * (hi - lo).max(1e-12);
-    let mut first = records.len();
-    for (i, r) in records.iter().enumerate().rev() {
-        if (r.running_ar - fin).abs() > tol {
-            break;
-        }
-        first = i;
-    }
-    let steps: usize = records[..first].iter().map(|r| r.steps).sum();
-    (first as f64, steps as f64)
-}
-
-fn stats(setup: &Setup, method: Method, runs: &[&RunOutput], delta: f64) -> MethodStats {
-    let w = setup.learn.window;
-    let col =
-        |f: &dyn Fn(&RunOutput) -> f64| spread(&runs.iter().map(|r| f(r)).collect::<Vec<_>>());
-    let firsts: Vec<Option<usize>> = runs
-        .iter()
-        .map(|r| r.episodes.iter().position(|e| e.ratio <= delta))
-        .collect();
-    let n = setup.learn.episodes;
-    let shortest = setup.world.shortest_steps();
-    let conv: Vec<(f64, f64)> = runs.iter().map(|r| convergence(&r.episodes)).collect();
-    let std_over = |r: &RunOutput| {
-        let xs: Vec<f64> = r.episodes.iter().map(|e| e.avg_reward).collect();
-        let m = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
-        (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / xs.len().max(1) as f64).sqrt()
-    };
-    let k = runs.len().max(1) as f64;
-    MethodStats {
-        method: method.name(),
-        seeds: runs.len(),
-        final_avg_reward: col(&|r| tail_mean(&r.episodes, w, |e| e.avg_reward)),
-        final_return: col(&|r| tail_mean(&r.episodes, w, |e| e.return_)),
-        final_ratio: col(&|r| final_ratio(&r.episodes, w)),
-        first_episode_ratio_le_delta: firsts.iter().map(|f| f.unwrap_or(n) as f64).sum::<f64>() / k,
-        seeds_reaching_delta: firsts.iter().filter(|f| f.is_some()).count(),
-        avg_reward_std_over_episodes: runs.iter().map(|r| std_over(r)).sum::<f64>() / k,
-        trajectory_return: col(&|r| r.trajectory.return_),
-        trajectory_steps: col(&|r| r.trajectory.steps as f64),
-        shortest_steps: shortest,
-        shortest_path_fraction: runs
-            .iter()
-            .filter(|r| r.trajectory.reached_goal && r.trajectory.steps == shortest)
-            .count() as f64
-            / k,
-        reached_goal_fraction: runs.iter().filter(|r| r.trajectory.reached_goal).count() as f64 / k,
-        flight_time_s: col(&|r| r.trajectory.flight.time_s),
-        flight_energy_j: col(&|r| r.trajectory.flight.energy_j),
-        best_expected_return: setup.best_expected_return,
-        policy_expected_return: col(&|r| r.policy_expected_return),
-        optimality_gap: col(&|r| r.optimality_gap),
-        episodes_to_converge: spread(&conv.iter().map(|c| c.0).collect::<Vec<_>>()),
-        steps_to_converge: spread(&conv.iter().map(|c| c.1).collect::<Vec<_>>()),
-        wall_time_s: col(&|r| r.wall_s),
-    }
-}
-
-#[derive(Debug, Serialize)]
-struct GammaRow {
-    gamma: f64,
-    final_ratio: Vec<f64>,
-    qualifies: Vec<bool>,
-}
-
-#[derive(Debug, Serialize)]
-struct GammaTable {
-    methods: Vec<&'static str>,
-    delta: f64,
-    window: usize,
-    rows: Vec<GammaRow>,
-    selected: Vec<Option<f64>>,
-}
-
-#[derive(Debug, Serialize)]
-struct SizeRow {
-    cells_per_side: usize,
-    cell_m: f64,
-    methods: Vec<MethodStats>,
-}
-
-#[derive(Debug, Serialize)]
-struct ClaimOut {
-    id: &'static str,
-    claim: String,
-    verdict: &'static str,
-    evidence: String,
-}
-
-#[derive(Debug, Serialize)]
-struct LiteralRow {
-    reward: &'static str,
-    normalisation: &'static str,
-    min_expected_reward: f64,
-    max_expected_reward: f64,
-    spread: f64,
-    methods: Vec<MethodStats>,
-}
-
-#[derive(Debug, Serialize)]
-struct Nonconvexity {
-    metric: &'static str,
-    altitude_m: f64,
-    resolution_m: f64,
-    nonconvex: bool,
-    witness: Option<Witness>,
-    violation: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct TableIRow {
-    parameter: &'static str,
-    value: String,
-    key: &'static str,
-}
-
-#[derive(Debug, Serialize)]
-struct Timing {
-    total_s: f64,
-    runs: usize,
-    threads: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct Results {
-    quick: bool,
-    episodes: usize,
-    seeds: Vec<u64>,
-    delta: f64,
-    table_i: Vec<TableIRow>,
-    main: Vec<(String, Vec<MethodStats>)>,
-    gamma_selection: GammaTable,
-    grid_size_study: Vec<SizeRow>,
-    paper_literal: Vec<LiteralRow>,
-    updown: Vec<MethodStats>,
-    nonconvexity: Nonconvexity,
-    claims: Vec<ClaimOut>,
-    timing: Timing,
-}
-
-fn verdict_name(v: Verdict) -> &'static str {
+fn verdict(v: StudyVerdict) -> Verdict {
     match v {
-        Verdict::Held => "held",
-        Verdict::DidNotHold => "did not hold",
-        Verdict::Mixed => "mixed",
+        StudyVerdict::Held => Verdict::Held,
+        StudyVerdict::DidNotHold => Verdict::DidNotHold,
+        StudyVerdict::Mixed => Verdict::Mixed,
     }
-}
-
-fn verdict_of(a: bool, b: bool) -> Verdict {
-    match (a, b) {
-        (true, true) => Verdict::Held,
-        (false, false) => Verdict::DidNotHold,
-        _ => Verdict::Mixed,
-    }
-}
-
-fn f3(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.3}")
-    } else {
-        "n/a".into()
-    }
-}
-
-fn pm(s: &Spread) -> String {
-    if s.ci95 > 0.0 {
-        format!("{} ± {}", f3(s.mean), f3(s.ci95))
-    } else {
-        f3(s.mean)
-    }
-}
-
-fn table_i(c: &Config) -> Vec<TableIRow> {
-    let r = |parameter, value: String, key| TableIRow {
-        parameter,
-        value,
-        key,
-    };
-    let env = if c.radio.access_environment == "custom" {
-        format!("custom a = {}, b = {}", c.radio.custom.a, c.radio.custom.b)
-    } else {
-        c.radio.access_environment.clone()
-    };
-    vec![
-        r(
-            "mu (a), psi (b), eta_LoS, eta_NLoS",
-            format!("{env} environment"),
-            "radio.access_environment",
-        ),
-        r("f_c", format!("{} GHz", c.radio.fc_hz / 1e9), "radio.fc_hz"),
-        r("alpha", format!("{}", c.rl.alpha), "rl.alpha"),
-        r("gamma", format!("{}", c.rl.gamma), "rl.gamma"),
-        r("Delta", format!("{}", c.rl.delta), "rl.delta"),
-        r("epsilon-greedy", format!("{}", c.rl.epsilon), "rl.epsilon"),
-        r("x", format!("[0, {}] m", c.area.x_m), "area.x_m"),
-        r("y", format!("[0, {}] m", c.area.y_m), "area.y_m"),
-        r(
-            "h",
-            format!(
-                "[{}, {}] m, flown at {} m",
-                c.uav.min_altitude_m, c.uav.max_altitude_m, c.uav.altitude_m
-            ),
-            "uav.altitude_m",
-        ),
-        r("n_t UE", format!("{}", c.nodes.antennas), "nodes.antennas"),
-        r(
-            "n_r UAV",
-            format!("{}", c.uav.rx_antennas),
-            "uav.rx_antennas",
-        ),
-        r(
-            "n_t UAV",
-            format!("{}", c.uav.tx_antennas),
-            "uav.tx_antennas",
-        ),
-        r(
-            "n_r CU",
-            format!(
-                "{} ({} x {})",
-                c.towers.array_rows * c.towers.array_cols,
-                c.towers.array_rows,
-                c.towers.array_cols
-            ),
-            "towers.array_rows",
-        ),
-        r(
-            "sub-region",
-            format!("{} x {} m", c.area.subregion_x_m, c.area.subregion_y_m),
-            "area.subregion_x_m",
-        ),
-        r(
-            "UAV speed V",
-            format!("{} m/s", c.uav.speed_mps),
-            "uav.speed_mps",
-        ),
-        r(
-            "bandwidth, noise figure",
-            format!(
-                "{} MHz, {} dB",
-                c.radio.bandwidth_hz / 1e6,
-                c.radio.noise_figure_db
-            ),
-            "radio.bandwidth_hz",
-        ),
-        r(
-            "powers: node, UAV",
-            format!("{} dBm, {} dBm", c.nodes.tx_power_dbm, c.uav.tx_power_dbm),
-            "nodes.tx_power_dbm",
-        ),
-        r(
-            "reward",
-            format!(
-                "{} of {} ({})",
-                c.grid.reward, c.grid.metric, c.grid.normalisation
-            ),
-            "grid.reward",
-        ),
-    ]
 }
 
 fn png_fig(caption: String, f: &Figure) -> Block {
@@ -395,103 +54,18 @@ fn line(
     hlines: Vec<(f64, String)>,
     log_y: bool,
 ) -> Result<Figure> {
-    aru_report::line_chart(
-        &LineChart {
-            title,
-            x_label: "episode",
-            y_label,
-            series,
-            hlines,
-            log_y,
-        },
-        1000,
-        600,
-    )
-    .with_context(|| format!("cannot draw `{title}`"))
+    chart(title, "episode", y_label, series, hlines, log_y)
 }
 
 /// Runs `aru reproduce`.
-pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
-    let t0 = Instant::now();
-    let base = &cfg.config;
-    let rp = &base.reproduce;
-    let (episodes, nseeds, sizes) = if args.quick {
-        (
-            rp.quick_episodes,
-            rp.quick_seeds,
-            rp.quick_grid_sizes.clone(),
-        )
-    } else {
-        (rp.episodes, rp.seeds, rp.grid_sizes.clone())
-    };
-    let episodes = episodes.max(1) as usize;
-    let seeds: Vec<u64> = (0..nseeds.max(1) as u64)
-        .map(|k| base.rl.seed.max(0) as u64 + k)
-        .collect();
-    let delta = base.rl.delta;
-
-    // Every variant of the study, then every run in one parallel pass.
-    let mut batch = Batch::new();
-    let mut main_idx = Vec::new();
-    for form in FORMS {
-        let mut c = base.clone();
-        c.grid.reward = form.into();
-        main_idx.push(batch.add(&c, ScenarioKind::Grid, episodes, &METHODS, &seeds)?);
-    }
-    let mut gamma_idx = Vec::new();
-    for &g in &base.rl.gamma_candidates {
-        let mut c = base.clone();
-        c.rl.gamma = g;
-        gamma_idx.push(batch.add(&c, ScenarioKind::Grid, episodes, &METHODS, &seeds)?);
-    }
-    let mut size_idx = Vec::new();
-    for &n in &sizes {
-        let mut c = base.clone();
-        c.grid.cells_x = n;
-        c.grid.cells_y = n;
-        c.grid.start = vec![0, 0];
-        c.grid.goal = vec![-1, -1];
-        size_idx.push((
-            n as usize,
-            batch.add(&c, ScenarioKind::Grid, episodes, &METHODS, &seeds)?,
-        ));
-    }
-    let mut literal_idx = Vec::new();
-    for form in FORMS {
-        let mut c = base.clone();
-        c.grid.reward = form.into();
-        c.grid.normalisation = "none".into();
-        literal_idx.push((
-            form,
-            batch.add(&c, ScenarioKind::Grid, episodes, &METHODS, &seeds)?,
-        ));
-    }
-    let updown_idx = batch.add(base, ScenarioKind::Updown, episodes, &METHODS, &seeds)?;
-
-    let pb = progress(batch.total_episodes(), "reproduce");
-    let tick = || pb.inc(1);
-    let outs: Vec<RunOutput> = batch
-        .jobs
-        .par_iter()
-        .map(|&(i, m, s)| run_one(&batch.setups[i], m, s, &tick))
-        .collect::<Result<_>>()?;
+pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
+    let mut study = plan_study(&base, args.quick)?;
+    let pb = progress(study.total_episodes(), "reproduce");
+    study.run(&|| pb.inc(1))?;
     pb.finish_and_clear();
-
-    let runs_of = |variant: usize, method: Method| -> Vec<&RunOutput> {
-        batch
-            .jobs
-            .iter()
-            .zip(&outs)
-            .filter(|((i, m, _), _)| *i == variant && *m == method)
-            .map(|(_, o)| o)
-            .collect()
-    };
-    let stats_of = |variant: usize| -> Vec<MethodStats> {
-        METHODS
-            .iter()
-            .map(|&m| stats(&batch.setups[variant], m, &runs_of(variant, m), delta))
-            .collect()
-    };
+    let episodes = study.episodes;
+    let delta = study.base.spec().rl.delta;
+    let base_spec = study.base.spec().clone();
 
     ensure_dir(&args.out)?;
     let out = |name: &str| args.out.join(name);
@@ -500,18 +74,17 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
         write_atomic(&out(&format!("{name}.svg")), f.svg.as_bytes())
     };
     let sm = smoothing(episodes);
+    let main = study.part("main").context("the study has no main part")?;
+    let records = |v: usize, m: MethodKind| -> Vec<&[EpisodeRecord]> {
+        main.runs(v, m).into_iter().map(|r| r.episodes.as_slice()).collect()
+    };
 
     // Fig. 5: average reward per episode, both reward forms.
     let mut fig5 = Vec::new();
-    for (form, &v) in FORMS.iter().zip(&main_idx) {
+    for (v, form) in FORMS.iter().enumerate() {
         let s: Vec<_> = METHODS
             .iter()
-            .map(|&m| {
-                let runs = runs_of(v, m);
-                let recs: Vec<&[EpisodeRecord]> =
-                    runs.iter().map(|r| r.episodes.as_slice()).collect();
-                series(m.name(), &recs, |e| e.avg_reward, sm, false)
-            })
+            .map(|&m| series(m.name(), &records(v, m), |e| e.avg_reward, sm, false))
             .collect();
         let title = format!("Fig. 5: average reward per episode, {form} reward");
         let f = line(&title, "average reward G / steps", s, vec![], false)?;
@@ -521,12 +94,10 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
 
     // Fig. 6: Q0 against AR per episode (one panel per method), and the ratio with the Delta
     // line (sigmoid reward).
-    let v = main_idx[0];
     let mut fig6 = Vec::new();
     let mut s6r = Vec::new();
     for &m in &METHODS {
-        let runs = runs_of(v, m);
-        let recs: Vec<&[EpisodeRecord]> = runs.iter().map(|r| r.episodes.as_slice()).collect();
+        let recs = records(0, m);
         let s6 = vec![
             series("Q0 = max_a Q(A, a)", &recs, |e| e.q0, 1, false),
             series("AR (running mean return)", &recs, |e| e.running_ar, 1, true),
@@ -552,16 +123,14 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
     save("fig6_ratio", &f6r)?;
 
     // Fig. 7: the learned trajectories from A to B (sigmoid reward, first seed).
-    let setup0 = &batch.setups[v];
-    let goal = crate::cmd::train::goal_xy(setup0);
-    let metric = Metric::from_name(&base.grid.metric).unwrap_or(Metric::AccessPl);
+    let setup0 = main.setup(0);
+    let g = setup0.world.goal_centre_m();
+    let goal = [g[0], g[1]];
+    let metric = base_spec.grid.metric;
     let mut fig7 = Vec::new();
-    for &m in &[
-        Method::Learn(Algorithm::Sarsa),
-        Method::Learn(Algorithm::QLearning),
-        Method::Mdp,
-    ] {
-        let r = runs_of(v, m)[0];
+    for m in [MethodKind::Sarsa, MethodKind::QLearning, MethodKind::Mdp] {
+        let runs = main.runs(0, m);
+        let r = runs.first().context("no run of the main part")?;
         let title = format!(
             "Fig. 7: {} trajectory, A to B in {} steps",
             m.name(),
@@ -570,12 +139,12 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
         let f = trajectory_map(
             setup0.world.scene(),
             metric,
-            base.uav.altitude_m,
+            base_spec.uav.altitude_m,
             &title,
             &r.trajectory,
             goal,
         )?;
-        let name = if m == Method::Learn(Algorithm::Sarsa) {
+        let name = if m == MethodKind::Sarsa {
             "fig7_trajectory".to_string()
         } else {
             format!("fig7_trajectory_{}", m.name())
@@ -584,91 +153,10 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
         fig7.push((m, f));
     }
 
-    // Gamma selection.
-    let mut rows = Vec::new();
-    let mut per_method_best: Vec<Option<(f64, f64)>> = vec![None; METHODS.len()];
-    for (&g, &vi) in base.rl.gamma_candidates.iter().zip(&gamma_idx) {
-        let w = batch.setups[vi].learn.window;
-        let mut ratios = Vec::new();
-        let mut q = Vec::new();
-        for (mi, &m) in METHODS.iter().enumerate() {
-            let rs = runs_of(vi, m);
-            let fr = rs.iter().map(|r| final_ratio(&r.episodes, w)).sum::<f64>()
-                / rs.len().max(1) as f64;
-            let ok = fr <= delta;
-            if ok && per_method_best[mi].is_none_or(|(_, b)| fr < b) {
-                per_method_best[mi] = Some((g, fr));
-            }
-            ratios.push(fr);
-            q.push(ok);
-        }
-        rows.push(GammaRow {
-            gamma: g,
-            final_ratio: ratios,
-            qualifies: q,
-        });
-    }
-    let gamma_table = GammaTable {
-        methods: METHODS.iter().map(|m| m.name()).collect(),
-        delta,
-        window: base.rl.window.max(1) as usize,
-        rows,
-        selected: per_method_best.iter().map(|b| b.map(|(g, _)| g)).collect(),
-    };
-
-    // Grid-size study.
-    let size_rows: Vec<SizeRow> = size_idx
-        .iter()
-        .map(|&(n, vi)| SizeRow {
-            cells_per_side: n,
-            cell_m: base.area.x_m / n as f64,
-            methods: stats_of(vi),
-        })
-        .collect();
-
-    // Paper-literal rewards (normalisation none).
-    let literal: Vec<LiteralRow> = literal_idx
-        .iter()
-        .map(|&(form, vi)| {
-            let w = &batch.setups[vi].world;
-            let er = w.expected_reward();
-            let (lo, hi) = er
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            LiteralRow {
-                reward: form,
-                normalisation: "none",
-                min_expected_reward: lo,
-                max_expected_reward: hi,
-                spread: hi - lo,
-                methods: stats_of(vi),
-            }
-        })
-        .collect();
-
-    let main: Vec<(String, Vec<MethodStats>)> = FORMS
-        .iter()
-        .zip(&main_idx)
-        .map(|(f, &vi)| (f.to_string(), stats_of(vi)))
-        .collect();
-    let updown = stats_of(updown_idx);
-
     // Non-convexity of the objective.
-    let scene = build_scene(base)?;
-    let res_m = (base.area.x_m.min(base.area.y_m) / 80.0).max(1.0);
-    let obj = sample(&scene, Metric::Objective, base.uav.altitude_m, res_m);
-    let witness = find_witness(
-        &Grid {
-            xs: &obj.xs,
-            ys: &obj.ys,
-            values: &obj.values,
-        },
-        1e-9,
-    );
-    let mut ov = scene_overlays(&scene);
-    if let Some(w) = &witness {
+    let obj = study.objective()?;
+    let mut ov = scene_overlays(&obj.scene);
+    if let Some(w) = &obj.nonconvexity.witness {
         ov.markers.push(Marker {
             xy_m: w.p,
             label: "p".into(),
@@ -684,13 +172,13 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
     }
     let fobj = aru_report::heatmap(
         &Heatmap {
-            title: &format!("Objective at h = {} m", base.uav.altitude_m),
+            title: &format!("Objective at h = {} m", base_spec.uav.altitude_m),
             x_label: "x (m)",
             y_label: "y (m)",
-            colorbar_label: metric_label(Metric::Objective),
-            xs: &obj.xs,
-            ys: &obj.ys,
-            values: &obj.values,
+            colorbar_label: metric_label(aru_uav::scene::Metric::Objective),
+            xs: &obj.sampled.xs,
+            ys: &obj.sampled.ys,
+            values: &obj.sampled.values,
             overlays: ov,
         },
         900,
@@ -698,28 +186,27 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
     )
     .context("cannot draw the objective map")?;
     save("objective_map", &fobj)?;
-    let nonconvexity = Nonconvexity {
-        metric: "objective",
-        altitude_m: base.uav.altitude_m,
-        resolution_m: res_m,
-        nonconvex: witness.is_some(),
-        violation: witness.as_ref().map(Witness::violation),
-        witness,
-    };
 
-    // Grid-size figure: expected return of each method's greedy policy per size.
+    let (results, claims) = study.analyse(obj.nonconvexity);
+
+    // Grid-size figures.
+    let size_rows = &results.grid_size_study;
     let cats: Vec<String> = size_rows
         .iter()
         .map(|r| format!("{0} x {0}", r.cells_per_side))
         .collect();
-    let bars = |f: &dyn Fn(&MethodStats) -> &Spread| -> Vec<aru_report::BarSeries> {
+    let bars = |f: &dyn Fn(&MethodStats) -> &aru_experiment::stats::Spread| -> Vec<aru_report::BarSeries> {
         METHODS
             .iter()
-            .enumerate()
-            .map(|(mi, m)| aru_report::BarSeries {
-                name: m.name().into(),
-                values: size_rows.iter().map(|r| f(&r.methods[mi]).mean).collect(),
-                errors: Some(size_rows.iter().map(|r| f(&r.methods[mi]).ci95).collect()),
+            .map(|m| {
+                let of = |r: &aru_experiment::study::SizeRow| -> Option<aru_experiment::stats::Spread> {
+                    r.methods.iter().find(|s| s.method == m.name()).map(|s| *f(s))
+                };
+                aru_report::BarSeries {
+                    name: m.name().into(),
+                    values: size_rows.iter().map(|r| of(r).map_or(f64::NAN, |s| s.mean)).collect(),
+                    errors: Some(size_rows.iter().map(|r| of(r).map_or(0.0, |s| s.ci95)).collect()),
+                }
             })
             .collect()
     };
@@ -749,171 +236,6 @@ pub fn run(args: &ReproduceArgs, cfg: &Loaded) -> Result<()> {
     )
     .context("cannot draw the flight-time figure")?;
     save("grid_size_flight", &fflight)?;
-
-    // The paper's claims, tested.
-    let mut claims = Vec::new();
-    let (q_i, s_i, m_i) = (0usize, 1usize, 2usize);
-    if let (Some(small), Some(large)) = (size_rows.first(), size_rows.last()) {
-        let sm_ = &small.methods;
-        let better = sm_[m_i].policy_expected_return.mean
-            >= sm_[q_i]
-                .policy_expected_return
-                .mean
-                .max(sm_[s_i].policy_expected_return.mean)
-                - 1e-9;
-        let faster =
-            sm_[m_i].wall_time_s.mean < sm_[q_i].wall_time_s.mean.min(sm_[s_i].wall_time_s.mean);
-        claims.push((
-            "mdp-small",
-            "MDP does better on small grids and in less time.".to_string(),
-            verdict_of(better, faster),
-            format!(
-                "On the {0} x {0} grid, the expected return of the greedy policy (known model) is {1} for MDP, {2} for Q-learning, {3} for SARSA; mean wall time per run {4} ms (MDP), {5} ms (Q-learning), {6} ms (SARSA).",
-                small.cells_per_side,
-                pm(&sm_[m_i].policy_expected_return),
-                pm(&sm_[q_i].policy_expected_return),
-                pm(&sm_[s_i].policy_expected_return),
-                f3(1e3 * sm_[m_i].wall_time_s.mean),
-                f3(1e3 * sm_[q_i].wall_time_s.mean),
-                f3(1e3 * sm_[s_i].wall_time_s.mean)
-            ),
-        ));
-        let lm = &large.methods;
-        let sarsa_best = lm[s_i].policy_expected_return.mean
-            >= lm[q_i]
-                .policy_expected_return
-                .mean
-                .max(lm[m_i].policy_expected_return.mean)
-                - 1e-9;
-        let longer = lm[s_i].flight_time_s.mean > lm[m_i].flight_time_s.mean;
-        claims.push((
-            "sarsa-large",
-            "SARSA does better on larger grids at the cost of longer flights.".to_string(),
-            verdict_of(sarsa_best, longer),
-            format!(
-                "On the {0} x {0} grid, expected return {1} (SARSA), {2} (Q-learning), {3} (MDP); flight time {4} s (SARSA), {5} s (Q-learning), {6} s (MDP).",
-                large.cells_per_side,
-                pm(&lm[s_i].policy_expected_return),
-                pm(&lm[q_i].policy_expected_return),
-                pm(&lm[m_i].policy_expected_return),
-                f3(lm[s_i].flight_time_s.mean),
-                f3(lm[q_i].flight_time_s.mean),
-                f3(lm[m_i].flight_time_s.mean)
-            ),
-        ));
-        let all: Vec<(usize, &MethodStats)> = size_rows
-            .iter()
-            .flat_map(|r| r.methods.iter().map(move |m| (r.cells_per_side, m)))
-            .collect();
-        let total = all.len() as f64;
-        let short: f64 = all
-            .iter()
-            .map(|(_, m)| m.shortest_path_fraction)
-            .sum::<f64>()
-            / total.max(1.0);
-        let verdict = if short >= 1.0 - 1e-12 {
-            Verdict::Held
-        } else if short <= 1e-12 {
-            Verdict::DidNotHold
-        } else {
-            Verdict::Mixed
-        };
-        let detail: Vec<String> = all
-            .iter()
-            .map(|(n, m)| {
-                format!(
-                    "{n}x{n} {} {:.0}%",
-                    m.method,
-                    100.0 * m.shortest_path_fraction
-                )
-            })
-            .collect();
-        claims.push((
-            "shortest-path",
-            "The learned trajectory is the shortest path from A to B.".to_string(),
-            verdict,
-            format!("{:.0}% of the greedy trajectories (all sizes, methods and seeds) reach B in the minimum number of steps: {}.", 100.0 * short, detail.join(", ")),
-        ));
-    }
-    let ms = &main[0].1;
-    let mdp_first = ms[m_i].first_episode_ratio_le_delta
-        <= ms[q_i]
-            .first_episode_ratio_le_delta
-            .min(ms[s_i].first_episode_ratio_le_delta);
-    let sarsa_last = ms[s_i].first_episode_ratio_le_delta
-        >= ms[q_i]
-            .first_episode_ratio_le_delta
-            .max(ms[m_i].first_episode_ratio_le_delta);
-    claims.push((
-        "delta-first",
-        format!("MDP reaches the ratio <= Delta = {delta} sooner; SARSA is the slowest (Fig. 6)."),
-        verdict_of(mdp_first, sarsa_last),
-        format!(
-            "First episode with ratio <= Delta (mean over seeds; seeds that never get there count as {episodes}): MDP {}, Q-learning {}, SARSA {} (seeds reaching it: {}, {}, {} of {}).",
-            f3(ms[m_i].first_episode_ratio_le_delta),
-            f3(ms[q_i].first_episode_ratio_le_delta),
-            f3(ms[s_i].first_episode_ratio_le_delta),
-            ms[m_i].seeds_reaching_delta,
-            ms[q_i].seeds_reaching_delta,
-            ms[s_i].seeds_reaching_delta,
-            seeds.len()
-        ),
-    ));
-    let mdp_flat = ms[m_i].avg_reward_std_over_episodes
-        < ms[q_i]
-            .avg_reward_std_over_episodes
-            .min(ms[s_i].avg_reward_std_over_episodes);
-    claims.push((
-        "mdp-constant",
-        "MDP's average reward per episode is almost constant (Fig. 5).".to_string(),
-        if mdp_flat { Verdict::Held } else { Verdict::DidNotHold },
-        format!(
-            "Standard deviation over episodes of the average reward per episode (sigmoid reward): MDP {}, Q-learning {}, SARSA {}.",
-            f3(ms[m_i].avg_reward_std_over_episodes),
-            f3(ms[q_i].avg_reward_std_over_episodes),
-            f3(ms[s_i].avg_reward_std_over_episodes)
-        ),
-    ));
-    if let Some(l) = literal.first() {
-        claims.push((
-            "literal-sigmoid",
-            "Paper-literal reward: the sigmoid of the path loss in dB is 1.0 in every cell, so it carries no information.".to_string(),
-            if l.spread < 1e-12 && (l.max_expected_reward - 1.0).abs() < 1e-12 { Verdict::Held } else { Verdict::DidNotHold },
-            format!(
-                "With normalisation none, the expected sigmoid reward per cell ranges over [{:.17}, {:.17}] (spread {:e}).",
-                l.min_expected_reward, l.max_expected_reward, l.spread
-            ),
-        ));
-    }
-    let claims_out: Vec<ClaimOut> = claims
-        .iter()
-        .map(|(id, c, v, e)| ClaimOut {
-            id,
-            claim: c.clone(),
-            verdict: verdict_name(*v),
-            evidence: e.clone(),
-        })
-        .collect();
-
-    let results = Results {
-        quick: args.quick,
-        episodes,
-        seeds: seeds.clone(),
-        delta,
-        table_i: table_i(base),
-        main,
-        gamma_selection: gamma_table,
-        grid_size_study: size_rows,
-        paper_literal: literal,
-        updown,
-        nonconvexity,
-        claims: claims_out,
-        timing: Timing {
-            total_s: t0.elapsed().as_secs_f64(),
-            runs: outs.len(),
-            threads: rayon::current_num_threads(),
-        },
-    };
 
     let html = build_report(
         &results, &fig5, &fig6, &f6r, &fig7, &fobj, &fsize, &fflight, &claims,
@@ -976,13 +298,13 @@ fn stats_table(caption: String, stats: &[MethodStats]) -> Block {
 fn build_report(
     r: &Results,
     fig5: &[(&str, Figure)],
-    fig6: &[(Method, Figure)],
+    fig6: &[(MethodKind, Figure)],
     f6r: &Figure,
-    fig7: &[(Method, Figure)],
+    fig7: &[(MethodKind, Figure)],
     fobj: &Figure,
     fsize: &Figure,
     fflight: &Figure,
-    claims: &[(&str, String, Verdict, String)],
+    claims: &[ClaimVerdict],
 ) -> String {
     let mut rep = Report::new("aru: reproduction of the aerial radio unit trajectory study");
     rep.subtitle = Some(format!(
@@ -1000,7 +322,7 @@ fn build_report(
     for (_, c, v, e) in claims {
         s.push(Block::Claim(Claim {
             claim: c.clone(),
-            verdict: *v,
+            verdict: verdict(*v),
             evidence: e.clone(),
         }));
     }

@@ -1,16 +1,18 @@
 //! `aru train`: one method on one scenario, over one or several seeds, with every file a
 //! researcher needs to check and reuse the run.
 
-use crate::config::{ALGOS, Loaded, SCENARIOS};
-use crate::error::user_error;
-use crate::figures::{chart, series, smoothing, trajectory_map};
+use crate::config::flag;
+use crate::figures::{chart, series, trajectory_map};
 use crate::output::{ensure_dir, write_atomic, write_json};
-use crate::runner::{Method, RunOutput, ScenarioKind, Setup, run_seeds, setup};
 use anyhow::Result;
+use aru_experiment::method::method;
+use aru_experiment::policy::{POLICY_FORMAT_VERSION, PolicyFile};
+use aru_experiment::stats::{Spread, smoothing, spread, tail_mean};
+use aru_experiment::{Builder, RunOutput, Setup, Trajectory, Valid, run_seeds};
 use aru_rl::learn::final_ratio;
-use aru_uav::scene::Metric;
+use aru_uav::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -19,81 +21,24 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, clap::Args)]
 pub struct TrainArgs {
     /// Scenario: grid (gridworld, 4 actions) or updown (MDP with actions up and down);
-    /// default: rl.scenario.
+    /// sets rl.scenario.
     #[arg(long, value_name = "SCENARIO")]
     pub scenario: Option<String>,
-    /// Method: q-learning, sarsa, expected-sarsa, double-q or mdp; default: rl.algo.
+    /// Method: q-learning, sarsa, expected-sarsa, double-q or mdp; sets rl.algo.
     #[arg(long, value_name = "ALGO")]
     pub algo: Option<String>,
-    /// Episodes per run; default: rl.episodes.
+    /// Episodes per run; sets rl.episodes.
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
-    pub episodes: Option<u64>,
-    /// Seed of the first run; default: rl.seed.
+    pub episodes: Option<i64>,
+    /// Seed of the first run; sets rl.seed.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
-    pub seed: Option<u64>,
-    /// Independent runs (seeds S, S+1, ...), in parallel; default: rl.seeds.
+    pub seed: Option<i64>,
+    /// Independent runs (seeds S, S+1, ...), in parallel; sets rl.seeds.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
-    pub seeds: Option<u64>,
+    pub seeds: Option<i64>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-}
-
-/// What a run is, resolved from the flags and the configuration.
-#[derive(Debug, Clone)]
-pub struct Plan {
-    pub kind: ScenarioKind,
-    pub method: Method,
-    pub episodes: usize,
-    pub seed: u64,
-    pub seeds: usize,
-}
-
-/// Resolves flags over the configuration, refusing bad values with the flag's name.
-pub fn plan(args: &TrainArgs, cfg: &Loaded) -> Result<Plan> {
-    let c = &cfg.config.rl;
-    let scenario = args.scenario.as_deref().unwrap_or(&c.scenario);
-    let kind = ScenarioKind::from_name(scenario).ok_or_else(|| {
-        user_error(
-            format!("--scenario `{scenario}` is not a scenario"),
-            Some(format!("use one of: {}", SCENARIOS.join(", "))),
-        )
-    })?;
-    let algo = args.algo.as_deref().unwrap_or(&c.algo);
-    let method = Method::from_name(algo).ok_or_else(|| {
-        user_error(
-            format!("--algo `{algo}` is not a method"),
-            Some(format!("use one of: {}", ALGOS.join(", "))),
-        )
-    })?;
-    let episodes = args.episodes.unwrap_or(c.episodes.max(0) as u64);
-    if !(1..=100_000_000).contains(&episodes) {
-        return Err(user_error(
-            format!("--episodes {episodes} is out of range; allowed 1 to 100000000"),
-            None,
-        ));
-    }
-    let seeds = args.seeds.unwrap_or(c.seeds.max(0) as u64);
-    if !(1..=10_000).contains(&seeds) {
-        return Err(user_error(
-            format!("--seeds {seeds} is out of range; allowed 1 to 10000"),
-            None,
-        ));
-    }
-    let seed = args.seed.unwrap_or(c.seed.max(0) as u64);
-    if seed.checked_add(seeds).is_none() || seed > i64::MAX as u64 {
-        return Err(user_error(
-            format!("--seed {seed} is out of range; allowed 0 to {}", i64::MAX),
-            None,
-        ));
-    }
-    Ok(Plan {
-        kind,
-        method,
-        episodes: episodes as usize,
-        seed,
-        seeds: seeds as usize,
-    })
 }
 
 /// A progress bar over `total` episodes on stderr, hidden when stderr is not a terminal.
@@ -108,19 +53,6 @@ pub fn progress(total: u64, what: &str) -> ProgressBar {
     }
     pb.set_message(what.to_string());
     pb
-}
-
-/// Mean of the last `w` values of `field`.
-pub fn tail_mean(
-    records: &[aru_rl::EpisodeRecord],
-    w: usize,
-    field: impl Fn(&aru_rl::EpisodeRecord) -> f64,
-) -> f64 {
-    let w = w.max(1).min(records.len());
-    if w == 0 {
-        return f64::NAN;
-    }
-    records[records.len() - w..].iter().map(field).sum::<f64>() / w as f64
 }
 
 /// Per-run fields of `summary.json`.
@@ -140,28 +72,6 @@ pub struct RunSummary {
     pub flight_energy_j: f64,
     pub policy_expected_return: f64,
     pub optimality_gap: f64,
-}
-
-/// Mean and 95% half-width across runs.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Spread {
-    pub mean: f64,
-    pub ci95: f64,
-}
-
-/// Mean and normal-approximation 95% half-width of `xs`.
-pub fn spread(xs: &[f64]) -> Spread {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n.max(1.0);
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    Spread {
-        mean,
-        ci95: 1.96 * (var / n.max(1.0)).sqrt(),
-    }
 }
 
 /// `summary.json`.
@@ -199,16 +109,6 @@ struct Across {
     trajectory_return: Spread,
     optimality_gap: Spread,
     reached_goal_fraction: f64,
-}
-
-/// `q_table.json`: the learned table with what it was learned on.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct SavedQ {
-    pub scenario: String,
-    pub algo: String,
-    pub seed: u64,
-    pub episodes: usize,
-    pub q: aru_rl::QTable,
 }
 
 /// Summaries of a run.
@@ -261,74 +161,37 @@ pub fn episodes_csv(runs: &[RunOutput]) -> String {
 }
 
 /// `trajectory.csv` of one trajectory.
-pub fn trajectory_csv(setup: &Setup, t: &crate::runner::Trajectory) -> String {
+pub fn trajectory_csv(t: &Trajectory) -> String {
     let mut s = String::from("step,state,x_m,y_m,h_m\n");
     for (i, (st, p)) in t.states.iter().zip(&t.points_m).enumerate() {
         let _ = writeln!(s, "{i},{st},{},{},{}", p[0], p[1], p[2]);
     }
-    let _ = setup;
     s
 }
 
-/// The configuration as trained, with the flags folded in, so `aru eval` can rebuild it.
-pub fn trained_config(cfg: &Loaded, plan: &Plan) -> String {
-    let mut table = cfg.table.clone();
-    if let Some(toml::Value::Table(rl)) = table.get_mut("rl") {
-        rl.insert(
-            "scenario".into(),
-            toml::Value::String(plan.kind.name().into()),
-        );
-        rl.insert(
-            "algo".into(),
-            toml::Value::String(plan.method.name().into()),
-        );
-        rl.insert(
-            "episodes".into(),
-            toml::Value::Integer(plan.episodes as i64),
-        );
-        rl.insert("seed".into(), toml::Value::Integer(plan.seed as i64));
-        rl.insert("seeds".into(), toml::Value::Integer(plan.seeds as i64));
-    }
-    toml::to_string(&table).unwrap_or_default()
-}
-
-/// The heat-map metric drawn under trajectories: the reward's metric.
-pub fn drawn_metric(cfg: &Loaded) -> Metric {
-    Metric::from_name(&cfg.config.grid.metric).unwrap_or(Metric::AccessPl)
-}
-
-/// B's horizontal position for the figures.
-pub fn goal_xy(setup: &Setup) -> [f64; 2] {
-    let w = &setup.world;
-    let goal = (0..aru_rl::Env::num_states(w))
-        .find(|&s| w.is_goal(s))
-        .unwrap_or(0);
-    let c = w.centre_m(goal);
-    [c[0], c[1]]
-}
-
 /// Runs `aru train`.
-pub fn run(args: &TrainArgs, cfg: &Loaded) -> Result<()> {
-    let plan = plan(args, cfg)?;
-    let setup = setup(&cfg.config, plan.kind, plan.episodes)?;
-    let seeds: Vec<u64> = (0..plan.seeds as u64).map(|k| plan.seed + k).collect();
-    let pb = progress((plan.episodes * plan.seeds) as u64, plan.method.name());
-    let runs = run_seeds(&setup, plan.method, &seeds, &|| pb.inc(1))?;
+pub fn run(args: &TrainArgs, mut base: Builder) -> Result<()> {
+    flag(&mut base, "--scenario", "rl.scenario", args.scenario.clone());
+    flag(&mut base, "--algo", "rl.algo", args.algo.clone());
+    flag(&mut base, "--episodes", "rl.episodes", args.episodes);
+    flag(&mut base, "--seed", "rl.seed", args.seed);
+    flag(&mut base, "--seeds", "rl.seeds", args.seeds);
+    let valid = base.build()?;
+    let rl = &valid.spec().rl;
+    let setup = Setup::new(&valid, rl.scenario, rl.episodes)?;
+    let seeds = valid.train_seeds();
+    let pb = progress((rl.episodes * rl.seeds) as u64, rl.algo.name());
+    let runs = run_seeds(&setup, method(rl.algo).as_ref(), &seeds, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    write_outputs(&args.out, cfg, &plan, &setup, &runs)
+    write_outputs(&args.out, &valid, &setup, &runs)
 }
 
 /// Writes every file of a training run into `out`.
-pub fn write_outputs(
-    out: &Path,
-    cfg: &Loaded,
-    plan: &Plan,
-    setup: &Setup,
-    runs: &[RunOutput],
-) -> Result<()> {
+pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput]) -> Result<()> {
     let Some(first) = runs.first() else {
         return Err(anyhow::anyhow!("no run to write"));
     };
+    let rl = &valid.spec().rl;
     ensure_dir(out)?;
     let per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
     let steps_total: u64 = runs.iter().map(|r| r.steps_total).sum();
@@ -344,11 +207,11 @@ pub fn write_outputs(
     });
     let f = &per_run[0];
     let summary = Summary {
-        scenario: plan.kind.name(),
-        algo: plan.method.name(),
-        episodes: plan.episodes,
-        seed: plan.seed,
-        seeds: plan.seeds,
+        scenario: rl.scenario.name(),
+        algo: rl.algo.name(),
+        episodes: rl.episodes,
+        seed: rl.seed,
+        seeds: rl.seeds,
         steps_total,
         steps_per_second: if wall > 0.0 {
             steps_total as f64 / wall
@@ -375,27 +238,25 @@ pub fn write_outputs(
     write_atomic(&out.join("episodes.csv"), episodes_csv(runs).as_bytes())?;
     write_atomic(
         &out.join("trajectory.csv"),
-        trajectory_csv(setup, &first.trajectory).as_bytes(),
+        trajectory_csv(&first.trajectory).as_bytes(),
     )?;
     write_json(
         &out.join("q_table.json"),
-        &SavedQ {
-            scenario: plan.kind.name().into(),
-            algo: plan.method.name().into(),
+        &PolicyFile {
+            format_version: POLICY_FORMAT_VERSION,
+            scenario: rl.scenario,
+            algo: rl.algo,
             seed: first.seed,
-            episodes: plan.episodes,
-            q: first.q.clone(),
+            episodes: rl.episodes,
+            policy: first.policy.saved(),
         },
     )?;
-    write_atomic(
-        &out.join("config.toml"),
-        trained_config(cfg, plan).as_bytes(),
-    )?;
+    write_atomic(&out.join("config.toml"), valid.to_toml().as_bytes())?;
 
     let recs: Vec<&[aru_rl::EpisodeRecord]> = runs.iter().map(|r| r.episodes.as_slice()).collect();
-    let sm = smoothing(plan.episodes);
-    let name = plan.method.name();
-    let title = format!("{name} on {}: average reward per episode", plan.kind.name());
+    let sm = smoothing(rl.episodes);
+    let name = rl.algo.name();
+    let title = format!("{name} on {}: average reward per episode", rl.scenario.name());
     let fig = chart(
         &title,
         "episode",
@@ -412,6 +273,7 @@ pub fn write_outputs(
             false,
         )],
         vec![],
+        false,
     )?;
     write_atomic(&out.join("learning_curve.png"), &fig.png)?;
     write_atomic(&out.join("learning_curve.svg"), fig.svg.as_bytes())?;
@@ -420,18 +282,19 @@ pub fn write_outputs(
         .points_m
         .first()
         .map(|p| p[2])
-        .unwrap_or(cfg.config.uav.altitude_m);
+        .unwrap_or(valid.spec().uav.altitude_m);
     let t = format!(
         "{name}: greedy trajectory, {} steps",
         first.trajectory.steps
     );
+    let goal = setup.world.goal_centre_m();
     let fig = trajectory_map(
         setup.world.scene(),
-        drawn_metric(cfg),
+        valid.spec().grid.metric,
         altitude,
         &t,
         &first.trajectory,
-        goal_xy(setup),
+        [goal[0], goal[1]],
     )?;
     write_atomic(&out.join("trajectory.png"), &fig.png)?;
     write_atomic(&out.join("trajectory.svg"), fig.svg.as_bytes())?;

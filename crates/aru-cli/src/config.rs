@@ -1,0 +1,77 @@
+//! The configuration as the command line gives it: the embedded defaults, then `--config
+//! FILE`, then each `--set`, then the command's own flags, each a key of the configuration
+//! set with the flag named as its origin (ripgrep's low/high split: flags are what the user
+//! typed; the experiment library checks what they mean, once).
+
+use anyhow::{Context, Result};
+use aru_experiment::{Builder, Origin};
+use std::path::Path;
+use toml::Value;
+
+/// The defaults with `--config FILE` and every `--set`.
+pub fn base(file: Option<&Path>, sets: &[String]) -> Result<Builder> {
+    let mut b = Builder::new();
+    if let Some(path) = file {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            crate::error::user_error(
+                format!("--config {}: cannot read: {e}", path.display()),
+                Some("check the path given to --config".into()),
+            )
+        })?;
+        b.file(&path.display().to_string(), &text);
+    }
+    for s in sets {
+        b.set_arg(s);
+    }
+    Ok(b)
+}
+
+/// Reads a configuration saved beside results (`aru eval`): that file, then `--set`.
+pub fn saved(path: &Path, sets: &[String]) -> Result<Builder> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the saved configuration {}", path.display()))?;
+    let mut b = Builder::new();
+    b.file(&path.display().to_string(), &text);
+    for s in sets {
+        b.set_arg(s);
+    }
+    Ok(b)
+}
+
+/// A flag that sets one configuration key, if given.
+pub fn flag<T: Into<Value> + std::fmt::Display + Clone>(
+    b: &mut Builder,
+    flag: &str,
+    key: &str,
+    value: Option<T>,
+) {
+    if let Some(v) = value {
+        b.set(key, v.clone().into(), Origin::other(format!("{flag} {v}")));
+    }
+}
+
+/// A flag holding a comma-separated list of numbers, if given; a malformed list is a problem
+/// of the key it sets.
+pub fn flag_list(b: &mut Builder, flag: &str, key: &str, raw: Option<&str>) -> Result<()> {
+    if let Some(raw) = raw {
+        let xs = crate::parse::list(raw)
+            .map_err(|e| crate::error::user_error(format!("{flag} {raw}: {e}"), None))?;
+        b.set(
+            key,
+            Value::Array(xs.into_iter().map(Value::Float).collect()),
+            Origin::other(format!("{flag} {raw}")),
+        );
+    }
+    Ok(())
+}
+
+/// A flag holding a comma-separated list of names, if given.
+pub fn flag_names(b: &mut Builder, flag: &str, key: &str, raw: Option<&str>) {
+    if let Some(raw) = raw {
+        let names = raw
+            .split(',')
+            .map(|x| Value::String(x.trim().to_string()))
+            .collect();
+        b.set(key, Value::Array(names), Origin::other(format!("{flag} {raw}")));
+    }
+}

@@ -1,0 +1,643 @@
+//! Validation, once: [`Spec::check`] tests every key's range and every rule that spans keys,
+//! collects *every* violation (not only the first), and on success returns a [`Valid`]: the
+//! only type the rest of the library builds from. Code after the check never re-validates; the
+//! conversions on [`Valid`] (`scene_spec`, `grid_spec`, `learn_config`, ...) cannot fail.
+
+use crate::spec::*;
+use aru_mimo::ReceiverKind;
+use aru_radio::{A2gModel, EnvironmentName};
+use aru_rl::learn::LearnConfig;
+use aru_rl::{Algorithm, Schedule};
+use aru_uav::cells::{MAX_CELLS_PER_SIDE, MAX_LEVELS, MAX_QUADRATURE, MAX_STATES};
+use aru_uav::energy::PowerModel;
+use aru_uav::grid::GridSpec;
+use aru_uav::layout::LayoutSpec;
+use aru_uav::scene::{Metric, SceneSpec};
+use aru_uav::updown::{Axis, UpDownSpec};
+use serde::Serialize;
+
+/// One broken rule: the key it concerns and what is wrong, with the allowed range.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Violation {
+    /// The dotted key, e.g. `uav.altitude_m`.
+    pub key: String,
+    /// What is wrong, with the value and the allowed range.
+    pub message: String,
+    /// How to fix it, where a fix is known.
+    pub hint: Option<String>,
+}
+
+/// Largest number of points of `aru map`.
+pub const MAX_MAP_POINTS: f64 = 25_000_000.0;
+/// Largest number of antennas at any node of the MIMO link (aru-mimo's limit).
+pub const MAX_ANTENNAS: usize = 1024;
+
+/// Collects violations.
+struct Checker {
+    out: Vec<Violation>,
+}
+
+/// Formats a number readably: integers as such, large or small magnitudes in `e` notation.
+pub(crate) fn num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+impl Checker {
+    fn push(&mut self, key: &str, message: String) {
+        self.out.push(Violation {
+            key: key.into(),
+            message,
+            hint: None,
+        });
+    }
+    fn hint(&mut self, key: &str, message: String, hint: String) {
+        self.out.push(Violation {
+            key: key.into(),
+            message,
+            hint: Some(hint),
+        });
+    }
+    fn range(&mut self, key: &str, v: f64, lo: f64, hi: f64, unit: &str) {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            self.push(
+                key,
+                format!(
+                    "{} is out of range; allowed [{}, {}]{unit}",
+                    num(v),
+                    num(lo),
+                    num(hi)
+                ),
+            );
+        }
+    }
+    fn positive(&mut self, key: &str, v: f64, unit: &str) {
+        if !(v.is_finite() && v > 0.0) {
+            self.push(key, format!("{} must be a finite number > 0{unit}", num(v)));
+        }
+    }
+    fn count(&mut self, key: &str, v: usize, lo: usize, hi: usize) {
+        if v < lo || v > hi {
+            self.push(key, format!("{v} is out of range; allowed {lo} to {hi}"));
+        }
+    }
+    fn list<T: Copy>(&mut self, key: &str, xs: &[T], min_len: usize, mut each: impl FnMut(T) -> Option<String>) {
+        if xs.len() < min_len {
+            self.push(
+                key,
+                format!("needs at least {min_len} value{}", if min_len == 1 { "" } else { "s" }),
+            );
+        }
+        for (i, &x) in xs.iter().enumerate() {
+            if let Some(m) = each(x) {
+                self.push(key, format!("entry {i}: {m}"));
+            }
+        }
+    }
+}
+
+fn in_range(v: f64, lo: f64, hi: f64, unit: &str) -> Option<String> {
+    (!(v.is_finite() && v >= lo && v <= hi))
+        .then(|| format!("{} is out of range; allowed [{}, {}]{unit}", num(v), num(lo), num(hi)))
+}
+
+/// Resolves a possibly negative index (`-1` = last) into `0..n`.
+pub fn resolve_index(i: i64, n: usize) -> Option<usize> {
+    let n = i64::try_from(n).ok()?;
+    let r = if i < 0 { n.checked_add(i)? } else { i };
+    (0..n).contains(&r).then_some(r as usize)
+}
+
+/// A checked configuration: every key in range, every rule across keys satisfied. Built only
+/// by [`Spec::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Valid {
+    spec: Spec,
+    start: [usize; 2],
+    goal: [usize; 2],
+}
+
+impl Spec {
+    /// Checks every key and every rule across keys; every violation is reported.
+    pub fn check(self) -> Result<Valid, Vec<Violation>> {
+        let mut c = Checker { out: Vec::new() };
+        let s = &self;
+        let a = &s.area;
+        c.range("area.x_m", a.x_m, 1.0, 1.0e6, " m");
+        c.range("area.y_m", a.y_m, 1.0, 1.0e6, " m");
+        for (key, side_key, len, sub) in [
+            ("area.subregion_x_m", "area.x_m", a.x_m, a.subregion_x_m),
+            ("area.subregion_y_m", "area.y_m", a.y_m, a.subregion_y_m),
+        ] {
+            if !(sub.is_finite() && sub >= 1.0 && sub <= len.max(1.0)) {
+                c.push(
+                    key,
+                    format!(
+                        "{} is out of range; allowed [1, {}] m (at most {side_key})",
+                        num(sub),
+                        num(len.max(1.0))
+                    ),
+                );
+            } else if len.is_finite() {
+                let n = (len / sub).round();
+                if n < 1.0 || (n * sub - len).abs() > 1e-6 * len {
+                    c.hint(
+                        key,
+                        format!(
+                            "{} m does not divide the area side {side_key} = {} m into whole sub-regions",
+                            num(sub),
+                            num(len)
+                        ),
+                        format!("use a divisor of {}, e.g. {}", num(len), num(len / n.max(1.0))),
+                    );
+                }
+            }
+        }
+        let u = &s.uav;
+        c.range("uav.min_altitude_m", u.min_altitude_m, 1.0, 10_000.0, " m");
+        c.range(
+            "uav.max_altitude_m",
+            u.max_altitude_m,
+            u.min_altitude_m.max(1.0),
+            10_000.0,
+            " m (at least uav.min_altitude_m)",
+        );
+        c.range(
+            "uav.altitude_m",
+            u.altitude_m,
+            u.min_altitude_m,
+            u.max_altitude_m,
+            " m (uav.min_altitude_m to uav.max_altitude_m)",
+        );
+        c.positive("uav.speed_mps", u.speed_mps, " m/s");
+        c.range("uav.tx_power_dbm", u.tx_power_dbm, -50.0, 60.0, " dBm");
+        c.count("uav.rx_antennas", u.rx_antennas, 1, 64);
+        c.count("uav.tx_antennas", u.tx_antennas, 1, 64);
+        c.range("uav.serve_offset_m", u.serve_offset_m, 0.0, 1.0e6, " m");
+        let n = &s.nodes;
+        c.range(
+            "nodes.cluster_offset_m",
+            n.cluster_offset_m,
+            0.0,
+            (a.subregion_x_m.min(a.subregion_y_m) / 2.0).max(0.0),
+            " m (at most half a sub-region)",
+        );
+        c.range("nodes.layout_seed", n.layout_seed as f64, 0.0, i64::MAX as f64, "");
+        c.range(
+            "nodes.height_m",
+            n.height_m,
+            0.0,
+            u.min_altitude_m.min(10_000.0),
+            " m (below uav.min_altitude_m)",
+        );
+        c.range("nodes.tx_power_dbm", n.tx_power_dbm, -50.0, 60.0, " dBm");
+        c.count("nodes.antennas", n.antennas, 1, 64);
+        let t = &s.towers;
+        c.list("towers.positions_m", &t.positions_m, 1, |p| {
+            (!(p[0].is_finite() && p[1].is_finite()))
+                .then(|| format!("[{}, {}] must be finite [x_m, y_m]", num(p[0]), num(p[1])))
+        });
+        c.range("towers.height_m", t.height_m, 0.0, 1000.0, " m");
+        c.count("towers.array_rows", t.array_rows, 1, MAX_ANTENNAS);
+        c.count("towers.array_cols", t.array_cols, 1, MAX_ANTENNAS);
+        if t.array_rows * t.array_cols > MAX_ANTENNAS {
+            c.push(
+                "towers.array_cols",
+                format!(
+                    "{} x {} = {} tower antennas; the MIMO link accepts at most {MAX_ANTENNAS}",
+                    t.array_rows,
+                    t.array_cols,
+                    t.array_rows * t.array_cols
+                ),
+            );
+        }
+        let r = &s.radio;
+        c.range("radio.fc_hz", r.fc_hz, 1.0e6, 1.0e12, " Hz");
+        c.range("radio.bandwidth_hz", r.bandwidth_hz, 1.0, 1.0e11, " Hz");
+        c.range("radio.noise_figure_db", r.noise_figure_db, 0.0, 50.0, " dB");
+        if a.subregion_x_m >= 1.0 && a.subregion_y_m >= 1.0 {
+            let cells = (a.x_m / a.subregion_x_m).round() * (a.y_m / a.subregion_y_m).round();
+            if !r.environment_map.is_empty() && r.environment_map.len() as f64 != cells {
+                c.push(
+                    "radio.environment_map",
+                    format!(
+                        "has {} entries but the area has {cells} sub-regions (one name per sub-region, row-major)",
+                        r.environment_map.len()
+                    ),
+                );
+            }
+        }
+        let e = &r.custom;
+        c.range("radio.custom.a", e.a, 0.0, 1000.0, "");
+        c.range("radio.custom.b", e.b, 0.0, 100.0, " per degree");
+        c.range("radio.custom.eta_los_db", e.eta_los_db, 0.0, 200.0, " dB");
+        c.range("radio.custom.eta_nlos_db", e.eta_nlos_db, 0.0, 200.0, " dB");
+        let min_side = a.x_m.min(a.y_m);
+        let res = s.map.resolution_m;
+        let lo_res = (a.x_m * a.y_m / MAX_MAP_POINTS).sqrt().max(0.01);
+        if !(res.is_finite() && res >= lo_res && res <= min_side.max(lo_res)) {
+            c.push(
+                "map.resolution_m",
+                format!(
+                    "{} is out of range; allowed [{}, {}] m (at most 25 million points, at most the area's shorter side)",
+                    num(res),
+                    num((lo_res * 1000.0).ceil() / 1000.0),
+                    num(min_side)
+                ),
+            );
+        }
+        let rl = &s.rl;
+        c.count("rl.episodes", rl.episodes, 1, 100_000_000);
+        if !(rl.alpha.is_finite() && rl.alpha > 0.0 && rl.alpha <= 1.0) {
+            c.push("rl.alpha", format!("{} is out of range; allowed (0, 1]", num(rl.alpha)));
+        }
+        c.range("rl.alpha_final", rl.alpha_final, 0.0, 1.0, "");
+        c.range("rl.epsilon", rl.epsilon, 0.0, 1.0, "");
+        c.range("rl.epsilon_final", rl.epsilon_final, 0.0, 1.0, "");
+        c.count("rl.decay_episodes", rl.decay_episodes, 0, 100_000_000);
+        c.range("rl.decay_rate", rl.decay_rate, 0.0, 1.0, "");
+        c.range("rl.gamma", rl.gamma, 0.0, 1.0, "");
+        c.range("rl.q_init", rl.q_init, -1.0e6, 1.0e6, "");
+        c.range("rl.seed", rl.seed as f64, 0.0, i64::MAX as f64, "");
+        c.count("rl.seeds", rl.seeds, 1, 10_000);
+        if rl.seed.checked_add(rl.seeds as u64).is_none() {
+            c.push("rl.seed", format!("{} + rl.seeds overflows 64 bits", rl.seed));
+        }
+        c.count("rl.window", rl.window, 1, 1_000_000);
+        c.range("rl.delta", rl.delta, 0.0, 1.0e6, "");
+        c.list("rl.gamma_candidates", &rl.gamma_candidates, 1, |g| in_range(g, 0.0, 1.0, ""));
+        let g = &s.grid;
+        c.count("grid.cells_x", g.cells_x, 2, MAX_CELLS_PER_SIDE);
+        c.count("grid.cells_y", g.cells_y, 2, MAX_CELLS_PER_SIDE);
+        let mut cell = |key: &str, v: [i64; 2]| -> Option<[usize; 2]> {
+            match (resolve_index(v[0], g.cells_x), resolve_index(v[1], g.cells_y)) {
+                (Some(x), Some(y)) => Some([x, y]),
+                _ => {
+                    c.push(
+                        key,
+                        format!(
+                            "{v:?} is outside the {} x {} grid; allowed -{} to {} for ix, -{} to {} for iy",
+                            g.cells_x,
+                            g.cells_y,
+                            g.cells_x,
+                            g.cells_x as i64 - 1,
+                            g.cells_y,
+                            g.cells_y as i64 - 1
+                        ),
+                    );
+                    None
+                }
+            }
+        };
+        let start = cell("grid.start", g.start);
+        let goal = cell("grid.goal", g.goal);
+        if let (Some(a), Some(b)) = (start, goal)
+            && a == b
+        {
+            c.hint(
+                "grid.goal",
+                format!("{:?} is grid.start's cell {a:?}: the episode would end before it begins", g.goal),
+                "move B, e.g. --set grid.goal=[-1,-1]".into(),
+            );
+        }
+        if g.metric == Metric::Objective {
+            c.push(
+                "grid.metric",
+                "`objective` cannot be a reward (it is NaN where infeasible); allowed: access-pl, fronthaul-pl, sinr, e2e-rate".into(),
+            );
+        }
+        c.count("grid.max_steps", g.max_steps, 0, 1_000_000_000);
+        let levels = g.altitude_levels_m.len().max(1);
+        if g.cells_x * g.cells_y * levels > MAX_STATES {
+            c.push(
+                "grid.cells_x",
+                format!(
+                    "{} x {} cells x {levels} levels = {} states; allowed at most {MAX_STATES}",
+                    g.cells_x,
+                    g.cells_y,
+                    g.cells_x * g.cells_y * levels
+                ),
+            );
+        }
+        for (key, lv) in [
+            ("grid.altitude_levels_m", &g.altitude_levels_m),
+            ("updown.altitude_levels_m", &s.updown.altitude_levels_m),
+        ] {
+            c.list(key, lv, 0, |h| {
+                in_range(h, u.min_altitude_m, u.max_altitude_m, " m (uav.min_altitude_m to uav.max_altitude_m)")
+            });
+            if lv.windows(2).any(|w| w[1] <= w[0]) {
+                c.push(key, "levels must be strictly increasing".into());
+            }
+            if lv.len() > MAX_LEVELS {
+                c.push(key, format!("{} levels; allowed at most {MAX_LEVELS}", lv.len()));
+            }
+        }
+        if g.altitude_levels_m.len() == 1 {
+            c.push(
+                "grid.altitude_levels_m",
+                "give none (2-D at uav.altitude_m) or at least two levels (3-D)".into(),
+            );
+        }
+        if s.updown.altitude_levels_m.len() < 2 {
+            c.push("updown.altitude_levels_m", "needs at least two levels".into());
+        }
+        c.count("grid.quadrature", g.quadrature, 1, MAX_QUADRATURE);
+        let ud = &s.updown;
+        c.range("updown.p_slip", ud.p_slip, 0.0, 1.0, "");
+        c.range("updown.landing_bonus", ud.landing_bonus, -1.0e6, 1.0e6, "");
+        let rp = &s.reproduce;
+        c.count("reproduce.episodes", rp.episodes, 1, 100_000_000);
+        c.count("reproduce.seeds", rp.seeds, 1, 10_000);
+        c.count("reproduce.quick_episodes", rp.quick_episodes, 1, 100_000_000);
+        c.count("reproduce.quick_seeds", rp.quick_seeds, 1, 10_000);
+        for (key, sizes) in [
+            ("reproduce.grid_sizes", &rp.grid_sizes),
+            ("reproduce.quick_grid_sizes", &rp.quick_grid_sizes),
+        ] {
+            c.list(key, sizes, 1, |n| {
+                (!(2..=MAX_CELLS_PER_SIDE).contains(&n))
+                    .then(|| format!("{n} is out of range; allowed 2 to {MAX_CELLS_PER_SIDE} cells per side"))
+            });
+        }
+        let en = &s.energy;
+        c.range("energy.p0_w", en.p0_w, 0.0, 1.0e5, " W");
+        c.range("energy.pi_w", en.pi_w, 0.0, 1.0e5, " W");
+        c.positive("energy.u_tip_mps", en.u_tip_mps, " m/s");
+        c.positive("energy.v0_mps", en.v0_mps, " m/s");
+        c.range("energy.d0", en.d0, 0.0, 100.0, "");
+        c.range("energy.rho_kg_m3", en.rho_kg_m3, 0.0, 100.0, " kg/m^3");
+        c.range("energy.solidity", en.solidity, 0.0, 1.0, "");
+        c.range("energy.rotor_area_m2", en.rotor_area_m2, 0.0, 1.0e3, " m^2");
+        if en.u_tip_mps.is_finite() && u.speed_mps.is_finite() && u.speed_mps > en.u_tip_mps {
+            c.push(
+                "uav.speed_mps",
+                format!(
+                    "{} m/s is above the rotor tip speed energy.u_tip_mps = {} m/s",
+                    num(u.speed_mps),
+                    num(en.u_tip_mps)
+                ),
+            );
+        }
+        check_mimo(&mut c, s);
+        if c.out.is_empty() {
+            // Every rule above passed, so both cells resolved.
+            let (Some(start), Some(goal)) = (start, goal) else {
+                return Err(c.out);
+            };
+            Ok(Valid {
+                spec: self,
+                start,
+                goal,
+            })
+        } else {
+            Err(c.out)
+        }
+    }
+}
+
+fn check_mimo(c: &mut Checker, s: &Spec) {
+    let m = &s.mimo;
+    c.count("mimo.paths", m.paths, 1, 1000);
+    c.range("mimo.rician_k_db", m.rician_k_db, -100.0, 100.0, " dB");
+    c.range("mimo.p_los", m.p_los, 0.0, 1.0, "");
+    c.list("mimo.beta", &m.beta, 1, |b| in_range(b, -10.0, 10.0, ""));
+    let mut seen = Vec::new();
+    c.list("mimo.receivers", &m.receivers, 1, |r| {
+        let dup = seen.contains(&r);
+        seen.push(r);
+        dup.then(|| format!("`{}` is listed twice", r.name()))
+    });
+    c.list("mimo.snr_db", &m.snr_db, 1, |v| in_range(v, -100.0, 100.0, " dB"));
+    c.count("mimo.symbols", m.symbols, 1, 100_000_000);
+    c.count("mimo.frames", m.frames, 1, 100_000);
+    c.count("mimo.pilots", m.pilots, 1, 1_000_000);
+    c.range("mimo.cu_snr_offset_db", m.cu_snr_offset_db, -100.0, 100.0, " dB");
+    c.count("mimo.trials", m.trials, 1, 1_000_000_000);
+    if !(m.outage > 0.0 && m.outage < 1.0) {
+        c.push(
+            "mimo.outage",
+            format!("{} must be strictly between 0 and 1", num(m.outage)),
+        );
+    }
+    c.count("mimo.fronthaul_trials", m.fronthaul_trials, 1, 10_000_000);
+    if m.mlp_hidden.len() > 8 {
+        c.push("mimo.mlp_hidden", format!("{} layers; allowed 1 to 8", m.mlp_hidden.len()));
+    }
+    c.list("mimo.mlp_hidden", &m.mlp_hidden, 1, |w| {
+        (!(1..=4096).contains(&w)).then(|| format!("{w} is out of range; allowed 1 to 4096"))
+    });
+    c.count("mimo.mlp_epochs", m.mlp_epochs, 1, 100_000);
+    c.count("mimo.mlp_batch", m.mlp_batch, 1, 1_000_000);
+    if !(m.mlp_learning_rate.is_finite() && m.mlp_learning_rate > 0.0 && m.mlp_learning_rate <= 1.0) {
+        c.push(
+            "mimo.mlp_learning_rate",
+            format!("{} is out of range; allowed (0, 1]", num(m.mlp_learning_rate)),
+        );
+    }
+    c.range("mimo.seed", m.seed as f64, 0.0, i64::MAX as f64, "");
+    if m.pilots < s.nodes.antennas {
+        c.push(
+            "mimo.pilots",
+            format!(
+                "{} pilot vectors cannot estimate {} streams; allowed at least nodes.antennas = {}",
+                m.pilots, s.nodes.antennas, s.nodes.antennas
+            ),
+        );
+    }
+    if m.receivers.contains(&ReceiverKind::Zf) {
+        let ncu = s.towers.array_rows * s.towers.array_cols;
+        if s.nodes.antennas > s.uav.rx_antennas.min(ncu) {
+            c.hint(
+                "mimo.receivers",
+                format!(
+                    "zero-forcing needs as many receive as transmit antennas at every hop: nodes.antennas = {}, uav.rx_antennas = {}, tower array {ncu}",
+                    s.nodes.antennas, s.uav.rx_antennas
+                ),
+                "drop zf from mimo.receivers or use fewer streams".into(),
+            );
+        }
+    }
+}
+
+impl Valid {
+    /// The checked configuration.
+    pub fn spec(&self) -> &Spec {
+        &self.spec
+    }
+
+    /// Gives the checked configuration back, unchecked (to change it and check it again).
+    pub fn into_spec(self) -> Spec {
+        self.spec
+    }
+
+    /// A, resolved to `[ix, iy]`.
+    pub fn start_cell(&self) -> [usize; 2] {
+        self.start
+    }
+
+    /// B, resolved to `[ix, iy]`.
+    pub fn goal_cell(&self) -> [usize; 2] {
+        self.goal
+    }
+
+    /// The configuration as TOML (every key; loads back to the same configuration).
+    pub fn to_toml(&self) -> String {
+        toml::Table::try_from(&self.spec)
+            .map(|t| t.to_string())
+            .unwrap_or_default()
+    }
+
+    /// The access environment of an environment name.
+    pub fn environment(&self, name: EnvironmentName) -> aru_radio::Environment {
+        name.environment(self.spec.radio.custom)
+    }
+
+    /// The layout parameters.
+    pub fn layout_spec(&self) -> LayoutSpec {
+        let s = &self.spec;
+        LayoutSpec {
+            x_m: s.area.x_m,
+            y_m: s.area.y_m,
+            subregion_x_m: s.area.subregion_x_m,
+            subregion_y_m: s.area.subregion_y_m,
+            cluster_offset_m: s.nodes.cluster_offset_m,
+            node_height_m: s.nodes.height_m,
+            towers_xy_m: s.towers.positions_m.clone(),
+            tower_height_m: s.towers.height_m,
+        }
+    }
+
+    /// The radio parameters of the scene.
+    pub fn scene_spec(&self) -> SceneSpec {
+        let r = &self.spec.radio;
+        let model = |name| A2gModel::new(self.environment(name), r.fc_hz, r.los_model);
+        SceneSpec {
+            layout: self.layout_spec(),
+            access: model(r.access_environment),
+            access_by_subregion: r.environment_map.iter().map(|&n| model(n)).collect(),
+            fronthaul: model(r.fronthaul_environment),
+            bandwidth_hz: r.bandwidth_hz,
+            noise_figure_db: r.noise_figure_db,
+            node_tx_power_dbm: self.spec.nodes.tx_power_dbm,
+            uav_tx_power_dbm: self.spec.uav.tx_power_dbm,
+            tower_antennas: self.spec.towers.array_rows * self.spec.towers.array_cols,
+        }
+    }
+
+    /// The gridworld parameters.
+    pub fn grid_spec(&self) -> GridSpec {
+        let s = &self.spec;
+        let g = &s.grid;
+        let altitudes_m = if g.altitude_levels_m.is_empty() {
+            vec![s.uav.altitude_m]
+        } else {
+            g.altitude_levels_m.clone()
+        };
+        // 3-D: start at the level closest to uav.altitude_m.
+        let start_level = altitudes_m
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                (a.1 - s.uav.altitude_m)
+                    .abs()
+                    .total_cmp(&(b.1 - s.uav.altitude_m).abs())
+            })
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        GridSpec {
+            cells_x: g.cells_x,
+            cells_y: g.cells_y,
+            start: self.start,
+            start_level,
+            goal: self.goal,
+            metric: g.metric,
+            reward: g.reward,
+            normalisation: g.normalisation,
+            penalty: g.penalty,
+            max_steps: g.max_steps,
+            altitudes_m,
+            serve_offset_m: s.uav.serve_offset_m,
+            quadrature: g.quadrature,
+            path_loss_table: g.path_loss_table,
+        }
+    }
+
+    /// The up/down parameters: columns and rows from `[grid]`, A's and B's rows from
+    /// `grid.start` and `grid.goal` (altitude axis: from the highest level to the lowest).
+    pub fn updown_spec(&self) -> UpDownSpec {
+        let s = &self.spec;
+        let g = &s.grid;
+        let ud = &s.updown;
+        let (sy, gy) = (self.start[1], self.goal[1]);
+        UpDownSpec {
+            cells_x: g.cells_x,
+            cells_y: g.cells_y,
+            axis: ud.axis,
+            start: match ud.axis {
+                Axis::Lateral => sy,
+                Axis::Altitude => ud.altitude_levels_m.len().saturating_sub(1),
+            },
+            goal: match ud.axis {
+                Axis::Lateral => gy,
+                Axis::Altitude => 0,
+            },
+            row: sy,
+            altitude_m: s.uav.altitude_m,
+            levels_m: ud.altitude_levels_m.clone(),
+            p_slip: ud.p_slip,
+            landing_bonus: ud.landing_bonus,
+            metric: g.metric,
+            reward: g.reward,
+            normalisation: g.normalisation,
+            serve_offset_m: s.uav.serve_offset_m,
+            quadrature: g.quadrature,
+            path_loss_table: g.path_loss_table,
+        }
+    }
+
+    /// The learning parameters of `algorithm` over `episodes` episodes with step limit
+    /// `max_steps`.
+    pub fn learn_config(&self, algorithm: Algorithm, episodes: usize, max_steps: usize) -> LearnConfig {
+        let rl = &self.spec.rl;
+        let ramp = if rl.decay_episodes > 0 {
+            rl.decay_episodes
+        } else {
+            episodes
+        };
+        LearnConfig {
+            algorithm,
+            episodes,
+            gamma: rl.gamma,
+            alpha: Schedule::of_kind(rl.alpha_schedule, rl.alpha, rl.alpha_final, ramp, rl.decay_rate),
+            epsilon: Schedule::of_kind(
+                rl.epsilon_schedule,
+                rl.epsilon,
+                rl.epsilon_final,
+                ramp,
+                rl.decay_rate,
+            ),
+            q_init: rl.q_init,
+            max_steps,
+            window: rl.window,
+        }
+    }
+
+    /// The rotary-wing power model.
+    pub fn power_model(&self) -> PowerModel {
+        self.spec.energy
+    }
+
+    /// The seeds of `aru train`: `rl.seed`, `rl.seed + 1`, ... (`rl.seeds` of them).
+    pub fn train_seeds(&self) -> Vec<u64> {
+        let rl = &self.spec.rl;
+        (0..rl.seeds as u64).map(|k| rl.seed + k).collect()
+    }
+}

@@ -1,0 +1,119 @@
+//! The library's errors. Each variant keeps its cause as a `#[source]`, so a caller printing
+//! the chain shows what failed and why; [`ExperimentError::hint`] gives a fix where one is
+//! known.
+
+use crate::load::ConfigError;
+use aru_mimo::MimoError;
+use aru_rl::{DpError, LearnError, MdpError};
+use aru_uav::cells::ScenarioError;
+
+/// An experiment that cannot be set up or run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The configuration was refused (every problem listed).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A parameter of a command (not a configuration key) is out of range.
+    #[error("{name} {message}")]
+    Param {
+        /// The parameter, as the caller names it (e.g. `--nt`).
+        name: String,
+        /// What is wrong, with the allowed range.
+        message: String,
+        /// A fix, where known.
+        hint: Option<String>,
+    },
+    /// A scenario could not be built from a checked configuration.
+    #[error("the {scenario} scenario cannot be built: {}", scenario_message(source))]
+    Scenario {
+        /// `grid` or `updown`.
+        scenario: &'static str,
+        /// Why.
+        #[source]
+        source: ScenarioError,
+    },
+    /// The scenario's known model is not a valid MDP.
+    #[error("the scenario's known model is not a valid MDP")]
+    Model(#[source] MdpError),
+    /// Dynamic programming failed.
+    #[error("dynamic programming on the known model failed")]
+    Dp(#[source] DpError),
+    /// A learner refused its parameters.
+    #[error("the learner refused its parameters")]
+    Learn(#[source] LearnError),
+    /// The MIMO link refused its parameters.
+    #[error("the MIMO link")]
+    Mimo(#[source] MimoError),
+    /// The MIMO fronthaul rates could not be precomputed.
+    #[error("cannot precompute the MIMO fronthaul rates (radio.fronthaul_model = \"mimo-ergodic\")")]
+    Fronthaul(#[source] MimoError),
+    /// A saved policy that cannot be used.
+    #[error("{0}")]
+    Policy(String),
+}
+
+/// The scenario error with its field named as the configuration key that sets it.
+fn scenario_message(e: &ScenarioError) -> String {
+    match e {
+        ScenarioError::OutOfRange {
+            field,
+            value,
+            allowed,
+        } => format!(
+            "config key `{}` = {value} is out of range; allowed {allowed}",
+            config_key(field)
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// The configuration key of a scenario field.
+pub fn config_key(field: &str) -> &str {
+    match field {
+        "cells_x" => "grid.cells_x",
+        "cells_y" => "grid.cells_y",
+        "start" | "start x" | "start y" => "grid.start",
+        "goal" | "goal x" | "goal y" => "grid.goal",
+        "altitudes_m" => "grid.altitude_levels_m",
+        "levels_m" => "updown.altitude_levels_m",
+        "altitude_m" => "uav.altitude_m",
+        "p_slip" => "updown.p_slip",
+        "landing_bonus" => "updown.landing_bonus",
+        "serve_offset_m" => "uav.serve_offset_m",
+        "quadrature" => "grid.quadrature",
+        "row" => "grid.start",
+        other => other,
+    }
+}
+
+impl ExperimentError {
+    /// A command parameter out of range.
+    pub fn param(name: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Param {
+            name: name.into(),
+            message: message.into(),
+            hint: None,
+        }
+    }
+
+    /// The same with a hint.
+    pub fn param_hint(name: impl Into<String>, message: impl Into<String>, hint: impl Into<String>) -> Self {
+        Self::Param {
+            name: name.into(),
+            message: message.into(),
+            hint: Some(hint.into()),
+        }
+    }
+
+    /// How to fix it, where known.
+    pub fn hint(&self) -> Option<&str> {
+        match self {
+            Self::Config(c) => c.hint(),
+            Self::Param { hint, .. } => hint.as_deref(),
+            Self::Dp(DpError::ImproperForGammaOne { .. } | DpError::CannotTerminate { .. }) => {
+                Some("use rl.gamma < 1")
+            }
+            _ => None,
+        }
+    }
+}

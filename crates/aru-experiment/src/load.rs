@@ -1,0 +1,578 @@
+//! Loading a configuration from layers: the embedded defaults ([`DEFAULT_TOML`], the single
+//! source of every default), then TOML texts (files), then single keys (`--set`, a command's
+//! flags, a sweep's axes), in order. Each key remembers the layer that set it, with the file
+//! line taken from the TOML parser's spans, so that every problem names where it came from.
+//!
+//! [`Builder::build`] reports *every* problem at once: unknown keys, malformed values, values
+//! of the wrong type (each replaced by its default so that the others are still found), and
+//! then every range and consistency rule of [`Spec::check`]. The library reads no file: the
+//! caller passes the text and the name to show for it.
+
+use crate::check::{Valid, Violation};
+use crate::spec::Spec;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+use toml::{Table, Value};
+
+/// The embedded defaults, with a comment on every key (printed by `aru config default`).
+pub const DEFAULT_TOML: &str = include_str!("default.toml");
+
+/// Where a key's value came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// The embedded defaults.
+    Default,
+    /// A TOML text (file), with the key's line when known.
+    File {
+        /// The name shown, e.g. the file's path.
+        name: String,
+        /// 1-based line of the key.
+        line: Option<usize>,
+    },
+    /// A `--set section.key=value` argument.
+    Set {
+        /// The argument as given.
+        arg: String,
+    },
+    /// Anything else that set the key: a command's flag (`--episodes 5`), a sweep's axis.
+    Other {
+        /// How to name it, e.g. `--episodes 5`.
+        label: String,
+    },
+}
+
+impl Origin {
+    /// A command-line flag or another named source.
+    pub fn other(label: impl Into<String>) -> Self {
+        Self::Other {
+            label: label.into(),
+        }
+    }
+}
+
+impl fmt::Display for Origin {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Origin::Default => f.write_str("the defaults"),
+            Origin::File {
+                name,
+                line: Some(l),
+            } => write!(f, "{name} line {l}"),
+            Origin::File { name, line: None } => f.write_str(name),
+            Origin::Set { arg } => write!(f, "--set {arg}"),
+            Origin::Other { label } => f.write_str(label),
+        }
+    }
+}
+
+/// One problem of a configuration, located.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// The dotted key, when the problem concerns one.
+    pub key: Option<String>,
+    /// Where the offending value was set (`None`: a file as a whole, or several layers).
+    pub origin: Option<Origin>,
+    /// What is wrong, with the value and the allowed range.
+    pub message: String,
+    /// How to fix it, where a fix is known.
+    pub hint: Option<String>,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (&self.key, &self.origin) {
+            (Some(k), Some(Origin::Default)) => {
+                write!(f, "config key `{k}` (its default, with your settings): ")?
+            }
+            (Some(k), Some(o)) => write!(f, "config key `{k}` (set in {o}): ")?,
+            (Some(k), None) => write!(f, "config key `{k}`: ")?,
+            (None, Some(o)) => write!(f, "{o}: ")?,
+            (None, None) => {}
+        }
+        f.write_str(&self.message)
+    }
+}
+
+/// A refused configuration: every problem found, in the order of the layers and keys.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct ConfigError {
+    /// The problems, at least one.
+    pub problems: Vec<Problem>,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.problems.as_slice() {
+            [one] => write!(f, "{one}"),
+            many => {
+                write!(f, "{} problems in the configuration:", many.len())?;
+                for p in many {
+                    write!(f, "\n  - {p}")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl ConfigError {
+    /// The first hint of any problem.
+    pub fn hint(&self) -> Option<&str> {
+        self.problems.iter().find_map(|p| p.hint.as_deref())
+    }
+}
+
+/// A configuration being assembled from layers. Cheap to clone, so a sweep clones the base
+/// once per point and adds its axes' values.
+#[derive(Debug, Clone)]
+pub struct Builder {
+    defaults: Table,
+    table: Table,
+    origins: BTreeMap<String, Origin>,
+    problems: Vec<Problem>,
+}
+
+impl Default for Builder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Builder {
+    /// The embedded defaults, nothing else.
+    pub fn new() -> Self {
+        let (defaults, problems) = match DEFAULT_TOML.parse::<Table>() {
+            Ok(t) => (t, Vec::new()),
+            Err(e) => (
+                Table::new(),
+                vec![Problem {
+                    key: None,
+                    origin: Some(Origin::Default),
+                    message: format!("the embedded defaults are not valid TOML: {e}"),
+                    hint: None,
+                }],
+            ),
+        };
+        Self {
+            table: defaults.clone(),
+            defaults,
+            origins: BTreeMap::new(),
+            problems,
+        }
+    }
+
+    /// Adds a TOML text (a configuration file) named `name` in messages. Only the keys it
+    /// holds change; unknown keys are problems reported by [`Builder::build`].
+    pub fn file(&mut self, name: &str, text: &str) -> &mut Self {
+        let user = match text.parse::<Table>() {
+            Ok(t) => t,
+            Err(e) => {
+                let (line, col) = e
+                    .span()
+                    .map(|s| line_col(text, s.start))
+                    .unwrap_or((0, 0));
+                let what = e.message().trim().to_string();
+                self.problems.push(Problem {
+                    key: None,
+                    origin: Some(Origin::File {
+                        name: name.into(),
+                        line: (line > 0).then_some(line),
+                    }),
+                    message: if line > 0 {
+                        format!("not valid TOML at column {col}: {what}")
+                    } else {
+                        format!("not valid TOML: {what}")
+                    },
+                    hint: None,
+                });
+                return self;
+            }
+        };
+        let lines = key_lines(text);
+        let mut leaves = Vec::new();
+        flatten(&user, "", &mut leaves);
+        for (key, value) in leaves {
+            let origin = Origin::File {
+                name: name.into(),
+                line: lines.get(&key).copied(),
+            };
+            self.set(&key, value, origin);
+        }
+        self
+    }
+
+    /// Adds one `section.key=value` argument (`--set`). The value is one TOML value on one
+    /// line (`3`, `2.5`, `true`, `[1, 2]`, `"text"`), or a bare word taken as a string
+    /// (`sinr`, `16qam`).
+    pub fn set_arg(&mut self, arg: &str) -> &mut Self {
+        let origin = Origin::Set { arg: arg.into() };
+        let Some((key, raw)) = arg.split_once('=') else {
+            self.problems.push(Problem {
+                key: None,
+                origin: Some(origin),
+                message: "expected section.key=value".into(),
+                hint: Some("e.g. --set uav.altitude_m=120".into()),
+            });
+            return self;
+        };
+        match parse_value(raw.trim()) {
+            Ok(v) => {
+                self.set(key.trim(), v, origin);
+            }
+            Err(message) => self.problems.push(Problem {
+                key: Some(key.trim().into()),
+                origin: Some(origin),
+                message,
+                hint: Some(
+                    "a --set value is one TOML value: 3, 2.5, true, [1.0, 2.0], \"text\" or a bare word"
+                        .into(),
+                ),
+            }),
+        }
+        self
+    }
+
+    /// Sets `key` (dotted) to `value`, remembering `origin`. Unknown keys and keys that name
+    /// a whole section are problems.
+    pub fn set(&mut self, key: &str, value: Value, origin: Origin) -> &mut Self {
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+            self.problems.push(Problem {
+                key: Some(key.into()),
+                origin: Some(origin),
+                message: "must be section.key".into(),
+                hint: Some("run `aru config default` to see every key".into()),
+            });
+            return self;
+        }
+        match lookup(&self.defaults, &parts) {
+            Lookup::Leaf => {
+                if let Some(slot) = lookup_mut(&mut self.table, &parts) {
+                    *slot = value;
+                    self.origins.insert(key.into(), origin);
+                }
+            }
+            Lookup::Section => self.problems.push(Problem {
+                key: Some(key.into()),
+                origin: Some(origin),
+                message: "is a section, not a key".into(),
+                hint: Some(format!(
+                    "set one of its keys, e.g. {key}.{}",
+                    first_key(&self.defaults, &parts).unwrap_or_else(|| "…".into())
+                )),
+            }),
+            Lookup::Missing { depth, allowed } => {
+                let scope = if depth == 0 {
+                    "sections".to_string()
+                } else {
+                    format!("keys in [{}]", parts[..depth].join("."))
+                };
+                let near = closest(parts[depth], &allowed);
+                self.problems.push(Problem {
+                    key: Some(key.into()),
+                    origin: Some(origin),
+                    message: format!("unknown config key; allowed {scope}: {}", allowed.join(", ")),
+                    hint: Some(match near {
+                        Some(n) => {
+                            let mut p: Vec<&str> = parts[..depth].to_vec();
+                            p.push(n);
+                            format!("did you mean `{}`?", p.join("."))
+                        }
+                        None => "run `aru config default` to see every key with its default".into(),
+                    }),
+                });
+            }
+        }
+        self
+    }
+
+    /// Where `key` was set.
+    pub fn origin(&self, key: &str) -> Origin {
+        self.origins.get(key).cloned().unwrap_or(Origin::Default)
+    }
+
+    /// The merged table (every key).
+    pub fn table(&self) -> &Table {
+        &self.table
+    }
+
+    /// Deserialises the merged layers and checks them: a [`Valid`] configuration, or every
+    /// problem found.
+    pub fn build(&self) -> Result<Valid, ConfigError> {
+        let mut problems = self.problems.clone();
+        let mut table = self.table.clone();
+        let mut spec = None;
+        // Each type error is reported, its value replaced by the default, and the table
+        // deserialised again, so that every bad key is found in one pass.
+        for _ in 0..1000 {
+            let de = Value::Table(table.clone());
+            match serde_path_to_error::deserialize::<_, Spec>(de) {
+                Ok(s) => {
+                    spec = Some(s);
+                    break;
+                }
+                Err(e) => {
+                    let (key, entry) = dotted(e.path());
+                    let message = friendly(&e.inner().to_string(), entry);
+                    let parts: Vec<&str> = key.split('.').collect();
+                    let default = lookup_ref(&self.defaults, &parts).cloned();
+                    let replaced = match (default, lookup_mut(&mut table, &parts)) {
+                        (Some(d), Some(slot)) if *slot != d => {
+                            *slot = d;
+                            true
+                        }
+                        _ => false,
+                    };
+                    problems.push(Problem {
+                        origin: Some(self.origin(&key)),
+                        key: Some(key.clone()),
+                        hint: Some(format!(
+                            "the default is `{key} = {}`",
+                            lookup_ref(&self.defaults, &parts)
+                                .map(|v| v.to_string())
+                                .unwrap_or_default()
+                        )),
+                        message,
+                    });
+                    if !replaced {
+                        break;
+                    }
+                }
+            }
+        }
+        let Some(spec) = spec else {
+            return Err(ConfigError { problems });
+        };
+        match spec.check() {
+            Ok(valid) if problems.is_empty() => Ok(valid),
+            Ok(_) => Err(ConfigError { problems }),
+            Err(violations) => {
+                problems.extend(violations.into_iter().map(|v| self.locate(v)));
+                Err(ConfigError { problems })
+            }
+        }
+    }
+
+    fn locate(&self, v: Violation) -> Problem {
+        Problem {
+            origin: Some(self.origin(&v.key)),
+            key: Some(v.key),
+            message: v.message,
+            hint: v.hint,
+        }
+    }
+}
+
+/// Loads the defaults, then each `(name, text)` file, then each `--set` argument: the whole
+/// command-line configuration in one call.
+pub fn load(files: &[(&str, &str)], sets: &[String]) -> Result<Valid, ConfigError> {
+    let mut b = Builder::new();
+    for (name, text) in files {
+        b.file(name, text);
+    }
+    for s in sets {
+        b.set_arg(s);
+    }
+    b.build()
+}
+
+/// A `--set` value: exactly one TOML value on one line, or a bare word as a string.
+pub fn parse_value(raw: &str) -> Result<Value, String> {
+    if raw.chars().any(|c| c.is_control()) {
+        return Err(format!(
+            "{raw:?} holds a line break or another control character; a value is one line"
+        ));
+    }
+    if raw.is_empty() {
+        return Err("the value is empty".into());
+    }
+    match raw.parse::<Value>() {
+        Ok(v) => Ok(v),
+        Err(e) => {
+            if raw
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.+".contains(c))
+            {
+                Ok(Value::String(raw.into()))
+            } else {
+                Err(format!("`{raw}` is not a TOML value: {}", e.message().trim()))
+            }
+        }
+    }
+}
+
+/// Parses a configuration name (an enum's kebab-case name, e.g. `q-learning`) into `T`, the
+/// error listing the allowed names.
+pub fn parse_name<T: for<'de> Deserialize<'de>>(name: &str) -> Result<T, String> {
+    T::deserialize(Value::String(name.into())).map_err(|e| friendly(&e.to_string(), None))
+}
+
+enum Lookup {
+    Leaf,
+    Section,
+    Missing { depth: usize, allowed: Vec<String> },
+}
+
+fn lookup(t: &Table, parts: &[&str]) -> Lookup {
+    let mut cur = t;
+    for (depth, p) in parts.iter().enumerate() {
+        match cur.get(*p) {
+            Some(Value::Table(sub)) => {
+                if depth + 1 == parts.len() {
+                    return Lookup::Section;
+                }
+                cur = sub;
+            }
+            Some(_) if depth + 1 == parts.len() => return Lookup::Leaf,
+            _ => {
+                return Lookup::Missing {
+                    depth,
+                    allowed: cur.keys().cloned().collect(),
+                };
+            }
+        }
+    }
+    Lookup::Section
+}
+
+fn first_key(t: &Table, parts: &[&str]) -> Option<String> {
+    let mut cur = t;
+    for p in parts {
+        cur = cur.get(*p)?.as_table()?;
+    }
+    cur.keys().next().cloned()
+}
+
+fn lookup_ref<'a>(t: &'a Table, parts: &[&str]) -> Option<&'a Value> {
+    let (last, head) = parts.split_last()?;
+    let mut cur = t;
+    for p in head {
+        cur = cur.get(*p)?.as_table()?;
+    }
+    cur.get(*last)
+}
+
+fn lookup_mut<'a>(t: &'a mut Table, parts: &[&str]) -> Option<&'a mut Value> {
+    let (last, head) = parts.split_last()?;
+    let mut cur = t;
+    for p in head {
+        cur = cur.get_mut(*p)?.as_table_mut()?;
+    }
+    cur.get_mut(*last)
+}
+
+/// The leaves `(dotted key, value)` of a table.
+fn flatten(t: &Table, prefix: &str, out: &mut Vec<(String, Value)>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(sub) => flatten(sub, &key, out),
+            _ => out.push((key, v.clone())),
+        }
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// The line of every dotted key of a TOML text, from the parser's spans.
+fn key_lines(text: &str) -> BTreeMap<String, usize> {
+    fn walk(t: &toml::de::DeTable<'_>, prefix: &str, text: &str, out: &mut BTreeMap<String, usize>) {
+        for (k, v) in t.iter() {
+            let key = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            out.insert(key.clone(), line_col(text, k.span().start).0);
+            if let toml::de::DeValue::Table(sub) = v.get_ref() {
+                walk(sub, &key, text, out);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    if let Ok(doc) = toml::de::DeTable::parse(text) {
+        walk(doc.get_ref(), "", text, &mut out);
+    }
+    out
+}
+
+/// The dotted key of a deserialisation path, and the array entry if the path goes into one.
+fn dotted(path: &serde_path_to_error::Path) -> (String, Option<usize>) {
+    let mut parts = Vec::new();
+    let mut entry = None;
+    for seg in path.iter() {
+        match seg {
+            serde_path_to_error::Segment::Map { key } => parts.push(key.clone()),
+            serde_path_to_error::Segment::Seq { index } => {
+                entry = Some(*index);
+                break;
+            }
+            _ => {}
+        }
+    }
+    (parts.join("."), entry)
+}
+
+/// serde's messages in the configuration's words.
+fn friendly(msg: &str, entry: Option<usize>) -> String {
+    // The first line only: toml appends the key path, which the caller names already.
+    let msg = msg.lines().next().unwrap_or("").trim();
+    let prefix = entry.map(|i| format!("entry {i}: ")).unwrap_or_default();
+    let expected = |e: &str| -> String {
+        match e.trim() {
+            "f64" | "f32" => "a number".into(),
+            "usize" | "u64" | "u32" | "u16" | "u8" => "an integer >= 0".into(),
+            "i64" | "i32" => "an integer".into(),
+            "a boolean" | "bool" => "true or false".into(),
+            "a sequence" => "an array".into(),
+            e if e.starts_with("struct ") => "a table".into(),
+            e => e.into(),
+        }
+    };
+    if let Some(rest) = msg.strip_prefix("unknown variant ")
+        && let Some((found, allowed)) = rest.split_once(", expected ")
+    {
+        let allowed = allowed
+            .trim_start_matches("one of ")
+            .replace('`', "")
+            .replace(" or ", ", ");
+        return format!("{prefix}{found} is not one of: {allowed}");
+    }
+    if let Some(rest) = msg.strip_prefix("invalid type: ")
+        && let Some((found, want)) = rest.split_once(", expected ")
+    {
+        return format!("{prefix}must be {}, found {found}", expected(want));
+    }
+    if let Some(rest) = msg.strip_prefix("invalid value: ")
+        && let Some((found, want)) = rest.split_once(", expected ")
+    {
+        return format!("{prefix}must be {}, found {found}", expected(want));
+    }
+    if let Some(rest) = msg.strip_prefix("invalid length ")
+        && let Some((found, want)) = rest.split_once(", expected ")
+    {
+        return format!("{prefix}has {found} values; expected {want}");
+    }
+    format!("{prefix}{msg}")
+}
+
+/// The allowed name nearest to `name`, if it is near enough to be a typo.
+fn closest<'a>(name: &str, allowed: &'a [String]) -> Option<&'a str> {
+    allowed
+        .iter()
+        .map(|a| (strsim::damerau_levenshtein(name, a), a))
+        .filter(|(d, a)| *d <= 2.max(a.len() / 4))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, a)| a.as_str())
+}

@@ -1,0 +1,109 @@
+//! What a method learns: a [`Policy`] maps a state to an action. The tabular methods' Q table
+//! is one; a method that is not tabular implements the trait for its own model. A policy is
+//! saved as a [`PolicyFile`] (JSON, versioned), which `aru eval` flies again.
+
+use crate::error::ExperimentError;
+use crate::spec::{MethodKind, ScenarioKind};
+use aru_rl::QTable;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A deterministic policy over a finite state space.
+pub trait Policy: Send + Sync + fmt::Debug {
+    /// The action in `state`.
+    fn action(&self, state: usize) -> usize;
+    /// The policy's own estimate of the value of `state` (`max_a Q(s, a)` for a Q table).
+    fn value(&self, state: usize) -> f64;
+    /// States it covers.
+    fn num_states(&self) -> usize;
+    /// Actions it chooses from.
+    fn num_actions(&self) -> usize;
+    /// The policy as saved data.
+    fn saved(&self) -> SavedPolicy;
+}
+
+impl Policy for QTable {
+    fn action(&self, state: usize) -> usize {
+        self.greedy_action(state)
+    }
+    fn value(&self, state: usize) -> f64 {
+        self.max(state)
+    }
+    fn num_states(&self) -> usize {
+        QTable::num_states(self)
+    }
+    fn num_actions(&self) -> usize {
+        QTable::num_actions(self)
+    }
+    fn saved(&self) -> SavedPolicy {
+        SavedPolicy::Tabular { q: self.clone() }
+    }
+}
+
+/// A policy as data, tagged by its kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum SavedPolicy {
+    /// The greedy policy of a Q table (lowest action on ties).
+    Tabular {
+        /// The table.
+        q: QTable,
+    },
+}
+
+impl SavedPolicy {
+    /// The policy.
+    pub fn into_policy(self) -> Box<dyn Policy> {
+        match self {
+            Self::Tabular { q } => Box::new(q),
+        }
+    }
+}
+
+/// The version of [`PolicyFile`] this build writes and reads.
+pub const POLICY_FORMAT_VERSION: u32 = 1;
+
+/// A saved policy with what it was learned on (`q_table.json` of `aru train`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyFile {
+    /// [`POLICY_FORMAT_VERSION`] when written.
+    pub format_version: u32,
+    /// The scenario trained on.
+    pub scenario: ScenarioKind,
+    /// The method.
+    pub algo: MethodKind,
+    /// The run's seed.
+    pub seed: u64,
+    /// Episodes of training.
+    pub episodes: usize,
+    /// The policy.
+    pub policy: SavedPolicy,
+}
+
+impl PolicyFile {
+    /// Reads a policy file's JSON text, refusing other versions and malformed tables.
+    pub fn from_json(text: &str) -> Result<PolicyFile, ExperimentError> {
+        #[derive(Deserialize)]
+        struct Version {
+            format_version: Option<u32>,
+        }
+        let v: Version = serde_json::from_str(text)
+            .map_err(|e| ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}")))?;
+        match v.format_version {
+            Some(POLICY_FORMAT_VERSION) => {}
+            Some(other) => {
+                return Err(ExperimentError::Policy(format!(
+                    "format version {other} is not supported; this aru reads version {POLICY_FORMAT_VERSION}"
+                )));
+            }
+            None => {
+                return Err(ExperimentError::Policy(
+                    "has no format_version: it was written by an older aru; train again".into(),
+                ));
+            }
+        }
+        serde_json::from_str(text)
+            .map_err(|e| ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}")))
+    }
+}

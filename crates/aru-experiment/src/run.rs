@@ -1,0 +1,191 @@
+//! Runs: a [`Setup`] holds everything a run needs that does not depend on its seed (the
+//! scenario, its known model and exact best expected return, the learning parameters);
+//! [`run_one`] trains one method with one seed, on separate random streams for learning and
+//! for the greedy evaluation flight, flies the policy and computes its optimality gap;
+//! [`run_seeds`] does that for many seeds in parallel, each run on its own streams, so results
+//! do not depend on the thread count.
+
+use crate::check::Valid;
+use crate::error::ExperimentError;
+use crate::method::Method;
+use crate::policy::Policy;
+use crate::rng::{ExpRng, Stream, stream_rng};
+use crate::scene::build_scene;
+use crate::spec::ScenarioKind;
+use crate::world::World;
+use aru_rl::learn::{EpisodeRecord, LearnConfig};
+use aru_rl::mdp::FiniteMdp;
+use aru_rl::{Algorithm, Env};
+use aru_uav::energy::{Flight, PowerModel};
+use aru_uav::scenario::Scenario;
+use aru_uav::scene::Scene;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Everything a run needs that does not change with the seed.
+pub struct Setup {
+    /// The scenario.
+    pub kind: ScenarioKind,
+    /// A fresh environment (cloned per run).
+    pub world: World,
+    /// The known model as an MDP.
+    pub known: FiniteMdp,
+    /// Best achievable expected undiscounted return from A on the known model within the step
+    /// limit (finite-horizon DP).
+    pub best_expected_return: f64,
+    /// The learning parameters (each method sets its own algorithm).
+    pub learn: LearnConfig,
+    /// UAV speed, m/s.
+    pub speed_mps: f64,
+    /// The power model.
+    pub power: PowerModel,
+}
+
+impl Setup {
+    /// The setup of scenario `kind` with `episodes` episodes per run, over the configuration's
+    /// scene.
+    pub fn new(valid: &Valid, kind: ScenarioKind, episodes: usize) -> Result<Setup, ExperimentError> {
+        let scene = build_scene(valid)?;
+        Self::with_scene(valid, kind, episodes, &scene)
+    }
+
+    /// The same over a scene already built (`scene` must come from `valid`).
+    pub fn with_scene(
+        valid: &Valid,
+        kind: ScenarioKind,
+        episodes: usize,
+        scene: &Scene,
+    ) -> Result<Setup, ExperimentError> {
+        let world = World::build(valid, kind, scene)?;
+        let known = world.known_model().to_mdp().map_err(ExperimentError::Model)?;
+        let max_steps = Scenario::max_steps(&world);
+        let best_expected_return = aru_rl::horizon::optimal_value(&known, max_steps);
+        Ok(Setup {
+            kind,
+            learn: valid.learn_config(Algorithm::QLearning, episodes, max_steps),
+            world,
+            known,
+            best_expected_return,
+            speed_mps: valid.spec().uav.speed_mps,
+            power: valid.power_model(),
+        })
+    }
+}
+
+/// The greedy trajectory of a policy flown once in the true environment.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trajectory {
+    /// Visited states, A first.
+    pub states: Vec<usize>,
+    /// Cell centres of the visited states, `[x_m, y_m, h_m]`.
+    pub points_m: Vec<[f64; 3]>,
+    /// Undiscounted return of the flight.
+    pub return_: f64,
+    /// Ended in B.
+    pub reached_goal: bool,
+    /// Steps taken.
+    pub steps: usize,
+    /// Length, time and energy along the cell centres.
+    pub flight: Flight,
+}
+
+/// One run of one method with one seed.
+#[derive(Debug)]
+pub struct RunOutput {
+    /// The run's seed.
+    pub seed: u64,
+    /// Per-episode records.
+    pub episodes: Vec<EpisodeRecord>,
+    /// The learned (or DP) policy.
+    pub policy: Box<dyn Policy>,
+    /// Environment steps in learning (for `mdp`: in the flown episodes).
+    pub steps_total: u64,
+    /// Wall-clock time of the training, s.
+    pub wall_s: f64,
+    /// The greedy trajectory from A.
+    pub trajectory: Trajectory,
+    /// Expected undiscounted return of the policy on the known model (same horizon).
+    pub policy_expected_return: f64,
+    /// `best_expected_return - policy_expected_return`.
+    pub optimality_gap: f64,
+}
+
+/// Flies `policy` once from A, drawing from `rng`.
+pub fn fly(setup: &Setup, world: &mut World, policy: &dyn Policy, rng: &mut ExpRng) -> Trajectory {
+    let max_steps = Scenario::max_steps(world);
+    let mut s = world.reset(rng);
+    let mut states = vec![s];
+    let mut return_ = 0.0;
+    for _ in 0..max_steps {
+        let st = world.step(policy.action(s), rng);
+        return_ += st.reward;
+        states.push(st.next_state);
+        s = st.next_state;
+        if st.terminated || st.truncated {
+            break;
+        }
+    }
+    let points_m: Vec<[f64; 3]> = states.iter().map(|&s| world.centre_m(s)).collect();
+    let reached_goal = states.last().is_some_and(|&s| world.is_goal(s));
+    let flight = setup.power.flight(&points_m, setup.speed_mps);
+    Trajectory {
+        return_,
+        steps: states.len().saturating_sub(1),
+        states,
+        points_m,
+        reached_goal,
+        flight,
+    }
+}
+
+/// The expected undiscounted return of `policy` from A on the setup's known model.
+pub fn policy_expected_return(setup: &Setup, policy: &dyn Policy) -> f64 {
+    let actions: Vec<usize> = (0..setup.known.num_states()).map(|s| policy.action(s)).collect();
+    aru_rl::horizon::policy_value(&setup.known, &actions, Scenario::max_steps(&setup.world))
+}
+
+/// Trains `method` once with `seed` (learning on the seed's learning stream), then flies the
+/// policy once on the seed's evaluation stream; `tick` is called after every episode.
+pub fn run_one(
+    setup: &Setup,
+    method: &dyn Method,
+    seed: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Result<RunOutput, ExperimentError> {
+    let mut rng = stream_rng(seed, Stream::Learning);
+    let mut world = setup.world.clone();
+    let t0 = Instant::now();
+    let trained = method.train(setup, &mut world, &mut rng, tick)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let trajectory = fly(
+        setup,
+        &mut world,
+        trained.policy.as_ref(),
+        &mut stream_rng(seed, Stream::Evaluation),
+    );
+    let policy_expected_return = policy_expected_return(setup, trained.policy.as_ref());
+    Ok(RunOutput {
+        seed,
+        episodes: trained.episodes,
+        policy: trained.policy,
+        steps_total: trained.steps_total,
+        wall_s,
+        trajectory,
+        policy_expected_return,
+        optimality_gap: setup.best_expected_return - policy_expected_return,
+    })
+}
+
+/// Runs `method` for every seed in parallel; results in seed order.
+pub fn run_seeds(
+    setup: &Setup,
+    method: &dyn Method,
+    seeds: &[u64],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<RunOutput>, ExperimentError> {
+    seeds
+        .par_iter()
+        .map(|&s| run_one(setup, method, s, tick))
+        .collect()
+}

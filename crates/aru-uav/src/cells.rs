@@ -1,0 +1,451 @@
+//! The cell machinery the scenarios share (MODEL.md §6-7): the limits of a scenario, its
+//! errors, its known model as plain data, the cell geometry (cell size, in-cell offset box,
+//! midpoint quadrature, uniform draws that stay in the cell), the per-step metric with its
+//! fast paths, and the fitting of the reward to the cells' expected metric.
+
+use crate::reward::{Normalisation, Normaliser, Reward, RewardError, RewardForm};
+use crate::scene::{Metric, Scene};
+use aru_radio::{A2gModel, PathLossTable};
+use rand::{Rng, RngExt};
+use serde::Serialize;
+use thiserror::Error;
+
+/// Largest number of cells per side.
+pub const MAX_CELLS_PER_SIDE: usize = 1000;
+/// Largest number of states (cells times levels).
+pub const MAX_STATES: usize = 4_000_000;
+/// Largest number of altitude levels.
+pub const MAX_LEVELS: usize = 64;
+/// Largest quadrature order `k` (`k x k` points per cell).
+pub const MAX_QUADRATURE: usize = 64;
+
+/// Errors building a scenario; each names the offending field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScenarioError {
+    /// A field outside its allowed range.
+    #[error("{field} = {value} is out of range; allowed {allowed}")]
+    OutOfRange {
+        /// The field, e.g. `cells_x`.
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// The allowed range.
+        allowed: String,
+    },
+    /// Start and goal are the same cell.
+    #[error("start cell {start:?} is the goal cell: the episode would end before it begins")]
+    StartIsGoal {
+        /// The cell.
+        start: [usize; 2],
+    },
+    /// The metric cannot serve as a per-step reward.
+    #[error(
+        "metric `{0}` cannot be a reward (it is NaN where infeasible); use access-pl, fronthaul-pl, sinr or e2e-rate"
+    )]
+    Metric(&'static str),
+    /// The expected metric of a state is not finite.
+    #[error("the expected {metric} of state {state} is not finite ({value})")]
+    NotFinite {
+        /// The metric's name.
+        metric: &'static str,
+        /// The state.
+        state: usize,
+        /// Its expected value.
+        value: f64,
+    },
+}
+
+pub(crate) fn out_of_range(
+    field: &'static str,
+    value: impl ToString,
+    allowed: &str,
+) -> ScenarioError {
+    ScenarioError::OutOfRange {
+        field,
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+/// A scenario's known model, as plain data for the DP solvers: every transition
+/// `(s, a, s', probability, expected reward)`. Terminal states have no transitions; every
+/// other state has transitions for every action, with probabilities summing to 1.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KnownModel {
+    /// Number of states.
+    pub num_states: usize,
+    /// Number of actions.
+    pub num_actions: usize,
+    /// The start state.
+    pub start: usize,
+    /// The terminal (absorbing) states, ascending.
+    pub terminal: Vec<usize>,
+    /// `(s, a, s', probability, expected reward)`, ordered by `s` then `a`.
+    pub transitions: Vec<(usize, usize, usize, f64, f64)>,
+}
+
+impl KnownModel {
+    /// The model as an [`aru_rl::FiniteMdp`] starting in `start` (validated there).
+    pub fn to_mdp(&self) -> Result<aru_rl::FiniteMdp, aru_rl::MdpError> {
+        let transitions = self
+            .transitions
+            .iter()
+            .map(
+                |&(state, action, next_state, prob, reward)| aru_rl::Transition {
+                    state,
+                    action,
+                    next_state,
+                    prob,
+                    reward,
+                },
+            )
+            .collect();
+        aru_rl::FiniteMdp::new(
+            self.num_states,
+            self.num_actions,
+            vec![(self.start, 1.0)],
+            self.terminal.clone(),
+            transitions,
+        )
+    }
+}
+
+/// The geometry shared by the scenarios: cell size, offset box, quadrature points.
+#[derive(Debug, Clone)]
+pub(crate) struct CellGrid {
+    pub nx: usize,
+    pub ny: usize,
+    pub cell_x_m: f64,
+    pub cell_y_m: f64,
+    pub half_x_m: f64,
+    pub half_y_m: f64,
+    /// Offsets `[dx, dy]` of the `k x k` midpoint rule.
+    pub points: Vec<[f64; 2]>,
+}
+
+impl CellGrid {
+    pub fn new(scene: &Scene, nx: usize, ny: usize, serve_offset_m: f64, k: usize) -> Self {
+        let cell_x_m = scene.layout.x_m / nx as f64;
+        let cell_y_m = scene.layout.y_m / ny as f64;
+        let half_x_m = (cell_x_m / 2.0).min(serve_offset_m);
+        let half_y_m = (cell_y_m / 2.0).min(serve_offset_m);
+        let mut points = Vec::with_capacity(k * k);
+        for j in 0..k {
+            for i in 0..k {
+                let u = 2.0 * (i as f64 + 0.5) / k as f64 - 1.0;
+                let v = 2.0 * (j as f64 + 0.5) / k as f64 - 1.0;
+                points.push([u * half_x_m, v * half_y_m]);
+            }
+        }
+        Self {
+            nx,
+            ny,
+            cell_x_m,
+            cell_y_m,
+            half_x_m,
+            half_y_m,
+            points,
+        }
+    }
+
+    #[inline]
+    pub fn centre_m(&self, ix: usize, iy: usize, altitude_m: f64) -> [f64; 3] {
+        [
+            (ix as f64 + 0.5) * self.cell_x_m,
+            (iy as f64 + 0.5) * self.cell_y_m,
+            altitude_m,
+        ]
+    }
+
+    /// A uniform position in cell `(ix, iy)`: two draws from `rng`, x then y.
+    #[inline]
+    pub fn draw_m<R: Rng + ?Sized>(
+        &self,
+        ix: usize,
+        iy: usize,
+        altitude_m: f64,
+        rng: &mut R,
+    ) -> [f64; 3] {
+        let u: f64 = rng.random();
+        let v: f64 = rng.random();
+        [self.x_at(ix, u), self.y_at(iy, v), altitude_m]
+    }
+
+    /// The x of a draw `u` in `[0, 1)` in column `ix` (monotone in `u`), kept in the
+    /// half-open cell `[ix w, (ix + 1) w)`: without the clamp, rounding can put the largest
+    /// draw exactly on the right edge, i.e. in the neighbouring cell.
+    #[inline]
+    pub fn x_at(&self, ix: usize, u: f64) -> f64 {
+        let x = (ix as f64 + 0.5) * self.cell_x_m + (2.0 * u - 1.0) * self.half_x_m;
+        x.max(ix as f64 * self.cell_x_m)
+            .min(((ix + 1) as f64 * self.cell_x_m).next_down())
+    }
+
+    /// The y of a draw `v` in `[0, 1)` in row `iy`, as [`CellGrid::x_at`].
+    #[inline]
+    pub fn y_at(&self, iy: usize, v: f64) -> f64 {
+        let y = (iy as f64 + 0.5) * self.cell_y_m + (2.0 * v - 1.0) * self.half_y_m;
+        y.max(iy as f64 * self.cell_y_m)
+            .min(((iy + 1) as f64 * self.cell_y_m).next_down())
+    }
+
+    /// The cell edges along x and y, m: `nx + 1` and `ny + 1` values from 0.
+    pub fn edges_m(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            (0..=self.nx).map(|i| i as f64 * self.cell_x_m).collect(),
+            (0..=self.ny).map(|i| i as f64 * self.cell_y_m).collect(),
+        )
+    }
+
+    /// The midpoint-rule mean of `f(position)` over the cell's offset box.
+    pub fn mean<F: Fn([f64; 3]) -> f64>(&self, centre: [f64; 3], f: F) -> f64 {
+        let s: f64 = self
+            .points
+            .iter()
+            .map(|d| f([centre[0] + d[0], centre[1] + d[1], centre[2]]))
+            .sum();
+        s / self.points.len() as f64
+    }
+}
+
+/// The largest uniform `f64` draw in `[0, 1)`: rand takes 53 random bits times `2^-53`.
+pub(crate) const U_MAX: f64 = 1.0 - f64::EPSILON / 2.0;
+
+/// No fixed sub-region: the cell's reachable positions span several.
+pub(crate) const NO_SUBREGION: usize = usize::MAX;
+
+/// No path-loss table for a cell (the exact formula is used).
+pub(crate) const NO_TABLE: u32 = u32::MAX;
+
+/// Largest number of path-loss tables of one scenario (distinct access models and cluster
+/// heights times altitude levels); beyond it the exact formula is used everywhere.
+const MAX_TABLES: usize = 512;
+
+/// A fast cell's tabulated path: its cluster's horizontal position and the first of its
+/// tables (one per altitude level, consecutive).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TabulatedCell {
+    pub(crate) cluster_xy_m: [f64; 2],
+    pub(crate) first_table: u32,
+}
+
+/// The metric at a drawn position, with a fast path for `access-pl`: when every position a
+/// cell can draw lies in one sub-region (checked at the extreme draws, `u = 0` and
+/// `u = U_MAX`, as the position is monotone in the draw and the sub-region lookup monotone in
+/// the position), that sub-region's access path loss is evaluated directly, skipping the
+/// lookup. The value is bit-identical to `scene.metric(metric, position)`.
+///
+/// With path-loss tables on, such a cell evaluates instead a [`PathLossTable`] of its
+/// sub-region's access model at the level's height above the cluster, one table per distinct
+/// (access model, cluster height, altitude level), sized to the farthest position any of its
+/// cells can draw from its cluster: within [`PathLossTable::MAX_ERROR_DB`] of the scene's
+/// value, with no transcendental call.
+#[derive(Debug, Clone)]
+pub(crate) struct CellMetric {
+    pub(crate) metric: Metric,
+    /// Per cell (`iy * nx + ix`): the sub-region, or `NO_SUBREGION`; empty unless `access-pl`.
+    pub(crate) subregion: Vec<usize>,
+    /// Per cell, when tables are on: the tabulated path (`first_table` `NO_TABLE` if none).
+    pub(crate) tabulated: Vec<TabulatedCell>,
+    /// The tables, `levels` consecutive ones per (access model, cluster height).
+    pub(crate) tables: Vec<PathLossTable>,
+}
+
+impl CellMetric {
+    /// `heights_m` are the altitude levels (the `level` of [`CellMetric::at`] indexes them).
+    pub fn new(
+        scene: &Scene,
+        grid: &CellGrid,
+        metric: Metric,
+        heights_m: &[f64],
+        path_loss_table: bool,
+    ) -> Self {
+        let mut subregion = Vec::new();
+        if metric == Metric::AccessPl {
+            let l = &scene.layout;
+            for iy in 0..grid.ny {
+                for ix in 0..grid.nx {
+                    let lo = l.subregion_at(grid.x_at(ix, 0.0), grid.y_at(iy, 0.0));
+                    let hi = l.subregion_at(grid.x_at(ix, U_MAX), grid.y_at(iy, U_MAX));
+                    subregion.push(if lo == hi { lo } else { NO_SUBREGION });
+                }
+            }
+        }
+        let (tabulated, tables) = if path_loss_table && !subregion.is_empty() {
+            Self::tabulate(scene, grid, &subregion, heights_m)
+        } else {
+            (Vec::new(), Vec::new())
+        };
+        Self {
+            metric,
+            subregion,
+            tabulated,
+            tables,
+        }
+    }
+
+    /// The tables of the fast cells: classes of equal (access model, cluster height), each
+    /// sized to the farthest reachable horizontal distance of its cells (plus 1 % and 1 m).
+    fn tabulate(
+        scene: &Scene,
+        grid: &CellGrid,
+        subregion: &[usize],
+        heights_m: &[f64],
+    ) -> (Vec<TabulatedCell>, Vec<PathLossTable>) {
+        let mut classes: Vec<(A2gModel, f64, f64)> = Vec::new();
+        let mut class_of = vec![usize::MAX; subregion.len()];
+        for (cell, &s) in subregion.iter().enumerate() {
+            if s == NO_SUBREGION {
+                continue;
+            }
+            let (ix, iy) = (cell % grid.nx, cell / grid.nx);
+            let c = scene.layout.clusters_m[s];
+            let far = |lo: f64, hi: f64, at: f64| (lo - at).abs().max((hi - at).abs());
+            let dx = far(grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX), c[0]);
+            let dy = far(grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX), c[1]);
+            let reach_m = (dx * dx + dy * dy).sqrt();
+            let model = *scene.access_model(s);
+            let k = match classes.iter().position(|e| e.0 == model && e.1 == c[2]) {
+                Some(k) => k,
+                None => {
+                    classes.push((model, c[2], 0.0));
+                    classes.len() - 1
+                }
+            };
+            classes[k].2 = classes[k].2.max(reach_m);
+            class_of[cell] = k;
+        }
+        if classes.len() * heights_m.len() > MAX_TABLES {
+            return (Vec::new(), Vec::new());
+        }
+        // Per class: its first table, or NO_TABLE when a height cannot be tabulated (the
+        // UAV at the nodes' height).
+        let mut tables = Vec::with_capacity(classes.len() * heights_m.len());
+        let mut first = Vec::with_capacity(classes.len());
+        for &(model, ground_z_m, reach_m) in &classes {
+            let max_m = reach_m * 1.01 + 1.0;
+            let built: Result<Vec<_>, _> = heights_m
+                .iter()
+                .map(|h| PathLossTable::new(&model, h - ground_z_m, max_m))
+                .collect();
+            match built {
+                Ok(t) => {
+                    first.push(tables.len() as u32);
+                    tables.extend(t);
+                }
+                Err(_) => first.push(NO_TABLE),
+            }
+        }
+        let tabulated = subregion
+            .iter()
+            .zip(&class_of)
+            .map(|(&s, &k)| match s {
+                NO_SUBREGION => TabulatedCell {
+                    cluster_xy_m: [0.0; 2],
+                    first_table: NO_TABLE,
+                },
+                _ => {
+                    let c = scene.layout.clusters_m[s];
+                    TabulatedCell {
+                        cluster_xy_m: [c[0], c[1]],
+                        first_table: first[k],
+                    }
+                }
+            })
+            .collect();
+        (tabulated, tables)
+    }
+
+    /// The metric at `position`, drawn in cell `cell = iy * nx + ix` at altitude level `level`.
+    #[inline]
+    pub fn at(&self, scene: &Scene, cell: usize, level: usize, position: [f64; 3]) -> f64 {
+        if let Some(t) = self.tabulated.get(cell)
+            && t.first_table != NO_TABLE
+        {
+            let dx = position[0] - t.cluster_xy_m[0];
+            let dy = position[1] - t.cluster_xy_m[1];
+            return self.tables[t.first_table as usize + level].path_loss_db_sq(dx * dx + dy * dy);
+        }
+        if let Some(&s) = self.subregion.get(cell)
+            && s != NO_SUBREGION
+        {
+            scene
+                .access_model(s)
+                .path_loss_db(position, scene.layout.clusters_m[s])
+        } else {
+            scene.metric(self.metric, position)
+        }
+    }
+}
+
+/// Checks shared by the scenarios; returns the metric if it can be a reward.
+pub(crate) fn check_common(
+    metric: Metric,
+    serve_offset_m: f64,
+    quadrature: usize,
+    altitudes_m: &[f64],
+    altitudes_field: &'static str,
+) -> Result<(), ScenarioError> {
+    if metric == Metric::Objective {
+        return Err(ScenarioError::Metric(metric.name()));
+    }
+    if !(serve_offset_m.is_finite() && serve_offset_m >= 0.0) {
+        return Err(out_of_range("serve_offset_m", serve_offset_m, "[0, inf) m"));
+    }
+    if !(1..=MAX_QUADRATURE).contains(&quadrature) {
+        return Err(out_of_range("quadrature", quadrature, "1 to 64"));
+    }
+    if altitudes_m.is_empty() || altitudes_m.len() > MAX_LEVELS {
+        return Err(out_of_range(
+            altitudes_field,
+            format!("{} levels", altitudes_m.len()),
+            "1 to 64 levels",
+        ));
+    }
+    if let Some(h) = altitudes_m
+        .iter()
+        .find(|h| !(h.is_finite() && **h > 0.0 && **h <= 1e4))
+    {
+        return Err(out_of_range(altitudes_field, h, "(0, 10000] m"));
+    }
+    Ok(())
+}
+
+/// Fits the normaliser to `expected_metric` and gives the reward function.
+pub(crate) fn fit_reward(
+    metric: Metric,
+    form: RewardForm,
+    normalisation: Normalisation,
+    expected_metric: &[f64],
+) -> Result<Reward, ScenarioError> {
+    let normaliser = Normaliser::new(normalisation, expected_metric).map_err(|e| match e {
+        RewardError::NotFinite { cell, value } => ScenarioError::NotFinite {
+            metric: metric.name(),
+            state: cell,
+            value,
+        },
+        RewardError::Empty => out_of_range("cells", 0, "at least 1"),
+    })?;
+    Ok(Reward { form, normaliser })
+}
+
+/// The per-state expected metric (midpoint quadrature over each state's cell), the reward
+/// function fitted to it, and the per-state expected reward: shared by both scenarios.
+pub(crate) fn expected_fields(
+    scene: &Scene,
+    grid: &CellGrid,
+    states: usize,
+    centre: impl Fn(usize) -> [f64; 3],
+    metric: Metric,
+    form: RewardForm,
+    normalisation: Normalisation,
+) -> Result<(Vec<f64>, Reward, Vec<f64>), ScenarioError> {
+    let expected_metric: Vec<f64> = (0..states)
+        .map(|s| grid.mean(centre(s), |p| scene.metric(metric, p)))
+        .collect();
+    let reward = fit_reward(metric, form, normalisation, &expected_metric)?;
+    let expected_reward: Vec<f64> = (0..states)
+        .map(|s| grid.mean(centre(s), |p| reward.of(scene.metric(metric, p))))
+        .collect();
+    Ok((expected_metric, reward, expected_reward))
+}
