@@ -1,15 +1,16 @@
 //! `aru map` at 1 m resolution over the default 400 x 400 m area (160,000 points): sampling
 //! each metric, the witness search and the heat-map rendering, without file writes.
-use aru_cli::cmd::map::{sample, scene_overlays};
-use aru_cli::config;
+use aru_cli::figures::scene_overlays;
+use aru_experiment::map::sample;
+use aru_experiment::scene::build_scene;
 use aru_uav::convexity::{Grid, find_witness};
 use aru_uav::scene::Metric;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let loaded = config::load(None, &[]).expect("defaults load");
-    let scene = aru_cli::runner::build_scene(&loaded.config).unwrap();
+    let valid = aru_experiment::load(&[], &[]).expect("defaults load");
+    let scene = build_scene(&valid).expect("the default scene");
     let mut g = c.benchmark_group("map_1m");
     g.sample_size(10);
     for metric in [Metric::AccessPl, Metric::Sinr, Metric::Objective] {

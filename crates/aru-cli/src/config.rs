@@ -72,6 +72,10 @@ pub fn flag_names(b: &mut Builder, flag: &str, key: &str, raw: Option<&str>) {
             .split(',')
             .map(|x| Value::String(x.trim().to_string()))
             .collect();
-        b.set(key, Value::Array(names), Origin::other(format!("{flag} {raw}")));
+        b.set(
+            key,
+            Value::Array(names),
+            Origin::other(format!("{flag} {raw}")),
+        );
     }
 }

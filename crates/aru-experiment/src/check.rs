@@ -88,11 +88,20 @@ impl Checker {
             self.push(key, format!("{v} is out of range; allowed {lo} to {hi}"));
         }
     }
-    fn list<T: Copy>(&mut self, key: &str, xs: &[T], min_len: usize, mut each: impl FnMut(T) -> Option<String>) {
+    fn list<T: Copy>(
+        &mut self,
+        key: &str,
+        xs: &[T],
+        min_len: usize,
+        mut each: impl FnMut(T) -> Option<String>,
+    ) {
         if xs.len() < min_len {
             self.push(
                 key,
-                format!("needs at least {min_len} value{}", if min_len == 1 { "" } else { "s" }),
+                format!(
+                    "needs at least {min_len} value{}",
+                    if min_len == 1 { "" } else { "s" }
+                ),
             );
         }
         for (i, &x) in xs.iter().enumerate() {
@@ -104,8 +113,14 @@ impl Checker {
 }
 
 fn in_range(v: f64, lo: f64, hi: f64, unit: &str) -> Option<String> {
-    (!(v.is_finite() && v >= lo && v <= hi))
-        .then(|| format!("{} is out of range; allowed [{}, {}]{unit}", num(v), num(lo), num(hi)))
+    (!(v.is_finite() && v >= lo && v <= hi)).then(|| {
+        format!(
+            "{} is out of range; allowed [{}, {}]{unit}",
+            num(v),
+            num(lo),
+            num(hi)
+        )
+    })
 }
 
 /// Resolves a possibly negative index (`-1` = last) into `0..n`.
@@ -189,7 +204,13 @@ impl Spec {
             (a.subregion_x_m.min(a.subregion_y_m) / 2.0).max(0.0),
             " m (at most half a sub-region)",
         );
-        c.range("nodes.layout_seed", n.layout_seed as f64, 0.0, i64::MAX as f64, "");
+        c.range(
+            "nodes.layout_seed",
+            n.layout_seed as f64,
+            0.0,
+            i64::MAX as f64,
+            "",
+        );
         c.range(
             "nodes.height_m",
             n.height_m,
@@ -256,7 +277,10 @@ impl Spec {
         let rl = &s.rl;
         c.count("rl.episodes", rl.episodes, 1, 100_000_000);
         if !(rl.alpha.is_finite() && rl.alpha > 0.0 && rl.alpha <= 1.0) {
-            c.push("rl.alpha", format!("{} is out of range; allowed (0, 1]", num(rl.alpha)));
+            c.push(
+                "rl.alpha",
+                format!("{} is out of range; allowed (0, 1]", num(rl.alpha)),
+            );
         }
         c.range("rl.alpha_final", rl.alpha_final, 0.0, 1.0, "");
         c.range("rl.epsilon", rl.epsilon, 0.0, 1.0, "");
@@ -268,16 +292,24 @@ impl Spec {
         c.range("rl.seed", rl.seed as f64, 0.0, i64::MAX as f64, "");
         c.count("rl.seeds", rl.seeds, 1, 10_000);
         if rl.seed.checked_add(rl.seeds as u64).is_none() {
-            c.push("rl.seed", format!("{} + rl.seeds overflows 64 bits", rl.seed));
+            c.push(
+                "rl.seed",
+                format!("{} + rl.seeds overflows 64 bits", rl.seed),
+            );
         }
         c.count("rl.window", rl.window, 1, 1_000_000);
         c.range("rl.delta", rl.delta, 0.0, 1.0e6, "");
-        c.list("rl.gamma_candidates", &rl.gamma_candidates, 1, |g| in_range(g, 0.0, 1.0, ""));
+        c.list("rl.gamma_candidates", &rl.gamma_candidates, 1, |g| {
+            in_range(g, 0.0, 1.0, "")
+        });
         let g = &s.grid;
         c.count("grid.cells_x", g.cells_x, 2, MAX_CELLS_PER_SIDE);
         c.count("grid.cells_y", g.cells_y, 2, MAX_CELLS_PER_SIDE);
         let mut cell = |key: &str, v: [i64; 2]| -> Option<[usize; 2]> {
-            match (resolve_index(v[0], g.cells_x), resolve_index(v[1], g.cells_y)) {
+            match (
+                resolve_index(v[0], g.cells_x),
+                resolve_index(v[1], g.cells_y),
+            ) {
                 (Some(x), Some(y)) => Some([x, y]),
                 _ => {
                     c.push(
@@ -303,7 +335,10 @@ impl Spec {
         {
             c.hint(
                 "grid.goal",
-                format!("{:?} is grid.start's cell {a:?}: the episode would end before it begins", g.goal),
+                format!(
+                    "{:?} is grid.start's cell {a:?}: the episode would end before it begins",
+                    g.goal
+                ),
                 "move B, e.g. --set grid.goal=[-1,-1]".into(),
             );
         }
@@ -331,13 +366,21 @@ impl Spec {
             ("updown.altitude_levels_m", &s.updown.altitude_levels_m),
         ] {
             c.list(key, lv, 0, |h| {
-                in_range(h, u.min_altitude_m, u.max_altitude_m, " m (uav.min_altitude_m to uav.max_altitude_m)")
+                in_range(
+                    h,
+                    u.min_altitude_m,
+                    u.max_altitude_m,
+                    " m (uav.min_altitude_m to uav.max_altitude_m)",
+                )
             });
             if lv.windows(2).any(|w| w[1] <= w[0]) {
                 c.push(key, "levels must be strictly increasing".into());
             }
             if lv.len() > MAX_LEVELS {
-                c.push(key, format!("{} levels; allowed at most {MAX_LEVELS}", lv.len()));
+                c.push(
+                    key,
+                    format!("{} levels; allowed at most {MAX_LEVELS}", lv.len()),
+                );
             }
         }
         if g.altitude_levels_m.len() == 1 {
@@ -347,7 +390,10 @@ impl Spec {
             );
         }
         if s.updown.altitude_levels_m.len() < 2 {
-            c.push("updown.altitude_levels_m", "needs at least two levels".into());
+            c.push(
+                "updown.altitude_levels_m",
+                "needs at least two levels".into(),
+            );
         }
         c.count("grid.quadrature", g.quadrature, 1, MAX_QUADRATURE);
         let ud = &s.updown;
@@ -356,15 +402,21 @@ impl Spec {
         let rp = &s.reproduce;
         c.count("reproduce.episodes", rp.episodes, 1, 100_000_000);
         c.count("reproduce.seeds", rp.seeds, 1, 10_000);
-        c.count("reproduce.quick_episodes", rp.quick_episodes, 1, 100_000_000);
+        c.count(
+            "reproduce.quick_episodes",
+            rp.quick_episodes,
+            1,
+            100_000_000,
+        );
         c.count("reproduce.quick_seeds", rp.quick_seeds, 1, 10_000);
         for (key, sizes) in [
             ("reproduce.grid_sizes", &rp.grid_sizes),
             ("reproduce.quick_grid_sizes", &rp.quick_grid_sizes),
         ] {
             c.list(key, sizes, 1, |n| {
-                (!(2..=MAX_CELLS_PER_SIDE).contains(&n))
-                    .then(|| format!("{n} is out of range; allowed 2 to {MAX_CELLS_PER_SIDE} cells per side"))
+                (!(2..=MAX_CELLS_PER_SIDE).contains(&n)).then(|| {
+                    format!("{n} is out of range; allowed 2 to {MAX_CELLS_PER_SIDE} cells per side")
+                })
             });
         }
         let en = &s.energy;
@@ -415,11 +467,19 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
         seen.push(r);
         dup.then(|| format!("`{}` is listed twice", r.name()))
     });
-    c.list("mimo.snr_db", &m.snr_db, 1, |v| in_range(v, -100.0, 100.0, " dB"));
+    c.list("mimo.snr_db", &m.snr_db, 1, |v| {
+        in_range(v, -100.0, 100.0, " dB")
+    });
     c.count("mimo.symbols", m.symbols, 1, 100_000_000);
     c.count("mimo.frames", m.frames, 1, 100_000);
     c.count("mimo.pilots", m.pilots, 1, 1_000_000);
-    c.range("mimo.cu_snr_offset_db", m.cu_snr_offset_db, -100.0, 100.0, " dB");
+    c.range(
+        "mimo.cu_snr_offset_db",
+        m.cu_snr_offset_db,
+        -100.0,
+        100.0,
+        " dB",
+    );
     c.count("mimo.trials", m.trials, 1, 1_000_000_000);
     if !(m.outage > 0.0 && m.outage < 1.0) {
         c.push(
@@ -429,17 +489,24 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
     }
     c.count("mimo.fronthaul_trials", m.fronthaul_trials, 1, 10_000_000);
     if m.mlp_hidden.len() > 8 {
-        c.push("mimo.mlp_hidden", format!("{} layers; allowed 1 to 8", m.mlp_hidden.len()));
+        c.push(
+            "mimo.mlp_hidden",
+            format!("{} layers; allowed 1 to 8", m.mlp_hidden.len()),
+        );
     }
     c.list("mimo.mlp_hidden", &m.mlp_hidden, 1, |w| {
         (!(1..=4096).contains(&w)).then(|| format!("{w} is out of range; allowed 1 to 4096"))
     });
     c.count("mimo.mlp_epochs", m.mlp_epochs, 1, 100_000);
     c.count("mimo.mlp_batch", m.mlp_batch, 1, 1_000_000);
-    if !(m.mlp_learning_rate.is_finite() && m.mlp_learning_rate > 0.0 && m.mlp_learning_rate <= 1.0) {
+    if !(m.mlp_learning_rate.is_finite() && m.mlp_learning_rate > 0.0 && m.mlp_learning_rate <= 1.0)
+    {
         c.push(
             "mimo.mlp_learning_rate",
-            format!("{} is out of range; allowed (0, 1]", num(m.mlp_learning_rate)),
+            format!(
+                "{} is out of range; allowed (0, 1]",
+                num(m.mlp_learning_rate)
+            ),
         );
     }
     c.range("mimo.seed", m.seed as f64, 0.0, i64::MAX as f64, "");
@@ -605,7 +672,12 @@ impl Valid {
 
     /// The learning parameters of `algorithm` over `episodes` episodes with step limit
     /// `max_steps`.
-    pub fn learn_config(&self, algorithm: Algorithm, episodes: usize, max_steps: usize) -> LearnConfig {
+    pub fn learn_config(
+        &self,
+        algorithm: Algorithm,
+        episodes: usize,
+        max_steps: usize,
+    ) -> LearnConfig {
         let rl = &self.spec.rl;
         let ramp = if rl.decay_episodes > 0 {
             rl.decay_episodes
@@ -616,7 +688,13 @@ impl Valid {
             algorithm,
             episodes,
             gamma: rl.gamma,
-            alpha: Schedule::of_kind(rl.alpha_schedule, rl.alpha, rl.alpha_final, ramp, rl.decay_rate),
+            alpha: Schedule::of_kind(
+                rl.alpha_schedule,
+                rl.alpha,
+                rl.alpha_final,
+                ramp,
+                rl.decay_rate,
+            ),
             epsilon: Schedule::of_kind(
                 rl.epsilon_schedule,
                 rl.epsilon,

@@ -31,14 +31,22 @@ pub struct EnergyReport {
 
 /// The power model of `[energy]` at `speed_mps` (hover allowed), default `uav.speed_mps`.
 /// `flag` names the speed's origin in errors.
-pub fn energy_report(valid: &Valid, speed_mps: Option<f64>, flag: &str) -> Result<EnergyReport, ExperimentError> {
+pub fn energy_report(
+    valid: &Valid,
+    speed_mps: Option<f64>,
+    flag: &str,
+) -> Result<EnergyReport, ExperimentError> {
     let model = valid.power_model();
     let speed_mps = speed_mps.unwrap_or(valid.spec().uav.speed_mps);
     let max = model.u_tip_mps;
     if !(speed_mps.is_finite() && (0.0..=max).contains(&speed_mps)) {
         return Err(ExperimentError::param_hint(
             flag,
-            format!("{} is out of range; allowed [0, {}] m/s (energy.u_tip_mps)", num(speed_mps), num(max)),
+            format!(
+                "{} is out of range; allowed [0, {}] m/s (energy.u_tip_mps)",
+                num(speed_mps),
+                num(max)
+            ),
             "e.g. --speed-mps 20",
         ));
     }

@@ -24,7 +24,10 @@ pub enum ExperimentError {
         hint: Option<String>,
     },
     /// A scenario could not be built from a checked configuration.
-    #[error("the {scenario} scenario cannot be built: {}", scenario_message(source))]
+    #[error(
+        "the {scenario} scenario cannot be built: {}",
+        scenario_message(source)
+    )]
     Scenario {
         /// `grid` or `updown`.
         scenario: &'static str,
@@ -45,7 +48,9 @@ pub enum ExperimentError {
     #[error("the MIMO link")]
     Mimo(#[source] MimoError),
     /// The MIMO fronthaul rates could not be precomputed.
-    #[error("cannot precompute the MIMO fronthaul rates (radio.fronthaul_model = \"mimo-ergodic\")")]
+    #[error(
+        "cannot precompute the MIMO fronthaul rates (radio.fronthaul_model = \"mimo-ergodic\")"
+    )]
     Fronthaul(#[source] MimoError),
     /// A saved policy that cannot be used.
     #[error("{0}")]
@@ -97,7 +102,11 @@ impl ExperimentError {
     }
 
     /// The same with a hint.
-    pub fn param_hint(name: impl Into<String>, message: impl Into<String>, hint: impl Into<String>) -> Self {
+    pub fn param_hint(
+        name: impl Into<String>,
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> Self {
         Self::Param {
             name: name.into(),
             message: message.into(),

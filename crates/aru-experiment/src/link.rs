@@ -267,7 +267,9 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
     if receivers.contains(&ReceiverKind::Zf) && nt > nu.min(ncu) {
         return Err(ExperimentError::param_hint(
             "--receiver",
-            format!("zf: zero-forcing needs N_t <= N_r at every hop: --nt {nt}, --nu {nu}, --ncu {ncu}"),
+            format!(
+                "zf: zero-forcing needs N_t <= N_r at every hop: --nt {nt}, --nu {nu}, --ncu {ncu}"
+            ),
             "drop zf from --receiver or use fewer streams",
         ));
     }
@@ -316,8 +318,8 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
             if trained_mlp.is_none() {
                 trained_mlp = r.mlp.clone();
             }
-            let awgn_closed_form_ser =
-                (m.channel == ChannelKind::Awgn && nt == 1 && beta == 0.0).then(|| {
+            let awgn_closed_form_ser = (m.channel == ChannelKind::Awgn && nt == 1 && beta == 0.0)
+                .then(|| {
                     let su2 = spec.relay.uav_noise_var();
                     let sc2 = spec.relay.cu_noise_var();
                     // y = g (x + n_u) + n_c with g^2 (1 + s_u^2) = 1: SNR = 1 / (s_u^2 + s_c^2 (1 + s_u^2)).

@@ -168,10 +168,7 @@ impl Builder {
         let user = match text.parse::<Table>() {
             Ok(t) => t,
             Err(e) => {
-                let (line, col) = e
-                    .span()
-                    .map(|s| line_col(text, s.start))
-                    .unwrap_or((0, 0));
+                let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
                 let what = e.message().trim().to_string();
                 self.problems.push(Problem {
                     key: None,
@@ -263,16 +260,25 @@ impl Builder {
                 )),
             }),
             Lookup::Missing { depth, allowed } => {
-                let scope = if depth == 0 {
-                    "sections".to_string()
+                let message = if depth == 0 {
+                    format!(
+                        "unknown section `{}`; allowed sections: {}",
+                        parts[0],
+                        allowed.join(", ")
+                    )
                 } else {
-                    format!("keys in [{}]", parts[..depth].join("."))
+                    format!(
+                        "unknown key `{}` in [{}]; allowed keys: {}",
+                        parts[depth],
+                        parts[..depth].join("."),
+                        allowed.join(", ")
+                    )
                 };
                 let near = closest(parts[depth], &allowed);
                 self.problems.push(Problem {
                     key: Some(key.into()),
                     origin: Some(origin),
-                    message: format!("unknown config key; allowed {scope}: {}", allowed.join(", ")),
+                    message,
                     hint: Some(match near {
                         Some(n) => {
                             let mut p: Vec<&str> = parts[..depth].to_vec();
@@ -396,7 +402,10 @@ pub fn parse_value(raw: &str) -> Result<Value, String> {
             {
                 Ok(Value::String(raw.into()))
             } else {
-                Err(format!("`{raw}` is not a TOML value: {}", e.message().trim()))
+                Err(format!(
+                    "`{raw}` is not a TOML value: {}",
+                    e.message().trim()
+                ))
             }
         }
     }
@@ -487,7 +496,12 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 /// The line of every dotted key of a TOML text, from the parser's spans.
 fn key_lines(text: &str) -> BTreeMap<String, usize> {
-    fn walk(t: &toml::de::DeTable<'_>, prefix: &str, text: &str, out: &mut BTreeMap<String, usize>) {
+    fn walk(
+        t: &toml::de::DeTable<'_>,
+        prefix: &str,
+        text: &str,
+        out: &mut BTreeMap<String, usize>,
+    ) {
         for (k, v) in t.iter() {
             let key = if prefix.is_empty() {
                 k.get_ref().to_string()

@@ -43,7 +43,10 @@ pub fn sample(scene: &Scene, metric: Metric, altitude_m: f64, resolution_m: f64)
     let ys = axis(scene.layout.y_m, resolution_m);
     let values: Vec<f64> = ys
         .par_iter()
-        .flat_map_iter(|&y| xs.iter().map(move |&x| scene.metric(metric, [x, y, altitude_m])))
+        .flat_map_iter(|&y| {
+            xs.iter()
+                .map(move |&x| scene.metric(metric, [x, y, altitude_m]))
+        })
         .collect();
     Sampled { xs, ys, values }
 }

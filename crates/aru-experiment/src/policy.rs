@@ -88,8 +88,9 @@ impl PolicyFile {
         struct Version {
             format_version: Option<u32>,
         }
-        let v: Version = serde_json::from_str(text)
-            .map_err(|e| ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}")))?;
+        let v: Version = serde_json::from_str(text).map_err(|e| {
+            ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}"))
+        })?;
         match v.format_version {
             Some(POLICY_FORMAT_VERSION) => {}
             Some(other) => {
@@ -103,7 +104,8 @@ impl PolicyFile {
                 ));
             }
         }
-        serde_json::from_str(text)
-            .map_err(|e| ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}")))
+        serde_json::from_str(text).map_err(|e| {
+            ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}"))
+        })
     }
 }

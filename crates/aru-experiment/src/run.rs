@@ -45,7 +45,11 @@ pub struct Setup {
 impl Setup {
     /// The setup of scenario `kind` with `episodes` episodes per run, over the configuration's
     /// scene.
-    pub fn new(valid: &Valid, kind: ScenarioKind, episodes: usize) -> Result<Setup, ExperimentError> {
+    pub fn new(
+        valid: &Valid,
+        kind: ScenarioKind,
+        episodes: usize,
+    ) -> Result<Setup, ExperimentError> {
         let scene = build_scene(valid)?;
         Self::with_scene(valid, kind, episodes, &scene)
     }
@@ -58,7 +62,10 @@ impl Setup {
         scene: &Scene,
     ) -> Result<Setup, ExperimentError> {
         let world = World::build(valid, kind, scene)?;
-        let known = world.known_model().to_mdp().map_err(ExperimentError::Model)?;
+        let known = world
+            .known_model()
+            .to_mdp()
+            .map_err(ExperimentError::Model)?;
         let max_steps = Scenario::max_steps(&world);
         let best_expected_return = aru_rl::horizon::optimal_value(&known, max_steps);
         Ok(Setup {
@@ -141,7 +148,9 @@ pub fn fly(setup: &Setup, world: &mut World, policy: &dyn Policy, rng: &mut ExpR
 
 /// The expected undiscounted return of `policy` from A on the setup's known model.
 pub fn policy_expected_return(setup: &Setup, policy: &dyn Policy) -> f64 {
-    let actions: Vec<usize> = (0..setup.known.num_states()).map(|s| policy.action(s)).collect();
+    let actions: Vec<usize> = (0..setup.known.num_states())
+        .map(|s| policy.action(s))
+        .collect();
     aru_rl::horizon::policy_value(&setup.known, &actions, Scenario::max_steps(&setup.world))
 }
 

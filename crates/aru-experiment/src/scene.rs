@@ -31,7 +31,11 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
 /// channel of `[mimo]` (`paths`, `rician_k_db`, `large_scale`), `mimo.fronthaul_trials` draws,
 /// LoS drawn with the fronthaul A2G `P_LoS`. Sub-region `i` draws from the RNG `(seed, i)`, so
 /// the table does not depend on the thread count.
-pub fn fronthaul_rate_table(valid: &Valid, scene: &Scene, seed: u64) -> Result<Vec<f64>, ExperimentError> {
+pub fn fronthaul_rate_table(
+    valid: &Valid,
+    scene: &Scene,
+    seed: u64,
+) -> Result<Vec<f64>, ExperimentError> {
     let s = valid.spec();
     let m = &s.mimo;
     let spec = FronthaulSpec {

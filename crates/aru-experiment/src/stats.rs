@@ -30,7 +30,11 @@ pub fn spread(xs: &[f64]) -> Spread {
 }
 
 /// Mean of the last `w` values of `field` (all of them if fewer; NaN for none).
-pub fn tail_mean(records: &[EpisodeRecord], w: usize, field: impl Fn(&EpisodeRecord) -> f64) -> f64 {
+pub fn tail_mean(
+    records: &[EpisodeRecord],
+    w: usize,
+    field: impl Fn(&EpisodeRecord) -> f64,
+) -> f64 {
     let w = w.max(1).min(records.len());
     if w == 0 {
         return f64::NAN;
@@ -82,7 +86,11 @@ pub type Curve = (Vec<f64>, Vec<f64>, Option<(Vec<f64>, Vec<f64>)>);
 /// Mean and 95% band (normal approximation, `1.96 s / sqrt(K)`) across runs, per episode, of
 /// `field` smoothed by a moving average of `smooth` episodes. The shortest run's length is
 /// used.
-pub fn mean_band(runs: &[&[EpisodeRecord]], field: impl Fn(&EpisodeRecord) -> f64, smooth: usize) -> Curve {
+pub fn mean_band(
+    runs: &[&[EpisodeRecord]],
+    field: impl Fn(&EpisodeRecord) -> f64,
+    smooth: usize,
+) -> Curve {
     let n = runs.iter().map(|r| r.len()).min().unwrap_or(0);
     let curves: Vec<Vec<f64>> = runs
         .iter()
@@ -153,7 +161,10 @@ mod tests {
 
     #[test]
     fn moving_average_by_hand() {
-        assert_eq!(moving_average(&[1.0, 2.0, 3.0, 4.0], 2), vec![1.0, 1.5, 2.5, 3.5]);
+        assert_eq!(
+            moving_average(&[1.0, 2.0, 3.0, 4.0], 2),
+            vec![1.0, 1.5, 2.5, 3.5]
+        );
         assert_eq!(moving_average(&[1.0, 2.0, 3.0], 1), vec![1.0, 2.0, 3.0]);
         let m = moving_average_nan(&[1.0, f64::NAN, 3.0], 2);
         assert_eq!(m, vec![1.0, 1.0, 3.0]);

@@ -81,8 +81,6 @@ pub struct MethodStats {
     pub wall_time_s: Spread,
 }
 
-
-
 #[derive(Debug, Serialize)]
 pub struct GammaRow {
     pub gamma: f64,
@@ -165,8 +163,6 @@ pub struct Results {
     pub timing: Timing,
 }
 
-
-
 /// The statistics of `method`'s runs on one setup.
 pub fn stats(setup: &Setup, method: MethodKind, runs: &[&RunOutput], delta: f64) -> MethodStats {
     let w = setup.learn.window;
@@ -213,8 +209,6 @@ pub fn stats(setup: &Setup, method: MethodKind, runs: &[&RunOutput], delta: f64)
         wall_time_s: col(&|r| r.wall_s),
     }
 }
-
-
 
 fn verdict_of(a: bool, b: bool) -> Verdict {
     match (a, b) {
@@ -333,8 +327,6 @@ pub fn table_i(c: &Spec) -> Vec<TableIRow> {
     ]
 }
 
-
-
 fn by(stats: &[MethodStats], m: MethodKind) -> Option<&MethodStats> {
     stats.iter().find(|s| s.method == m.name())
 }
@@ -351,7 +343,11 @@ pub fn claims(
     let mut claims = Vec::new();
     if let (Some(small), Some(large)) = (size_rows.first(), size_rows.last()) {
         let sm_ = &small.methods;
-        let (Some(sq), Some(ss), Some(smd)) = (by(sm_, MethodKind::QLearning), by(sm_, MethodKind::Sarsa), by(sm_, MethodKind::Mdp)) else {
+        let (Some(sq), Some(ss), Some(smd)) = (
+            by(sm_, MethodKind::QLearning),
+            by(sm_, MethodKind::Sarsa),
+            by(sm_, MethodKind::Mdp),
+        ) else {
             return claims;
         };
         let better = smd.policy_expected_return.mean
@@ -360,8 +356,7 @@ pub fn claims(
                 .mean
                 .max(ss.policy_expected_return.mean)
                 - 1e-9;
-        let faster =
-            smd.wall_time_s.mean < sq.wall_time_s.mean.min(ss.wall_time_s.mean);
+        let faster = smd.wall_time_s.mean < sq.wall_time_s.mean.min(ss.wall_time_s.mean);
         claims.push((
             "mdp-small",
             "MDP does better on small grids and in less time.".to_string(),
@@ -378,7 +373,11 @@ pub fn claims(
             ),
         ));
         let lm = &large.methods;
-        let (Some(lq), Some(ls), Some(lmd)) = (by(lm, MethodKind::QLearning), by(lm, MethodKind::Sarsa), by(lm, MethodKind::Mdp)) else {
+        let (Some(lq), Some(ls), Some(lmd)) = (
+            by(lm, MethodKind::QLearning),
+            by(lm, MethodKind::Sarsa),
+            by(lm, MethodKind::Mdp),
+        ) else {
             return claims;
         };
         let sarsa_best = ls.policy_expected_return.mean
@@ -440,7 +439,11 @@ pub fn claims(
     let Some(ms) = main.first().map(|m| &m.1) else {
         return claims;
     };
-    let (Some(mq), Some(mss), Some(mmd)) = (by(ms, MethodKind::QLearning), by(ms, MethodKind::Sarsa), by(ms, MethodKind::Mdp)) else {
+    let (Some(mq), Some(mss), Some(mmd)) = (
+        by(ms, MethodKind::QLearning),
+        by(ms, MethodKind::Sarsa),
+        by(ms, MethodKind::Mdp),
+    ) else {
         return claims;
     };
     let mdp_first = mmd.first_episode_ratio_le_delta
@@ -467,8 +470,7 @@ pub fn claims(
         ),
     ));
     let mdp_flat = mmd.avg_reward_std_over_episodes
-        < mq
-            .avg_reward_std_over_episodes
+        < mq.avg_reward_std_over_episodes
             .min(mss.avg_reward_std_over_episodes);
     claims.push((
         "mdp-constant",
@@ -574,15 +576,27 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
     let s = valid.spec();
     let rp = &s.reproduce;
     let (episodes, nseeds, sizes) = if quick {
-        (rp.quick_episodes, rp.quick_seeds, rp.quick_grid_sizes.clone())
+        (
+            rp.quick_episodes,
+            rp.quick_seeds,
+            rp.quick_grid_sizes.clone(),
+        )
     } else {
         (rp.episodes, rp.seeds, rp.grid_sizes.clone())
     };
     let seeds: Vec<u64> = (0..nseeds as u64).map(|k| s.rl.seed + k).collect();
     let mut b = base.clone();
-    let key = if quick { "reproduce.quick_episodes" } else { "reproduce.episodes" };
+    let key = if quick {
+        "reproduce.quick_episodes"
+    } else {
+        "reproduce.episodes"
+    };
     b.set("rl.episodes", int(episodes), Origin::other(key));
-    b.set("rl.scenario", string("grid"), Origin::other("aru reproduce"));
+    b.set(
+        "rl.scenario",
+        string("grid"),
+        Origin::other("aru reproduce"),
+    );
     let methods = SweepAxis::one("rl.algo", METHODS.iter().map(|m| string(m.name())));
     let part = |name: &'static str, axis: SweepAxis| -> Result<StudyPart, ExperimentError> {
         let sweep = Sweep {
@@ -600,10 +614,16 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
         values: rows,
     };
     let parts = vec![
-        part("main", SweepAxis::one("grid.reward", FORMS.iter().map(|f| string(f))))?,
+        part(
+            "main",
+            SweepAxis::one("grid.reward", FORMS.iter().map(|f| string(f))),
+        )?,
         part(
             "gamma",
-            SweepAxis::one("rl.gamma", s.rl.gamma_candidates.iter().map(|&g| Value::Float(g))),
+            SweepAxis::one(
+                "rl.gamma",
+                s.rl.gamma_candidates.iter().map(|&g| Value::Float(g)),
+            ),
         )?,
         part(
             "size",
@@ -612,7 +632,9 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
                 sizes
                     .iter()
                     .map(|&n| {
-                        let cell = |a: i64, b: i64| Value::Array(vec![Value::Integer(a), Value::Integer(b)]);
+                        let cell = |a: i64, b: i64| {
+                            Value::Array(vec![Value::Integer(a), Value::Integer(b)])
+                        };
                         vec![int(n), int(n), cell(0, 0), cell(-1, -1)]
                     })
                     .collect(),
@@ -622,7 +644,10 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
             "literal",
             zipped(
                 &["grid.reward", "grid.normalisation"],
-                FORMS.iter().map(|f| vec![string(f), string("none")]).collect(),
+                FORMS
+                    .iter()
+                    .map(|f| vec![string(f), string("none")])
+                    .collect(),
             ),
         )?,
         part("updown", SweepAxis::one("rl.scenario", [string("updown")]))?,
@@ -731,8 +756,13 @@ impl Study {
             },
             outputs: Vec::new(),
         };
-        let (e_main, e_gamma, e_size, e_lit, e_ud) =
-            (empty("main"), empty("gamma"), empty("size"), empty("literal"), empty("updown"));
+        let (e_main, e_gamma, e_size, e_lit, e_ud) = (
+            empty("main"),
+            empty("gamma"),
+            empty("size"),
+            empty("literal"),
+            empty("updown"),
+        );
         let main_p = self.part("main").unwrap_or(&e_main);
         let gamma_p = self.part("gamma").unwrap_or(&e_gamma);
         let size_p = self.part("size").unwrap_or(&e_size);
@@ -787,7 +817,9 @@ impl Study {
                 let er = lit_p.setup(vi).world.expected_reward();
                 let (lo, hi) = er
                     .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                        (a.min(x), b.max(x))
+                    });
                 LiteralRow {
                     reward: form,
                     normalisation: "none",
@@ -804,7 +836,14 @@ impl Study {
             .map(|(vi, f)| (f.to_string(), main_p.stats(vi, delta)))
             .collect();
         let updown = ud_p.stats(0, delta);
-        let claims = claims(&size_rows, &main, &literal, &self.seeds, self.episodes, delta);
+        let claims = claims(
+            &size_rows,
+            &main,
+            &literal,
+            &self.seeds,
+            self.episodes,
+            delta,
+        );
         let claims_out = claims
             .iter()
             .map(|(id, c, v, e)| ClaimOut {

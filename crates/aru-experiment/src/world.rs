@@ -42,7 +42,11 @@ worlds! {
 
 impl World {
     /// Builds the scenario `kind` of a checked configuration over `scene`.
-    pub fn build(valid: &Valid, kind: ScenarioKind, scene: &Scene) -> Result<World, ExperimentError> {
+    pub fn build(
+        valid: &Valid,
+        kind: ScenarioKind,
+        scene: &Scene,
+    ) -> Result<World, ExperimentError> {
         let scenario_error = |source| ExperimentError::Scenario {
             scenario: kind.name(),
             source,

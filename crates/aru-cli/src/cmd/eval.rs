@@ -70,8 +70,8 @@ pub fn run(
             Some("give the q_table.json written by `aru train --out DIR`".into()),
         )
     })?;
-    let saved = PolicyFile::from_json(&text)
-        .map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
+    let saved =
+        PolicyFile::from_json(&text).map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
     let cfg_path = args
         .q
         .parent()

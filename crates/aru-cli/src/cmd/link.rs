@@ -146,15 +146,30 @@ fn run_capacity(a: &CapacityArgs, mut b: Builder) -> Result<()> {
 }
 
 fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
-    flag(&mut b, "--modulation", "mimo.modulation", a.modulation.clone());
+    flag(
+        &mut b,
+        "--modulation",
+        "mimo.modulation",
+        a.modulation.clone(),
+    );
     flag_list(&mut b, "--snr-db", "mimo.snr_db", a.snr_db.as_deref())?;
     flag_list(&mut b, "--beta", "mimo.beta", a.beta.as_deref())?;
-    flag_names(&mut b, "--receiver", "mimo.receivers", a.receiver.as_deref());
+    flag_names(
+        &mut b,
+        "--receiver",
+        "mimo.receivers",
+        a.receiver.as_deref(),
+    );
     flag(&mut b, "--symbols", "mimo.symbols", a.symbols);
     flag(&mut b, "--frames", "mimo.frames", a.frames);
     flag(&mut b, "--pilots", "mimo.pilots", a.pilots);
     flag(&mut b, "--channel", "mimo.channel", a.channel.clone());
-    flag(&mut b, "--nonlinearity", "mimo.nonlinearity", a.nonlinearity.clone());
+    flag(
+        &mut b,
+        "--nonlinearity",
+        "mimo.nonlinearity",
+        a.nonlinearity.clone(),
+    );
     if a.no_uav_noise {
         flag(&mut b, "--no-uav-noise", "mimo.uav_noise", Some(false));
     }

@@ -35,7 +35,12 @@ pub struct MapArgs {
 pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
     flag(&mut base, "--metric", "map.metric", args.metric.clone());
     flag(&mut base, "--altitude-m", "uav.altitude_m", args.altitude_m);
-    flag(&mut base, "--resolution-m", "map.resolution_m", args.resolution_m);
+    flag(
+        &mut base,
+        "--resolution-m",
+        "map.resolution_m",
+        args.resolution_m,
+    );
     let valid = base.build()?;
     let m = compute_map(&valid)?;
     let s = &m.sampled;

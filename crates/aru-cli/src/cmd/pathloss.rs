@@ -31,10 +31,20 @@ pub struct PathlossArgs {
 
 /// Runs `aru pathloss`.
 pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
-    flag(&mut base, "--env", "radio.access_environment", args.env.clone());
+    flag(
+        &mut base,
+        "--env",
+        "radio.access_environment",
+        args.env.clone(),
+    );
     flag(&mut base, "--fc-hz", "radio.fc_hz", args.fc_hz);
     if args.literal {
-        flag(&mut base, "--literal", "radio.los_model", Some("paper-literal"));
+        flag(
+            &mut base,
+            "--literal",
+            "radio.los_model",
+            Some("paper-literal"),
+        );
     }
     let valid = base.build()?;
     if args.uav[2] <= args.ground[2] {
@@ -47,6 +57,10 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
         ));
     }
     let r = &valid.spec().radio;
-    let model = A2gModel::new(valid.environment(r.access_environment), r.fc_hz, r.los_model);
+    let model = A2gModel::new(
+        valid.environment(r.access_environment),
+        r.fc_hz,
+        r.los_model,
+    );
     print_json(&model.evaluate(args.uav, args.ground))
 }

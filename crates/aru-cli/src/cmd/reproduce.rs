@@ -76,7 +76,10 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let sm = smoothing(episodes);
     let main = study.part("main").context("the study has no main part")?;
     let records = |v: usize, m: MethodKind| -> Vec<&[EpisodeRecord]> {
-        main.runs(v, m).into_iter().map(|r| r.episodes.as_slice()).collect()
+        main.runs(v, m)
+            .into_iter()
+            .map(|r| r.episodes.as_slice())
+            .collect()
     };
 
     // Fig. 5: average reward per episode, both reward forms.
@@ -195,8 +198,9 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         .iter()
         .map(|r| format!("{0} x {0}", r.cells_per_side))
         .collect();
-    let bars = |f: &dyn Fn(&MethodStats) -> &aru_experiment::stats::Spread| -> Vec<aru_report::BarSeries> {
-        METHODS
+    let bars =
+        |f: &dyn Fn(&MethodStats) -> &aru_experiment::stats::Spread| -> Vec<aru_report::BarSeries> {
+            METHODS
             .iter()
             .map(|m| {
                 let of = |r: &aru_experiment::study::SizeRow| -> Option<aru_experiment::stats::Spread> {
@@ -209,7 +213,7 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
                 }
             })
             .collect()
-    };
+        };
     let fsize = aru_report::bar_chart(
         &aru_report::BarChart {
             title: "Optimality gap of the greedy policy per grid size",

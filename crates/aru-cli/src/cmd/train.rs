@@ -171,7 +171,12 @@ pub fn trajectory_csv(t: &Trajectory) -> String {
 
 /// Runs `aru train`.
 pub fn run(args: &TrainArgs, mut base: Builder) -> Result<()> {
-    flag(&mut base, "--scenario", "rl.scenario", args.scenario.clone());
+    flag(
+        &mut base,
+        "--scenario",
+        "rl.scenario",
+        args.scenario.clone(),
+    );
     flag(&mut base, "--algo", "rl.algo", args.algo.clone());
     flag(&mut base, "--episodes", "rl.episodes", args.episodes);
     flag(&mut base, "--seed", "rl.seed", args.seed);
@@ -256,7 +261,10 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
     let recs: Vec<&[aru_rl::EpisodeRecord]> = runs.iter().map(|r| r.episodes.as_slice()).collect();
     let sm = smoothing(rl.episodes);
     let name = rl.algo.name();
-    let title = format!("{name} on {}: average reward per episode", rl.scenario.name());
+    let title = format!(
+        "{name} on {}: average reward per episode",
+        rl.scenario.name()
+    );
     let fig = chart(
         &title,
         "episode",

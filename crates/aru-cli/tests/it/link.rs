@@ -157,7 +157,7 @@ fn capacity_refuses_bad_arguments() {
         (vec!["--snr-db", "nan"], "--snr-db"),
         (vec!["--snr-db", "1,,2"], "--snr-db"),
         (vec!["--snr-db", ""], "--snr-db"),
-        (vec!["--channel", "ricean"], "--channel `ricean`"),
+        (vec!["--channel", "ricean"], "--channel ricean"),
         (vec!["--nt", "0"], "--nt 0"),
     ] {
         let mut full = vec!["link", "capacity"];
@@ -338,8 +338,8 @@ fn ber_saves_and_loads_the_mlp() {
 fn ber_refuses_bad_arguments() {
     let d = tmp();
     for (args, needle) in [
-        (vec!["--modulation", "8psk"], "--modulation `8psk`"),
-        (vec!["--receiver", "zf,ml"], "--receiver `ml`"),
+        (vec!["--modulation", "8psk"], "--modulation 8psk"),
+        (vec!["--receiver", "zf,ml"], "entry 1: `ml` is not one of"),
         (vec!["--nt", "3", "--receiver", "zf"], "N_t <= N_r"),
         (vec!["--beta", "nan"], "--beta"),
         (vec!["--beta", ""], "--beta"),

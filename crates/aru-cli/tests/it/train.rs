@@ -140,8 +140,8 @@ fn train_writes_every_file_and_field() {
     assert!(csv.starts_with("seed,episode,return,steps,avg_reward,q0,running_ar,ratio,"));
     assert_eq!(csv.lines().count(), 301);
     let q = json_file(&t.join("q_table.json"));
-    assert_eq!(q["q"]["num_states"], 25);
-    assert_eq!(q["q"]["num_actions"], 4);
+    assert_eq!(q["policy"]["q"]["num_states"], 25);
+    assert_eq!(q["policy"]["q"]["num_actions"], 4);
     let png = std::fs::read(t.join("trajectory.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 }
@@ -281,7 +281,13 @@ fn eval_refuses_bad_input() {
     assert!(e.contains("--q nope.json") && e.contains("hint:"), "{e}");
     std::fs::write(d.path().join("bad.json"), "{\"q\": 3}").unwrap();
     let e = fails(d.path(), &["eval", "--q", "bad.json"]);
-    assert!(e.contains("not a q_table.json"), "{e}");
+    assert!(e.contains("older aru"), "{e}");
+    std::fs::write(d.path().join("bad.json"), "[1, 2]").unwrap();
+    let e = fails(d.path(), &["eval", "--q", "bad.json"]);
+    assert!(e.contains("not a policy file"), "{e}");
+    std::fs::write(d.path().join("v9.json"), "{\"format_version\": 9}").unwrap();
+    let e = fails(d.path(), &["eval", "--q", "v9.json"]);
+    assert!(e.contains("format version 9 is not supported"), "{e}");
     ok(d.path(), &["train", "--episodes", "20", "--out", "t"]);
     let e = fails(
         d.path(),
@@ -303,10 +309,10 @@ fn train_refuses_bad_flags_and_configs_without_writing() {
     let d = tmp();
     let p = d.path();
     let cases: &[(&[&str], &str)] = &[
-        (&["train", "--algo", "ppo", "--out", "x"], "--algo `ppo`"),
+        (&["train", "--algo", "ppo", "--out", "x"], "--algo ppo"),
         (
             &["train", "--scenario", "maze", "--out", "x"],
-            "--scenario `maze`",
+            "--scenario maze",
         ),
         (&["train", "--episodes", "0", "--out", "x"], "--episodes 0"),
         (&["train", "--seeds", "0", "--out", "x"], "--seeds 0"),
@@ -373,8 +379,8 @@ fn three_d_grid_trains() {
         ],
     );
     let q = json_file(&d.path().join("t/q_table.json"));
-    assert_eq!(q["q"]["num_states"], 75);
-    assert_eq!(q["q"]["num_actions"], 6);
+    assert_eq!(q["policy"]["q"]["num_states"], 75);
+    assert_eq!(q["policy"]["q"]["num_actions"], 6);
 }
 
 #[test]

@@ -1,8 +1,7 @@
 //! The full learning loop on the paper's scenario: Q-learning (and SARSA) on the 10 x 10
 //! gridworld with the `access-pl` metric recomputed at every step (target: >= 15 M steps/s on
 //! one core), built from the embedded default configuration exactly as `aru train` builds it.
-use aru_cli::config;
-use aru_cli::runner::{ScenarioKind, World, setup};
+use aru_experiment::{ScenarioKind, Setup, World, load};
 use aru_rl::learn::learn;
 use aru_rl::{Algorithm, LearnConfig};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -11,9 +10,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use std::ops::ControlFlow;
 
 fn bench(c: &mut Criterion) {
-    let loaded =
-        config::load(None, &["grid.cells_x=10".into(), "grid.cells_y=10".into()]).expect("config");
-    let s = setup(&loaded.config, ScenarioKind::Grid, 200).expect("setup");
+    let valid = load(&[], &["grid.cells_x=10".into(), "grid.cells_y=10".into()]).expect("config");
+    let s = Setup::new(&valid, ScenarioKind::Grid, 200).expect("setup");
     let mut g = c.benchmark_group("learn_grid_10x10_access_pl");
     g.sample_size(20);
     for algorithm in [Algorithm::QLearning, Algorithm::Sarsa] {
