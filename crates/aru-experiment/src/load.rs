@@ -283,6 +283,7 @@ impl Builder {
                         Some(n) => {
                             let mut p: Vec<&str> = parts[..depth].to_vec();
                             p.push(n);
+                            p.extend(&parts[depth + 1..]);
                             format!("did you mean `{}`?", p.join("."))
                         }
                         None => "run `aru config default` to see every key with its default".into(),

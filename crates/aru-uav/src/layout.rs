@@ -38,6 +38,21 @@ pub struct LayoutSpec {
 }
 
 impl LayoutSpec {
+    /// The paper's layout (docs/model.md §1): 400 x 400 m in 80 x 80 m sub-regions, clusters
+    /// within 30 m of their sub-region's centre at 1.5 m, one tower at (0, 400) m, 25 m high.
+    pub fn paper() -> Self {
+        Self {
+            x_m: 400.0,
+            y_m: 400.0,
+            subregion_x_m: 80.0,
+            subregion_y_m: 80.0,
+            cluster_offset_m: 30.0,
+            node_height_m: 1.5,
+            towers_xy_m: vec![[0.0, 400.0]],
+            tower_height_m: 25.0,
+        }
+    }
+
     /// Checks every field: positive finite sides, sub-regions that tile the area, cluster
     /// offsets that keep each cluster in its sub-region, at least one finite tower.
     pub fn check(&self) -> Result<(), LayoutError> {

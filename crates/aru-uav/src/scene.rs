@@ -95,6 +95,30 @@ pub struct SceneSpec {
     pub tower_antennas: usize,
 }
 
+impl SceneSpec {
+    /// The paper's scene (docs/model.md §1-3): [`LayoutSpec::paper`], Table I's environment
+    /// at 6 GHz with the corrected LoS probability for both links, 10 MHz, a 7 dB noise
+    /// figure, 20 dBm per cluster, 30 dBm from the UAV, a 100-antenna tower array.
+    pub fn paper() -> Self {
+        let m = A2gModel::new(
+            aru_radio::Environment::TABLE_I,
+            6e9,
+            aru_radio::LosModel::Corrected,
+        );
+        Self {
+            layout: LayoutSpec::paper(),
+            access: m,
+            access_by_subregion: Vec::new(),
+            fronthaul: m,
+            bandwidth_hz: 10e6,
+            noise_figure_db: 7.0,
+            node_tx_power_dbm: 20.0,
+            uav_tx_power_dbm: 30.0,
+            tower_antennas: 100,
+        }
+    }
+}
+
 /// Every link quantity at one UAV position.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LinkMetrics {

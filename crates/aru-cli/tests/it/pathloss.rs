@@ -240,3 +240,23 @@ fn config_refusals_name_key_file_and_line() {
         }
     }
 }
+
+/// `aru ... | head`: a closed standard output ends the program quietly with success, as
+/// other Unix tools do, instead of `error: cannot write to stdout: Broken pipe`.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    for args in [&["config", "default"][..], &["energy"][..]] {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        drop(reader);
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_aru"))
+            .args(args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("aru starts");
+        let out = child.wait_with_output().expect("aru ends");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{args:?}: {:?} {stderr}", out.status);
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+    }
+}

@@ -1,0 +1,103 @@
+//! Bugs fixed with the experiment library, each with the test that failed before the fix.
+
+use aru_experiment::map::compute_map;
+use aru_experiment::scene::build_scene;
+use aru_experiment::{ExperimentError, load};
+use aru_uav::cells::ScenarioError;
+
+fn fronthaul_rates(sets: &[&str]) -> Vec<f64> {
+    let mut all: Vec<String> = vec![
+        "radio.fronthaul_model=mimo-ergodic".into(),
+        "mimo.fronthaul_trials=200".into(),
+    ];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let scene = build_scene(&load(&[], &all).expect("config")).expect("scene");
+    let mut v = Vec::new();
+    for i in 0..scene.layout.subregions() {
+        let c = scene.layout.subregion_centre(i);
+        v.push(scene.metrics([c[0], c[1], 150.0]).fronthaul_rate_bps_hz);
+    }
+    v
+}
+
+/// The MIMO fronthaul table was seeded from `nodes.layout_seed`; it follows `mimo.seed`.
+#[test]
+fn the_mimo_fronthaul_table_follows_mimo_seed() {
+    let a = fronthaul_rates(&["mimo.seed=1", "nodes.layout_seed=1"]);
+    assert_ne!(a, fronthaul_rates(&["mimo.seed=2", "nodes.layout_seed=1"]));
+    // The table does not depend on the cluster layout (sub-region centres and towers only).
+    assert_eq!(a, fronthaul_rates(&["mimo.seed=1", "nodes.layout_seed=2"]));
+}
+
+/// `aru map` built its scene without the configured fronthaul model; one builder now serves
+/// every command, so the objective map follows `mimo-ergodic`.
+#[test]
+fn the_objective_map_uses_the_configured_fronthaul_model() {
+    let map = |model: &str| {
+        let v = load(
+            &[],
+            &[
+                format!("radio.fronthaul_model={model}"),
+                "map.metric=objective".into(),
+                "map.resolution_m=40".into(),
+                "mimo.fronthaul_trials=200".into(),
+            ],
+        )
+        .expect("config");
+        compute_map(&v).expect("map").sampled.values
+    };
+    let (scalar, mimo) = (map("scalar"), map("mimo-ergodic"));
+    assert_eq!(scalar.len(), mimo.len());
+    assert!(
+        scalar
+            .iter()
+            .zip(&mimo)
+            .any(|(a, b)| a.to_bits() != b.to_bits()),
+        "the objective must change with the fronthaul model"
+    );
+}
+
+/// Scenario errors name the configuration key that sets the field (the up/down scenario
+/// reads `[grid]` keys).
+#[test]
+fn scenario_errors_name_the_configuration_key() {
+    let e = ExperimentError::Scenario {
+        scenario: "updown",
+        source: ScenarioError::OutOfRange {
+            field: "cells_x",
+            value: "1".into(),
+            allowed: "2 to 1000".into(),
+        },
+    };
+    let s = e.to_string();
+    assert!(
+        s.contains("config key `grid.cells_x`") && !s.contains("[updown]"),
+        "{s}"
+    );
+}
+
+/// Only the command-line crate depends on clap or indicatif.
+#[test]
+fn libraries_depend_on_neither_clap_nor_indicatif() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for entry in std::fs::read_dir(&root).expect("crates/") {
+        let dir = entry.expect("entry").path();
+        let name = dir
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_string();
+        if name == "aru-cli" {
+            continue;
+        }
+        let Ok(manifest) = std::fs::read_to_string(dir.join("Cargo.toml")) else {
+            continue;
+        };
+        for dep in ["clap", "indicatif"] {
+            assert!(
+                !manifest.lines().any(|l| l.trim_start().starts_with(dep)),
+                "{name} depends on {dep}"
+            );
+        }
+    }
+}
