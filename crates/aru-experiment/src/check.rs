@@ -440,6 +440,26 @@ impl Spec {
         }
         check_mimo(&mut c, s);
         if c.out.is_empty() {
+            // The libraries' own checks, which the rules above imply; a failure here would be
+            // a rule missing above, reported rather than left to fail later.
+            let layout = LayoutSpec {
+                x_m: a.x_m,
+                y_m: a.y_m,
+                subregion_x_m: a.subregion_x_m,
+                subregion_y_m: a.subregion_y_m,
+                cluster_offset_m: n.cluster_offset_m,
+                node_height_m: n.height_m,
+                towers_xy_m: t.positions_m.clone(),
+                tower_height_m: t.height_m,
+            };
+            if let Err(e) = layout.check() {
+                c.push(&format!("area.{}", e.field), e.to_string());
+            }
+            if let Err(e @ aru_uav::energy::EnergyError::Invalid { field, .. }) = s.energy.check() {
+                c.push(&format!("energy.{field}"), e.to_string());
+            }
+        }
+        if c.out.is_empty() {
             // Every rule above passed, so both cells resolved.
             let (Some(start), Some(goal)) = (start, goal) else {
                 return Err(c.out);

@@ -24,10 +24,7 @@ pub enum ExperimentError {
         hint: Option<String>,
     },
     /// A scenario could not be built from a checked configuration.
-    #[error(
-        "the {scenario} scenario cannot be built: {}",
-        scenario_message(source)
-    )]
+    #[error("the {scenario} scenario cannot be built{}", scenario_key(source))]
     Scenario {
         /// `grid` or `updown`.
         scenario: &'static str,
@@ -57,18 +54,13 @@ pub enum ExperimentError {
     Policy(String),
 }
 
-/// The scenario error with its field named as the configuration key that sets it.
-fn scenario_message(e: &ScenarioError) -> String {
+/// The configuration key that sets the field of a scenario error, as ` (config key `k`)`.
+fn scenario_key(e: &ScenarioError) -> String {
     match e {
-        ScenarioError::OutOfRange {
-            field,
-            value,
-            allowed,
-        } => format!(
-            "config key `{}` = {value} is out of range; allowed {allowed}",
-            config_key(field)
-        ),
-        other => other.to_string(),
+        ScenarioError::OutOfRange { field, .. } => {
+            format!(" (config key `{}`)", config_key(field))
+        }
+        _ => String::new(),
     }
 }
 

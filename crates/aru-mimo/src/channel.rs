@@ -1,7 +1,7 @@
 //! Small-scale MIMO channels, row-vector convention: `H` is `N_t x N_r` and `y = x H`.
 //!
 //! * i.i.d. Rayleigh: entries `CN(0, 1)`;
-//! * geometric (Heath et al. 2016, MODEL.md §5): `H = sqrt(N_t N_r) sum_l g_l conj(a_t,l) a_r,l^T`
+//! * geometric (Heath et al. 2016, docs/model.md §5): `H = sqrt(N_t N_r) sum_l g_l conj(a_t,l) a_r,l^T`
 //!   with `sum_l E|g_l|^2 = 1`, so `E ||H||_F^2 = N_t N_r` as for Rayleigh. Out of LoS every
 //!   path gain is `CN(0, 1/L)`; in LoS the first path (along the geometric line of sight) also
 //!   carries a specular part: `g_1 = sqrt(K/(K+1)) e^{j phi} + CN(0, 1/((K+1) L))` and the

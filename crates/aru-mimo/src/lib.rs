@@ -1,4 +1,4 @@
-//! The MIMO relay link of the aerial radio unit (MODEL.md §5; paper eq. 6; Heath et al. 2016).
+//! The MIMO relay link of the aerial radio unit (docs/model.md §5; paper eq. 6; Heath et al. 2016).
 //!
 //! * [`array`]: half-wavelength ULA and URA steering vectors;
 //! * [`channel`]: i.i.d. Rayleigh and the narrowband geometric channel (L paths, the first

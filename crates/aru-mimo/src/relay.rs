@@ -1,4 +1,4 @@
-//! The relay signal chain (MODEL.md §5, paper eq. 6), row-vector convention.
+//! The relay signal chain (docs/model.md §5, paper eq. 6), row-vector convention.
 //!
 //! ```text
 //! r    = x H_UL + n_UAV                      (1 x N_u; n_UAV ~ CN(0, s_u^2) per antenna)

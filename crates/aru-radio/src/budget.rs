@@ -1,4 +1,4 @@
-//! Link budget (MODEL.md §3; paper eq. 1-2): noise, SINR with interferers, Shannon rate.
+//! Link budget (docs/model.md §3; paper eq. 1-2): noise, SINR with interferers, Shannon rate.
 
 /// Thermal noise power in dBm: `-174 dBm/Hz + 10 log10(B) + NF`.
 #[inline]

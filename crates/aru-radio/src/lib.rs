@@ -1,4 +1,4 @@
-//! Radio model of the aerial radio unit (MODEL.md §2, §3, §5).
+//! Radio model of the aerial radio unit (docs/model.md §2, §3, §5).
 //!
 //! * [`propagation`]: free-space loss, elevation angle, LoS probability and the
 //!   air-to-ground (A2G) mean path loss of Al-Hourani et al., with environment presets.

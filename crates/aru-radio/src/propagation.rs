@@ -1,4 +1,4 @@
-//! Air-to-ground propagation (MODEL.md §2; paper eq. 3-5; Al-Hourani et al. 2014).
+//! Air-to-ground propagation (docs/model.md §2; paper eq. 3-5; Al-Hourani et al. 2014).
 //!
 //! `PL(dB) = FSPL(d) + P_LoS * eta_LoS + (1 - P_LoS) * eta_NLoS`, with the elevation angle in
 //! degrees and `P_LoS = 1 / (1 + a exp(-b (theta - a)))`. The paper prints

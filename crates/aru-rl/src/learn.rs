@@ -1,6 +1,6 @@
 //! Tabular learners driven through the [`Env`] trait: Q-learning, SARSA, Expected SARSA and
 //! Double Q-learning, with epsilon-greedy exploration, alpha/epsilon schedules and the
-//! per-episode metrics of MODEL.md §8.
+//! per-episode metrics of docs/model.md §8.
 //!
 //! Update rules (Sutton & Barto, 2nd ed., §6.4-6.7), with `T` the target:
 //! - Q-learning: `T = r + gamma * max_a' Q(s', a')`.
@@ -55,11 +55,6 @@ impl Algorithm {
             Algorithm::DoubleQ => "double-q",
         }
     }
-
-    /// The algorithm of a name given by [`Algorithm::name`].
-    pub fn from_name(name: &str) -> Option<Algorithm> {
-        Algorithm::ALL.into_iter().find(|a| a.name() == name)
-    }
 }
 
 /// Table I of the paper: learning rate.
@@ -68,7 +63,7 @@ pub const DEFAULT_ALPHA: f64 = 0.9;
 pub const DEFAULT_GAMMA: f64 = 0.8;
 /// Table I of the paper: exploration rate.
 pub const DEFAULT_EPSILON: f64 = 0.3;
-/// Episodes of the running average return AR (MODEL.md §8).
+/// Episodes of the running average return AR (docs/model.md §8).
 pub const DEFAULT_WINDOW: usize = 100;
 /// Step limit of an episode when none is given *(chosen here)*.
 pub const DEFAULT_MAX_STEPS: usize = 10_000;
@@ -172,7 +167,7 @@ pub enum LearnError {
     },
 }
 
-/// The record of one finished episode (MODEL.md §8).
+/// The record of one finished episode (docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// Episode index, from 0.
@@ -579,7 +574,7 @@ impl GammaSelection {
 /// The default threshold Delta of the discount-factor selection.
 pub const DEFAULT_DELTA: f64 = 0.1;
 
-/// Discount-factor selection (paper eq. 9, MODEL.md §8): for each `(gamma, records)` the final
+/// Discount-factor selection (paper eq. 9, docs/model.md §8): for each `(gamma, records)` the final
 /// ratio over the last `window` episodes; the selected candidate is the one with the smallest
 /// final ratio among those `<= delta` (the first on an exact tie), or none.
 pub fn select_gamma(runs: &[(f64, &[EpisodeRecord])], window: usize, delta: f64) -> GammaSelection {

@@ -6,7 +6,7 @@
 //! - [`dp`]: value iteration, policy iteration, policy evaluation, Q from V, greedy policies,
 //!   the gamma = 1 properness check, the maximum expected return.
 //! - [`learn`]: Q-learning, SARSA, Expected SARSA, Double Q-learning; epsilon-greedy; the
-//!   per-episode metrics and the discount-factor selection of MODEL.md §8; greedy rollouts.
+//!   per-episode metrics and the discount-factor selection of docs/model.md §8; greedy rollouts.
 //! - [`schedule`]: alpha and epsilon schedules. [`qtable`]: the Q table.
 //! - [`gallery`]: textbook MDPs (gridworld, cliff walk) for tests and benchmarks.
 //!

@@ -1,4 +1,4 @@
-//! The cell machinery the scenarios share (MODEL.md §6-7): the limits of a scenario, its
+//! The cell machinery the scenarios share (docs/model.md §6-7): the limits of a scenario, its
 //! errors, its known model as plain data, the cell geometry (cell size, in-cell offset box,
 //! midpoint quadrature, uniform draws that stay in the cell), the per-step metric with its
 //! fast paths, and the fitting of the reward to the cells' expected metric.

@@ -1,4 +1,4 @@
-//! A numerical witness of non-convexity (MODEL.md §4).
+//! A numerical witness of non-convexity (docs/model.md §4).
 //!
 //! For a function `f` being maximised on a regular grid, a maximisation problem is convex only
 //! if `f` is concave: `f((p + q) / 2) >= (f(p) + f(q)) / 2` for every pair. A witness is a pair

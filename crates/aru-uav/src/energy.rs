@@ -1,4 +1,4 @@
-//! Propulsion power and flight energy of the rotary-wing UAV (MODEL.md §9; beyond the paper).
+//! Propulsion power and flight energy of the rotary-wing UAV (docs/model.md §9; beyond the paper).
 //!
 //! Zeng, Xu and Zhang, "Energy minimization for wireless communication with rotary-wing UAV",
 //! IEEE TWC 2019, eq. 12:

@@ -1,4 +1,4 @@
-//! Scenario 1: the gridworld from A to B (MODEL.md §6, paper Fig. 1).
+//! Scenario 1: the gridworld from A to B (docs/model.md §6, paper Fig. 1).
 //!
 //! The area of the [`Scene`] is cut into `cells_x x cells_y` cells (by default one per
 //! sub-region, 5 x 5) at one or more altitude levels. The state is the UAV's cell.

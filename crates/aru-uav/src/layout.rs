@@ -1,4 +1,4 @@
-//! The scenario layout (MODEL.md §1): area, sub-regions, node clusters, towers.
+//! The scenario layout (docs/model.md §1): area, sub-regions, node clusters, towers.
 
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};

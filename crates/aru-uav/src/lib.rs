@@ -1,4 +1,4 @@
-//! The aerial radio unit's scenarios (MODEL.md §1, §4, §6-9).
+//! The aerial radio unit's scenarios (docs/model.md §1, §4, §6-9).
 //!
 //! * [`layout`]: area, sub-regions, node clusters placed from a layout seed, CU/DU towers.
 //! * [`scene`]: a layout plus its radio parameters; link metrics at any UAV position,

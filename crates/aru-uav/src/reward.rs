@@ -1,4 +1,4 @@
-//! Per-step rewards of the scenarios (MODEL.md §6, paper eq. 14).
+//! Per-step rewards of the scenarios (docs/model.md §6, paper eq. 14).
 //!
 //! A step's reward is `form(normalise(x))`, with `x` the link metric at the UAV's position:
 //!
@@ -58,18 +58,6 @@ pub enum RewardForm {
 }
 
 impl RewardForm {
-    /// The names, as typed on the command line.
-    pub const NAMES: [&'static str; 2] = ["sigmoid", "inverse-sigmoid"];
-
-    /// Parses a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "sigmoid" => Some(Self::Sigmoid),
-            "inverse-sigmoid" => Some(Self::InverseSigmoid),
-            _ => None,
-        }
-    }
-
     /// The name.
     pub fn name(self) -> &'static str {
         match self {
@@ -107,19 +95,6 @@ pub enum Normalisation {
 }
 
 impl Normalisation {
-    /// The names, as typed on the command line.
-    pub const NAMES: [&'static str; 3] = ["minmax", "zscore", "none"];
-
-    /// Parses a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "minmax" => Some(Self::MinMax),
-            "zscore" => Some(Self::ZScore),
-            "none" => Some(Self::None),
-            _ => None,
-        }
-    }
-
     /// The name.
     pub fn name(self) -> &'static str {
         match self {
@@ -261,17 +236,26 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for n in RewardForm::NAMES {
-            assert_eq!(RewardForm::from_name(n).map(RewardForm::name), Some(n));
-        }
-        for n in Normalisation::NAMES {
+        // name() is what the configuration reads (serde).
+        for f in [RewardForm::Sigmoid, RewardForm::InverseSigmoid] {
+            assert_eq!(serde_json::to_value(f).unwrap(), f.name());
             assert_eq!(
-                Normalisation::from_name(n).map(Normalisation::name),
-                Some(n)
+                serde_json::from_value::<RewardForm>(f.name().into()).unwrap(),
+                f
             );
         }
-        assert_eq!(RewardForm::from_name("Sigmoid"), None);
-        assert_eq!(Normalisation::from_name("min-max"), None);
+        for n in [
+            Normalisation::MinMax,
+            Normalisation::ZScore,
+            Normalisation::None,
+        ] {
+            assert_eq!(serde_json::to_value(n).unwrap(), n.name());
+            assert_eq!(
+                serde_json::from_value::<Normalisation>(n.name().into()).unwrap(),
+                n
+            );
+        }
+        assert!(serde_json::from_value::<Normalisation>("min-max".into()).is_err());
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! A layout with its radio parameters: the link metrics at any UAV position (MODEL.md §3-4).
+//! A layout with its radio parameters: the link metrics at any UAV position (docs/model.md §3-4).
 //!
 //! * access: the served cluster is the one of the sub-region under the UAV; its SINR counts
 //!   every other cluster as interference (they transmit at the same time, paper §IV);
@@ -29,22 +29,6 @@ pub enum Metric {
 }
 
 impl Metric {
-    /// The metric names, as typed on the command line.
-    pub const NAMES: [&'static str; 5] =
-        ["access-pl", "fronthaul-pl", "sinr", "e2e-rate", "objective"];
-
-    /// Parses a metric name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Some(match name {
-            "access-pl" => Self::AccessPl,
-            "fronthaul-pl" => Self::FronthaulPl,
-            "sinr" => Self::Sinr,
-            "e2e-rate" => Self::E2eRate,
-            "objective" => Self::Objective,
-            _ => return None,
-        })
-    }
-
     /// The metric's name.
     pub fn name(self) -> &'static str {
         match self {
@@ -406,9 +390,14 @@ mod tests {
 
     #[test]
     fn metric_names_round_trip() {
-        for n in Metric::NAMES {
-            assert_eq!(Metric::from_name(n).map(Metric::name), Some(n));
+        use Metric::*;
+        for m in [AccessPl, FronthaulPl, Sinr, E2eRate, Objective] {
+            assert_eq!(serde_json::to_value(m).unwrap(), m.name());
+            assert_eq!(
+                serde_json::from_value::<Metric>(m.name().into()).unwrap(),
+                m
+            );
         }
-        assert_eq!(Metric::from_name("pl"), None);
+        assert!(serde_json::from_value::<Metric>("pl".into()).is_err());
     }
 }

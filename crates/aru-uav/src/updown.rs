@@ -1,4 +1,4 @@
-//! Scenario 2: the up/down MDP (MODEL.md §7, paper Fig. 3).
+//! Scenario 2: the up/down MDP (docs/model.md §7, paper Fig. 3).
 //!
 //! The area is cut into `cells_x` columns along x. A starts in column 0, B is in the last
 //! column; the UAV advances one column (east, `+x`) at every step whatever it does, and its
@@ -54,18 +54,6 @@ pub enum Axis {
 }
 
 impl Axis {
-    /// The names, as typed on the command line.
-    pub const NAMES: [&'static str; 2] = ["lateral", "altitude"];
-
-    /// Parses a name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "lateral" => Some(Self::Lateral),
-            "altitude" => Some(Self::Altitude),
-            _ => None,
-        }
-    }
-
     /// The name.
     pub fn name(self) -> &'static str {
         match self {
@@ -725,8 +713,10 @@ mod tests {
             })
             .contains("levels_m")
         );
-        assert_eq!(Axis::from_name("altitude"), Some(Axis::Altitude));
-        assert_eq!(Axis::from_name(Axis::Lateral.name()), Some(Axis::Lateral));
+        for a in [Axis::Lateral, Axis::Altitude] {
+            assert_eq!(serde_json::to_value(a).unwrap(), a.name());
+            assert_eq!(serde_json::from_value::<Axis>(a.name().into()).unwrap(), a);
+        }
     }
 }
 

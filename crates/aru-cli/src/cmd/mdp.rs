@@ -87,38 +87,14 @@ pub struct SolveArgs {
     pub max_iterations: u64,
 }
 
-/// Learning algorithm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum AlgoArg {
-    /// Q-learning (off-policy).
-    QLearning,
-    /// SARSA (on-policy).
-    Sarsa,
-    /// Expected SARSA.
-    ExpectedSarsa,
-    /// Double Q-learning.
-    DoubleQ,
-}
-
-impl AlgoArg {
-    fn algorithm(self) -> Algorithm {
-        match self {
-            AlgoArg::QLearning => Algorithm::QLearning,
-            AlgoArg::Sarsa => Algorithm::Sarsa,
-            AlgoArg::ExpectedSarsa => Algorithm::ExpectedSarsa,
-            AlgoArg::DoubleQ => Algorithm::DoubleQ,
-        }
-    }
-}
-
 /// Arguments of `aru mdp learn`.
 #[derive(Debug, clap::Args)]
 pub struct LearnArgs {
     /// The MDP file (JSON, as for `aru mdp solve`).
     pub file: PathBuf,
-    /// Learning algorithm.
-    #[arg(long, value_enum)]
-    pub algo: AlgoArg,
+    /// Learning algorithm: q-learning, sarsa, expected-sarsa or double-q.
+    #[arg(long, value_name = "ALGO", value_parser = aru_experiment::load::parse_name::<Algorithm>)]
+    pub algo: Algorithm,
     /// Number of episodes (>= 1).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub episodes: u64,
@@ -312,7 +288,7 @@ struct LearnOutput {
 fn learn_cmd(a: &LearnArgs) -> Result<()> {
     let mdp = load(&a.file)?;
     let cfg = LearnConfig {
-        algorithm: a.algo.algorithm(),
+        algorithm: a.algo,
         episodes: usize::try_from(a.episodes).unwrap_or(usize::MAX),
         gamma: a.gamma,
         alpha: schedule("--alpha-decay", a.alpha, a.alpha_decay.as_deref())?,
