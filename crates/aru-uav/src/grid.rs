@@ -469,6 +469,58 @@ impl Env for GridWorld {
     }
 }
 
+impl crate::scenario::Scenario for GridWorld {
+    fn name(&self) -> &'static str {
+        "grid"
+    }
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    fn metric(&self) -> Metric {
+        self.spec.metric
+    }
+    fn action_names(&self) -> &'static [&'static str] {
+        &ACTION_NAMES[..self.num_actions]
+    }
+    fn known_model(&self) -> KnownModel {
+        GridWorld::known_model(self)
+    }
+    fn centre_m(&self, state: usize) -> [f64; 3] {
+        self.cell_centre_m(state)
+    }
+    fn max_steps(&self) -> usize {
+        self.max_steps
+    }
+    fn start_state(&self) -> usize {
+        self.start
+    }
+    fn is_goal(&self, state: usize) -> bool {
+        GridWorld::is_goal(self, state)
+    }
+    fn goal_centre_m(&self) -> [f64; 3] {
+        let [gx, gy] = self.spec.goal;
+        self.grid.centre_m(gx, gy, self.spec.altitudes_m[0])
+    }
+    fn shortest_steps(&self) -> usize {
+        self.distance_to_goal(self.start)
+    }
+    fn expected_metric(&self) -> &[f64] {
+        &self.expected_metric
+    }
+    fn expected_reward(&self) -> &[f64] {
+        &self.expected_reward
+    }
+    fn position_m(&self) -> [f64; 3] {
+        self.position_m
+    }
+    fn last_metric(&self) -> f64 {
+        self.metric_value
+    }
+    fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
+        self.grid.edges_m()
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -1061,57 +1113,5 @@ pub(crate) mod tests {
         for i in 0..100 {
             assert_eq!(w.step(i % 4, &mut r).reward, 1.0);
         }
-    }
-}
-
-impl crate::scenario::Scenario for GridWorld {
-    fn name(&self) -> &'static str {
-        "grid"
-    }
-    fn scene(&self) -> &Scene {
-        &self.scene
-    }
-    fn metric(&self) -> Metric {
-        self.spec.metric
-    }
-    fn action_names(&self) -> &'static [&'static str] {
-        &ACTION_NAMES[..self.num_actions]
-    }
-    fn known_model(&self) -> KnownModel {
-        GridWorld::known_model(self)
-    }
-    fn centre_m(&self, state: usize) -> [f64; 3] {
-        self.cell_centre_m(state)
-    }
-    fn max_steps(&self) -> usize {
-        self.max_steps
-    }
-    fn start_state(&self) -> usize {
-        self.start
-    }
-    fn is_goal(&self, state: usize) -> bool {
-        GridWorld::is_goal(self, state)
-    }
-    fn goal_centre_m(&self) -> [f64; 3] {
-        let [gx, gy] = self.spec.goal;
-        self.grid.centre_m(gx, gy, self.spec.altitudes_m[0])
-    }
-    fn shortest_steps(&self) -> usize {
-        self.distance_to_goal(self.start)
-    }
-    fn expected_metric(&self) -> &[f64] {
-        &self.expected_metric
-    }
-    fn expected_reward(&self) -> &[f64] {
-        &self.expected_reward
-    }
-    fn position_m(&self) -> [f64; 3] {
-        self.position_m
-    }
-    fn last_metric(&self) -> f64 {
-        self.metric_value
-    }
-    fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
-        self.grid.edges_m()
     }
 }

@@ -448,6 +448,57 @@ impl Env for UpDown {
     }
 }
 
+impl crate::scenario::Scenario for UpDown {
+    fn name(&self) -> &'static str {
+        "updown"
+    }
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    fn metric(&self) -> Metric {
+        self.spec.metric
+    }
+    fn action_names(&self) -> &'static [&'static str] {
+        &ACTION_NAMES
+    }
+    fn known_model(&self) -> KnownModel {
+        UpDown::known_model(self)
+    }
+    fn centre_m(&self, state: usize) -> [f64; 3] {
+        self.cell_centre_m(state)
+    }
+    fn max_steps(&self) -> usize {
+        self.spec.cells_x
+    }
+    fn start_state(&self) -> usize {
+        self.start
+    }
+    fn is_goal(&self, state: usize) -> bool {
+        state == self.goal_state()
+    }
+    fn goal_centre_m(&self) -> [f64; 3] {
+        self.cell_centre_m(self.goal_state())
+    }
+    fn shortest_steps(&self) -> usize {
+        self.spec.cells_x - 1
+    }
+    fn expected_metric(&self) -> &[f64] {
+        &self.expected_metric
+    }
+    fn expected_reward(&self) -> &[f64] {
+        &self.expected_reward
+    }
+    fn position_m(&self) -> [f64; 3] {
+        self.position_m
+    }
+    fn last_metric(&self) -> f64 {
+        self.metric_value
+    }
+    fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
+        self.grid.edges_m()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -717,56 +768,5 @@ mod tests {
             assert_eq!(serde_json::to_value(a).unwrap(), a.name());
             assert_eq!(serde_json::from_value::<Axis>(a.name().into()).unwrap(), a);
         }
-    }
-}
-
-impl crate::scenario::Scenario for UpDown {
-    fn name(&self) -> &'static str {
-        "updown"
-    }
-    fn scene(&self) -> &Scene {
-        &self.scene
-    }
-    fn metric(&self) -> Metric {
-        self.spec.metric
-    }
-    fn action_names(&self) -> &'static [&'static str] {
-        &ACTION_NAMES
-    }
-    fn known_model(&self) -> KnownModel {
-        UpDown::known_model(self)
-    }
-    fn centre_m(&self, state: usize) -> [f64; 3] {
-        self.cell_centre_m(state)
-    }
-    fn max_steps(&self) -> usize {
-        self.spec.cells_x
-    }
-    fn start_state(&self) -> usize {
-        self.start
-    }
-    fn is_goal(&self, state: usize) -> bool {
-        state == self.goal_state()
-    }
-    fn goal_centre_m(&self) -> [f64; 3] {
-        self.cell_centre_m(self.goal_state())
-    }
-    fn shortest_steps(&self) -> usize {
-        self.spec.cells_x - 1
-    }
-    fn expected_metric(&self) -> &[f64] {
-        &self.expected_metric
-    }
-    fn expected_reward(&self) -> &[f64] {
-        &self.expected_reward
-    }
-    fn position_m(&self) -> [f64; 3] {
-        self.position_m
-    }
-    fn last_metric(&self) -> f64 {
-        self.metric_value
-    }
-    fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
-        self.grid.edges_m()
     }
 }
