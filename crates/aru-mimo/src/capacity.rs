@@ -524,6 +524,39 @@ pub struct FronthaulSpec {
     pub large_scale: LargeScale,
 }
 
+impl FronthaulSpec {
+    /// Range checks, naming the field.
+    pub fn check(&self) -> Result<(), MimoError> {
+        if !(1..=1_000_000_000).contains(&self.trials) {
+            return Err(MimoError::range("trials", self.trials, "1 to 1e9"));
+        }
+        if !(1..=64).contains(&self.uav_antennas) {
+            return Err(MimoError::range(
+                "uav_antennas",
+                self.uav_antennas,
+                "1 to 64",
+            ));
+        }
+        let nr = self.tower_rows.saturating_mul(self.tower_cols);
+        if nr == 0 || nr > 1 << 20 {
+            return Err(MimoError::range("tower_rows * tower_cols", nr, "1 to 2^20"));
+        }
+        if !(1..=1000).contains(&self.paths) {
+            return Err(MimoError::range("paths", self.paths, "1 to 1000"));
+        }
+        for (name, v, lo, hi) in [
+            ("k_factor_db", self.k_factor_db, -100.0, 100.0),
+            ("tx_power_dbm", self.tx_power_dbm, -100.0, 100.0),
+            ("noise_dbm", self.noise_dbm, -300.0, 100.0),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(MimoError::range(name, v, format!("finite, [{lo}, {hi}]")));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Ergodic equal-power capacity of the geometric fronthaul between `uav_m` and `tower_m`
 /// (`[x, y, z]` in metres), bit/s/Hz, with its standard error. The first path follows the
 /// geometric line of sight; the LoS state is drawn with the A2G model's `P_LoS`; the SNR is
@@ -534,20 +567,8 @@ pub fn fronthaul_ergodic_bps_hz<R: Rng + ?Sized>(
     tower_m: [f64; 3],
     rng: &mut R,
 ) -> Result<Estimate, MimoError> {
-    if spec.trials == 0 {
-        return Err(MimoError::range("trials", 0, "at least 1"));
-    }
-    if !(1..=64).contains(&spec.uav_antennas) {
-        return Err(MimoError::range(
-            "uav_antennas",
-            spec.uav_antennas,
-            "1 to 64",
-        ));
-    }
+    spec.check()?;
     let nr = spec.tower_rows * spec.tower_cols;
-    if nr == 0 || nr > 1 << 20 {
-        return Err(MimoError::range("tower_rows * tower_cols", nr, "1 to 2^20"));
-    }
     let mut geo = GeometricChannel::new(
         Array::ula(spec.uav_antennas),
         Array::ura(spec.tower_rows, spec.tower_cols),
@@ -557,6 +578,7 @@ pub fn fronthaul_ergodic_bps_hz<R: Rng + ?Sized>(
     let pl = spec.model.evaluate(uav_m, tower_m);
     let env = spec.model.env;
     let dir = unit_direction(uav_m, tower_m);
+    let steering = geo.los_steering(dir);
     let nt = spec.uav_antennas;
     let m = nt.min(nr);
     let mut h = CMatrix::zeros(nt, nr);
@@ -572,7 +594,7 @@ pub fn fronthaul_ergodic_bps_hz<R: Rng + ?Sized>(
             }
         };
         let snr = aru_radio::db_to_linear(spec.tx_power_dbm - pl_db - spec.noise_dbm);
-        geo.sample_into(Some(dir), los, &mut h, rng);
+        geo.sample_into_along(&steering, los, &mut h, rng);
         gram_into(&h, &mut g);
         mom.push(log2_det_i_plus(&g, snr / nt as f64, &mut work));
     }

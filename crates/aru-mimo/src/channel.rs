@@ -96,6 +96,39 @@ impl GeometricChannel {
         h: &mut CMatrix,
         rng: &mut R,
     ) {
+        self.sample(los_dir, None, los, h, rng);
+    }
+
+    /// The steering vectors `(a_t, a_r)` of the first path along `dir` (transmit side; the
+    /// receiver sees `-dir`), for [`GeometricChannel::sample_into_along`].
+    pub(crate) fn los_steering(&self, dir: [f64; 3]) -> (Vec<C64>, Vec<C64>) {
+        (
+            self.tx.steering(dir),
+            self.rx.steering([-dir[0], -dir[1], -dir[2]]),
+        )
+    }
+
+    /// [`GeometricChannel::sample_into`] with the first path along the direction whose
+    /// steering vectors [`GeometricChannel::los_steering`] computed: the same draws and the
+    /// same `H`, without recomputing the fixed first path's steering.
+    pub(crate) fn sample_into_along<R: Rng + ?Sized>(
+        &mut self,
+        steering: &(Vec<C64>, Vec<C64>),
+        los: bool,
+        h: &mut CMatrix,
+        rng: &mut R,
+    ) {
+        self.sample(None, Some(steering), los, h, rng);
+    }
+
+    fn sample<R: Rng + ?Sized>(
+        &mut self,
+        los_dir: Option<[f64; 3]>,
+        los_steering: Option<&(Vec<C64>, Vec<C64>)>,
+        los: bool,
+        h: &mut CMatrix,
+        rng: &mut R,
+    ) {
         let (nt, nr) = (self.tx.len(), self.rx.len());
         debug_assert_eq!(h.shape(), (nt, nr));
         h.fill(C64::new(0.0, 0.0));
@@ -108,11 +141,14 @@ impl GeometricChannel {
         };
         let amp = ((nt * nr) as f64).sqrt();
         for path in 0..self.paths {
-            let (dt, dr) = if path == 0 {
-                let d = los_dir.unwrap_or_else(|| random_direction(rng));
-                (d, [-d[0], -d[1], -d[2]])
-            } else {
-                (random_direction(rng), random_direction(rng))
+            let fixed = if path == 0 { los_steering } else { None };
+            let dirs = match fixed {
+                Some(_) => None,
+                None if path == 0 => {
+                    let d = los_dir.unwrap_or_else(|| random_direction(rng));
+                    Some((d, [-d[0], -d[1], -d[2]]))
+                }
+                None => Some((random_direction(rng), random_direction(rng))),
             };
             let mut g = complex_normal(rng) * diffuse_sd;
             if path == 0 && los {
@@ -120,11 +156,17 @@ impl GeometricChannel {
                 g += C64::from_polar((k / (k + 1.0)).sqrt(), phi);
             }
             g *= amp;
-            self.tx.steering_into(dt, &mut self.a_t);
-            self.rx.steering_into(dr, &mut self.a_r);
-            for (j, ar) in self.a_r.iter().enumerate() {
+            if let Some((dt, dr)) = dirs {
+                self.tx.steering_into(dt, &mut self.a_t);
+                self.rx.steering_into(dr, &mut self.a_r);
+            }
+            let (a_t, a_r) = match fixed {
+                Some((t, r)) => (t.as_slice(), r.as_slice()),
+                None => (self.a_t.as_slice(), self.a_r.as_slice()),
+            };
+            for (j, ar) in a_r.iter().enumerate() {
                 let gar = g * ar;
-                for (i, at) in self.a_t.iter().enumerate() {
+                for (i, at) in a_t.iter().enumerate() {
                     h[(i, j)] += at.conj() * gar;
                 }
             }
@@ -265,5 +307,20 @@ mod tests {
         assert!(GeometricChannel::new(Array::ula(2), Array::ula(2), 0, 10.0).is_err());
         assert!(ChannelModel::geometric(Array::ula(2), Array::ula(2), 3, 10.0, 1.5).is_err());
         assert!(ChannelModel::Identity.check_shape(2, 3).is_err());
+    }
+
+    #[test]
+    fn precomputed_first_path_gives_the_same_channel() {
+        let mut g = GeometricChannel::new(Array::ula(2), Array::ura(25, 4), 3, 10.0).unwrap();
+        let dir = crate::array::unit_direction([200.0, 100.0, 150.0], [0.0, 400.0, 25.0]);
+        let st = g.los_steering(dir);
+        let (mut a, mut b) = (CMatrix::zeros(2, 100), CMatrix::zeros(2, 100));
+        let mut r1 = Xoshiro256PlusPlus::seed_from_u64(8);
+        let mut r2 = Xoshiro256PlusPlus::seed_from_u64(8);
+        for los in [true, false, true] {
+            g.sample_into(Some(dir), los, &mut a, &mut r1);
+            g.sample_into_along(&st, los, &mut b, &mut r2);
+            assert_eq!(a, b);
+        }
     }
 }

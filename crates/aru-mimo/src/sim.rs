@@ -8,9 +8,10 @@
 //! the counts are combined in frame order: the result is the same whatever the thread count.
 
 use crate::capacity::chunk_rng;
+use crate::modulation::Modulation;
 use crate::receiver::{Mlp, MlpSpec, ReceiverKind, apply_mlp, linear_weights, to_features};
 use crate::relay::{RelaySpec, simulate_frame};
-use crate::{CMatrix, MimoError};
+use crate::{C64, CMatrix, MimoError};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -71,38 +72,103 @@ impl SimSpec {
     }
 }
 
+/// Per-stream counts and moments of one receiver, with `e = s_hat - s`.
+#[derive(Debug, Clone, Copy, Default)]
+struct StreamCounts {
+    symbols: u64,
+    symbol_errors: u64,
+    /// sum e conj(s).
+    es: C64,
+    /// sum |e|^2.
+    ee: f64,
+    /// sum |s|^2.
+    ss: f64,
+}
+
 /// Error counts and moments of one receiver.
 #[derive(Debug, Clone, Default)]
 struct Counts {
-    symbols: u64,
-    symbol_errors: u64,
     bits: u64,
     bit_errors: u64,
-    err_energy: f64,
-    /// Per stream: sum x_hat conj(x), sum |x_hat|^2, sum |x|^2.
-    corr: Vec<(crate::C64, f64, f64)>,
+    streams: Vec<StreamCounts>,
+    /// Symbol errors per frame, in frame order.
+    frame_errors: Vec<u64>,
 }
 
 impl Counts {
     fn merge(&mut self, o: &Counts) {
-        self.symbols += o.symbols;
-        self.symbol_errors += o.symbol_errors;
         self.bits += o.bits;
         self.bit_errors += o.bit_errors;
-        self.err_energy += o.err_energy;
-        if self.corr.is_empty() {
-            self.corr = o.corr.clone();
+        self.frame_errors.extend_from_slice(&o.frame_errors);
+        if self.streams.is_empty() {
+            self.streams = o.streams.clone();
         } else {
-            for (a, b) in self.corr.iter_mut().zip(&o.corr) {
-                a.0 += b.0;
-                a.1 += b.1;
-                a.2 += b.2;
+            for (a, b) in self.streams.iter_mut().zip(&o.streams) {
+                a.symbols += b.symbols;
+                a.symbol_errors += b.symbol_errors;
+                a.es += b.es;
+                a.ee += b.ee;
+                a.ss += b.ss;
             }
         }
     }
 }
 
-/// Scores of one receiver at one point.
+/// SINRs are clamped to [-150, 150] dB (an error-free or a signal-free estimate).
+const SINR_LIMITS: [f64; 2] = [1e-15, 1e15];
+
+/// The unbiased figures of one stream from its moments: `(g, signal, error)` with
+/// `g = E[s_hat s*] / E|s|^2`, signal `|g|^2 sum |s|^2`, error `sum |s_hat - g s|^2`.
+/// With `e = s_hat - s`: `g = 1 + sum e s* / sum |s|^2` and
+/// `sum |s_hat - g s|^2 = sum |e|^2 - |sum e s*|^2 / sum |s|^2` (no cancellation of large
+/// terms when the error is small).
+fn unbiased(c: &StreamCounts) -> (C64, f64, f64) {
+    if c.ss <= 0.0 {
+        return (C64::new(0.0, 0.0), 0.0, 0.0);
+    }
+    let g = C64::new(1.0, 0.0) + c.es / c.ss;
+    let err = (c.ee - c.es.norm_sqr() / c.ss).max(0.0);
+    (g, g.norm_sqr() * c.ss, err)
+}
+
+fn sinr_of(signal: f64, error: f64) -> f64 {
+    if error > 0.0 {
+        (signal / error).clamp(SINR_LIMITS[0], SINR_LIMITS[1])
+    } else if signal > 0.0 {
+        SINR_LIMITS[1]
+    } else {
+        SINR_LIMITS[0]
+    }
+}
+
+/// The figures of merit of one stream of one receiver.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StreamMetrics {
+    /// Stream (UE antenna) index.
+    pub stream: usize,
+    /// Symbol decisions scored on this stream.
+    pub symbols: u64,
+    /// Symbol errors on this stream.
+    pub symbol_errors: u64,
+    /// Symbol error rate of this stream.
+    pub ser: f64,
+    /// The unbiased gain `g = E[s_hat s*] / E|s|^2` of the decision statistic, `[re, im]`.
+    pub gain: [f64; 2],
+    /// Post-equaliser SINR of the unbiased decision statistic,
+    /// `|g|^2 E|s|^2 / E|s_hat - g s|^2`, dB (clamped to [-150, 150] dB).
+    pub sinr_unbiased_db: f64,
+    /// Gaussian-input rate `log2(1 + SINR)`, bit/s/Hz: what a Gaussian codebook would carry
+    /// if the error were Gaussian noise of that power.
+    pub rate_gaussian_bps_hz: f64,
+    /// Constellation-limited rate: the mutual information of the M-ary constellation over
+    /// AWGN at this SINR, bit/s/Hz, at most `log2 M`.
+    pub rate_constellation_bps_hz: f64,
+}
+
+/// Scores of one receiver at one point. Every moment is pooled over all data symbols of all
+/// frames of the point (a fixed gain per stream, as the fixed decision regions see them); in
+/// block fading the pooled SINR is the harmonic mean of the per-frame SINRs, so its rates
+/// are at most the mean of the per-frame rates (Jensen): conservative.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReceiverMetrics {
     /// The receiver.
@@ -123,14 +189,84 @@ pub struct ReceiverMetrics {
     pub ber: f64,
     /// 95% Wilson interval of the BER.
     pub ber_ci95: [f64; 2],
-    /// RMS error vector magnitude relative to the unit symbol energy, percent.
+    /// RMS error vector magnitude `sqrt(E|s_hat - s|^2)` relative to the unit symbol energy,
+    /// percent (not unbiased: it counts a gain error as error).
     pub evm_percent: f64,
-    /// Mean over streams of the unbiased post-equaliser SINR `|rho|^2 / (1 - |rho|^2)`, dB,
-    /// from the correlation `rho` between estimate and symbol.
-    pub sinr_db: f64,
-    /// Achievable rate `sum over streams log2(1 + SINR_k)`, bit/s/Hz (Gaussian-noise bound at
-    /// the measured SINR).
-    pub rate_bps_hz: f64,
+    /// Post-equaliser SINR of the unbiased decision statistic over all streams,
+    /// `sum_k |g_k|^2 E|s_k|^2 / sum_k E|s_hat_k - g_k s_k|^2`, dB (clamped to [-150, 150]).
+    /// A second moment: for a nonlinear receiver or a non-Gaussian error it need not order
+    /// receivers as their SER does (see [`PointResult::order_exceptions`]).
+    pub sinr_unbiased_db: f64,
+    /// Sum over streams of the Gaussian-input rate `log2(1 + SINR_k)`, bit/s/Hz; not bounded
+    /// by the constellation.
+    pub rate_gaussian_bps_hz: f64,
+    /// Sum over streams of the constellation-limited rate (AWGN mutual information of the
+    /// constellation at `SINR_k`), bit/s/Hz; at most `N_t log2 M`.
+    pub rate_constellation_bps_hz: f64,
+    /// The AWGN `Es/N0` at which this modulation's SER equals the measured SER, dB: an SNR
+    /// that agrees with the decisions by construction. `None` when no error was made (or
+    /// the SER is beyond what -40 dB gives).
+    pub ser_equivalent_snr_db: Option<f64>,
+    /// Per stream.
+    pub streams: Vec<StreamMetrics>,
+    /// SER of each frame (channel draw), in frame order; their mean is `ser`.
+    pub frame_ser: Vec<f64>,
+}
+
+/// Which of two receivers errs less, as a paired comparison over frames establishes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SerComparison {
+    /// The first receiver's SER is lower (the interval of the difference is below 0).
+    Lower,
+    /// The first receiver's SER is higher (the interval is above 0).
+    Higher,
+    /// The interval contains 0.
+    NotResolved,
+}
+
+/// The SER difference of two receivers on the same frames, paired frame by frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairedDifference {
+    /// Mean over frames of `SER_a - SER_b` (= the difference of the pooled SERs).
+    pub mean: f64,
+    /// Student-t 95% interval of that mean over the frames: the uncertainty over channel
+    /// draws, which the Wilson intervals (given the channels) leave out.
+    pub ci95: [f64; 2],
+    /// Number of frames.
+    pub frames: usize,
+    /// What the interval establishes.
+    pub verdict: SerComparison,
+}
+
+/// The paired comparison of `a` against `b` over their frames (they must come from the same
+/// point: same frames in the same order). `None` with fewer than 2 frames or different
+/// frame counts. Frames are i.i.d. channel draws with equal symbol counts, so the per-frame
+/// differences are i.i.d. and a Student-t interval with `frames - 1` degrees of freedom
+/// applies (approximately: SERs are bounded, not Gaussian).
+pub fn paired_ser_difference(a: &ReceiverMetrics, b: &ReceiverMetrics) -> Option<PairedDifference> {
+    let n = a.frame_ser.len();
+    if n < 2 || b.frame_ser.len() != n {
+        return None;
+    }
+    let d = a.frame_ser.iter().zip(&b.frame_ser).map(|(x, y)| x - y);
+    let mean = d.clone().sum::<f64>() / n as f64;
+    let var = d.map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64;
+    let half = crate::special::student_t_975(n - 1) * (var / n as f64).sqrt();
+    let ci95 = [mean - half, mean + half];
+    let verdict = if ci95[1] < 0.0 {
+        SerComparison::Lower
+    } else if ci95[0] > 0.0 {
+        SerComparison::Higher
+    } else {
+        SerComparison::NotResolved
+    };
+    Some(PairedDifference {
+        mean,
+        ci95,
+        frames: n,
+        verdict,
+    })
 }
 
 /// Wilson score interval at 95% for `k` successes in `n` trials.
@@ -158,36 +294,142 @@ pub fn wilson95(k: u64, n: u64) -> [f64; 2] {
 }
 
 impl ReceiverMetrics {
-    fn from_counts(receiver: ReceiverKind, c: &Counts) -> Self {
+    fn from_counts(receiver: ReceiverKind, c: &Counts, m: Modulation) -> Self {
         let ratio = |k: u64, n: u64| if n == 0 { 0.0 } else { k as f64 / n as f64 };
-        let mut sinr_sum = 0.0;
-        let mut rate = 0.0;
-        for (xy, yy, xx) in &c.corr {
-            let rho2 = if *yy > 0.0 && *xx > 0.0 {
-                xy.norm_sqr() / (yy * xx)
-            } else {
-                0.0
-            };
-            let sinr = rho2.min(1.0 - 1e-15) / (1.0 - rho2.min(1.0 - 1e-15));
-            sinr_sum += sinr;
-            rate += sinr.ln_1p() * std::f64::consts::LOG2_E;
+        let mut streams = Vec::with_capacity(c.streams.len());
+        let (mut signal, mut error, mut ee) = (0.0, 0.0, 0.0);
+        let (mut symbols, mut symbol_errors) = (0, 0);
+        for (k, sc) in c.streams.iter().enumerate() {
+            let (g, sig, err) = unbiased(sc);
+            signal += sig;
+            error += err;
+            ee += sc.ee;
+            symbols += sc.symbols;
+            symbol_errors += sc.symbol_errors;
+            let sinr = sinr_of(sig, err);
+            streams.push(StreamMetrics {
+                stream: k,
+                symbols: sc.symbols,
+                symbol_errors: sc.symbol_errors,
+                ser: ratio(sc.symbol_errors, sc.symbols),
+                gain: [g.re, g.im],
+                sinr_unbiased_db: aru_radio::linear_to_db(sinr),
+                rate_gaussian_bps_hz: sinr.ln_1p() * std::f64::consts::LOG2_E,
+                rate_constellation_bps_hz: m.awgn_mutual_information_bits(sinr),
+            });
         }
-        let streams = c.corr.len().max(1) as f64;
+        let ser = ratio(symbol_errors, symbols);
         Self {
             receiver,
-            symbols: c.symbols,
-            symbol_errors: c.symbol_errors,
-            ser: ratio(c.symbol_errors, c.symbols),
-            ser_ci95: wilson95(c.symbol_errors, c.symbols),
+            symbols,
+            symbol_errors,
+            ser,
+            ser_ci95: wilson95(symbol_errors, symbols),
             bits: c.bits,
             bit_errors: c.bit_errors,
             ber: ratio(c.bit_errors, c.bits),
             ber_ci95: wilson95(c.bit_errors, c.bits),
-            evm_percent: 100.0 * (c.err_energy / c.symbols.max(1) as f64).sqrt(),
-            sinr_db: aru_radio::linear_to_db(sinr_sum / streams),
-            rate_bps_hz: rate,
+            evm_percent: 100.0 * (ee / symbols.max(1) as f64).sqrt(),
+            sinr_unbiased_db: aru_radio::linear_to_db(sinr_of(signal, error)),
+            rate_gaussian_bps_hz: streams.iter().map(|s| s.rate_gaussian_bps_hz).sum(),
+            rate_constellation_bps_hz: streams.iter().map(|s| s.rate_constellation_bps_hz).sum(),
+            ser_equivalent_snr_db: m.snr_for_ser(ser).map(aru_radio::linear_to_db),
+            streams,
+            frame_ser: {
+                let per_frame = (symbols / c.frame_errors.len().max(1) as u64).max(1);
+                c.frame_errors
+                    .iter()
+                    .map(|e| *e as f64 / per_frame as f64)
+                    .collect()
+            },
         }
     }
+}
+
+/// Why two receivers' SINRs order them against their SERs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrderReason {
+    /// The two SER 95% intervals overlap: the data do not establish which one errs less.
+    SerNotResolved,
+    /// One of them is the MLP, a nonlinear estimator.
+    NonlinearReceiver,
+    /// Both are linear receivers, but the UAV front end is not linear.
+    FrontEndNonlinear,
+    /// Both are linear receivers on a linear chain.
+    NonGaussianError,
+}
+
+impl OrderReason {
+    /// The explanation, for printing with the result.
+    pub fn explanation(self) -> &'static str {
+        match self {
+            Self::SerNotResolved => {
+                "the two SERs are within each other's 95% interval: the data do not establish which receiver errs less, so the SINR order contradicts nothing measured"
+            }
+            Self::NonlinearReceiver => {
+                "the MLP is a nonlinear estimator trained for the mean squared error: it pulls its estimates toward the constellation points, which lowers the error energy of decisions that were right anyway without moving the wrong ones, so the SINR of its output overstates its decisions; trust the SER (and ser_equivalent_snr_db)"
+            }
+            Self::FrontEndNonlinear => {
+                "both receivers are linear but the UAV front end is not (amplifier compression or the paper-literal offset): the residual error is not Gaussian, so its power (the SINR) need not order the error rates; trust the SER"
+            }
+            Self::NonGaussianError => {
+                "both receivers are linear on a linear chain, but the residual inter-stream interference is discrete and the block fading mixes per-frame SINRs: the error is not Gaussian, so its pooled power need not order the error rates; trust the SER"
+            }
+        }
+    }
+}
+
+/// A pair of receivers whose unbiased SINRs order them against their SERs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrderException {
+    /// The receiver with the lower SER.
+    pub lower_ser: ReceiverKind,
+    /// The receiver with the higher SINR (and the higher SER).
+    pub higher_sinr: ReceiverKind,
+    /// SERs of `[lower_ser, higher_sinr]`.
+    pub ser: [f64; 2],
+    /// Unbiased SINRs of `[lower_ser, higher_sinr]`, dB.
+    pub sinr_unbiased_db: [f64; 2],
+    /// Why.
+    pub reason: OrderReason,
+    /// [`OrderReason::explanation`].
+    pub explanation: &'static str,
+}
+
+/// Every pair of receivers whose SERs differ and whose SINRs order them the other way.
+fn order_exceptions(ms: &[ReceiverMetrics], linear_chain: bool) -> Vec<OrderException> {
+    let mut out = Vec::new();
+    for (i, a) in ms.iter().enumerate() {
+        for b in &ms[i + 1..] {
+            let (lo, hi) = match a.ser.total_cmp(&b.ser) {
+                std::cmp::Ordering::Less => (a, b),
+                std::cmp::Ordering::Greater => (b, a),
+                std::cmp::Ordering::Equal => continue,
+            };
+            if lo.sinr_unbiased_db >= hi.sinr_unbiased_db {
+                continue;
+            }
+            let reason = if lo.ser_ci95[1] >= hi.ser_ci95[0] {
+                OrderReason::SerNotResolved
+            } else if lo.receiver == ReceiverKind::Mlp || hi.receiver == ReceiverKind::Mlp {
+                OrderReason::NonlinearReceiver
+            } else if !linear_chain {
+                OrderReason::FrontEndNonlinear
+            } else {
+                OrderReason::NonGaussianError
+            };
+            out.push(OrderException {
+                lower_ser: lo.receiver,
+                higher_sinr: hi.receiver,
+                ser: [lo.ser, hi.ser],
+                sinr_unbiased_db: [lo.sinr_unbiased_db, hi.sinr_unbiased_db],
+                reason,
+                explanation: reason.explanation(),
+            });
+        }
+    }
+    out
 }
 
 /// The result of one point.
@@ -195,6 +437,11 @@ impl ReceiverMetrics {
 pub struct PointResult {
     /// One entry per requested receiver, in the requested order.
     pub receivers: Vec<ReceiverMetrics>,
+    /// Pairs of receivers whose SINR order contradicts their SER order, with the reason.
+    /// Empty when the SINRs order every pair of differing SERs as the SERs do.
+    pub order_exceptions: Vec<OrderException>,
+    /// The amplifier form's caveat ([`crate::Nonlinearity::note`]), to print with the result.
+    pub note: Option<&'static str>,
     /// The MLP trained on frame 0 (when the MLP was trained rather than loaded).
     pub mlp: Option<Mlp>,
 }
@@ -215,27 +462,28 @@ fn score(
     let nt = spec.relay.nt;
     let bits = m.bits() as u64;
     let mut c = Counts {
-        corr: vec![(crate::C64::new(0.0, 0.0), 0.0, 0.0); nt],
+        streams: vec![StreamCounts::default(); nt],
         ..Counts::default()
     };
     for k in 0..xhat.nrows() {
-        for i in 0..nt {
+        for (i, st) in c.streams.iter_mut().enumerate() {
             let z = xhat[(k, i)];
             let x = frame_x[(pilots + k, i)];
             let s = sym[(pilots + k) * nt + i];
             let d = m.decide(z);
-            c.symbols += 1;
+            st.symbols += 1;
             c.bits += bits;
             if d != s {
-                c.symbol_errors += 1;
+                st.symbol_errors += 1;
                 c.bit_errors += (d ^ s).count_ones() as u64;
             }
-            c.err_energy += (z - x).norm_sqr();
-            c.corr[i].0 += z * x.conj();
-            c.corr[i].1 += z.norm_sqr();
-            c.corr[i].2 += x.norm_sqr();
+            let e = z - x;
+            st.es += e * x.conj();
+            st.ee += e.norm_sqr();
+            st.ss += x.norm_sqr();
         }
     }
+    c.frame_errors = vec![c.streams.iter().map(|s| s.symbol_errors).sum()];
     c
 }
 
@@ -254,7 +502,7 @@ fn run_frame(
         &mut fh,
         spec.pilots + spec.data,
         &mut rng,
-    );
+    )?;
     let yd = frame.y.rows(spec.pilots, spec.data).into_owned();
     let mut counts = Vec::with_capacity(spec.receivers.len());
     let mut pilot_w: Option<CMatrix> = None;
@@ -330,13 +578,16 @@ pub fn simulate_point(
             mlp = o.mlp;
         }
     }
+    let receivers: Vec<ReceiverMetrics> = spec
+        .receivers
+        .iter()
+        .zip(&total)
+        .map(|(k, c)| ReceiverMetrics::from_counts(*k, c, spec.relay.modulation))
+        .collect();
     Ok(PointResult {
-        receivers: spec
-            .receivers
-            .iter()
-            .zip(&total)
-            .map(|(k, c)| ReceiverMetrics::from_counts(*k, c))
-            .collect(),
+        order_exceptions: order_exceptions(&receivers, spec.relay.is_linear()),
+        receivers,
+        note: spec.relay.nonlinearity.note(),
         mlp,
     })
 }
@@ -366,8 +617,10 @@ mod tests {
                 ncu: 1,
                 uplink: ChannelModel::Identity,
                 fronthaul: ChannelModel::Identity,
-                nonlinearity: Nonlinearity::ThirdOrder,
+                nonlinearity: Nonlinearity::None,
                 beta: 0.0,
+                rapp_smoothness: 2.0,
+                input_backoff_db: 3.0,
                 snr_db,
                 cu_snr_offset_db: 0.0,
                 uav_noise: false,
@@ -417,6 +670,31 @@ mod tests {
                 "BER {} vs {q}",
                 zf.ber
             );
+            // The unbiased SINR is the channel's SNR: 200 000 samples of the noise power,
+            // relative standard error 0.2% (0.01 dB); the rates follow from it.
+            for m in &r.receivers {
+                assert!(
+                    (m.sinr_unbiased_db - snr_db).abs() < 0.05,
+                    "{:?} SINR {} dB at {snr_db} dB",
+                    m.receiver,
+                    m.sinr_unbiased_db
+                );
+                let sinr = aru_radio::db_to_linear(m.sinr_unbiased_db);
+                assert!((m.rate_gaussian_bps_hz - (1.0 + sinr).log2()).abs() < 1e-12);
+                let want = Modulation::Qpsk.awgn_mutual_information_bits(sinr);
+                assert!((m.rate_constellation_bps_hz - want).abs() < 1e-12);
+                // The SER-equivalent SNR agrees within the SER's interval.
+                let [lo, hi] = m.ser_ci95;
+                let eq = m.ser_equivalent_snr_db.unwrap();
+                let (eq_hi, eq_lo) = (
+                    aru_radio::linear_to_db(Modulation::Qpsk.snr_for_ser(lo.max(1e-300)).unwrap()),
+                    aru_radio::linear_to_db(Modulation::Qpsk.snr_for_ser(hi).unwrap()),
+                );
+                assert!(
+                    eq_lo <= snr_db && snr_db <= eq_hi,
+                    "{eq_lo} {eq} {eq_hi} vs {snr_db}"
+                );
+            }
         }
     }
 
@@ -474,6 +752,8 @@ mod tests {
                 fronthaul: ChannelModel::Rayleigh,
                 nonlinearity: Nonlinearity::ThirdOrder,
                 beta,
+                rapp_smoothness: 2.0,
+                input_backoff_db: 3.0,
                 snr_db,
                 cu_snr_offset_db: 0.0,
                 uav_noise: true,
@@ -491,35 +771,234 @@ mod tests {
         }
     }
 
+    /// `strong` with the amplifier and receivers of a point of the MLP study.
+    fn point(nl: Nonlinearity, beta: f64, backoff_db: f64, snr_db: f64) -> SimSpec {
+        let mut s = strong(beta, snr_db);
+        s.relay.nonlinearity = nl;
+        s.relay.input_backoff_db = backoff_db;
+        s.data = 2000;
+        s
+    }
+
     #[test]
     fn mlp_against_lmmse_on_the_same_symbols() {
-        // Strong compression, beta = -0.1 (the mean-power sample compressed by 30%), 30 dB,
-        // 4 frames x 4000 vectors x 2 streams = 32 000 decisions per receiver, seed 10.
-        // Measured: LMMSE 0.098, pilot LMMSE 0.109, MLP 0.058. Asserted with margin: the MLP
-        // below 0.75 x LMMSE (measured 0.59 x).
-        let r = simulate_point(&strong(-0.1, 30.0), 10, None).unwrap();
-        let (lmmse, pilot, mlp) = (&r.receivers[0], &r.receivers[1], &r.receivers[2]);
+        // Paired over 16 frames (channel draws), seed 1, 1000 vectors x 2 streams per frame;
+        // BENCHMARKS.md has the full study (examples/mlp_vs_lmmse.rs, 32 frames).
+        let paired =
+            |a: &ReceiverMetrics, b: &ReceiverMetrics| paired_ser_difference(a, b).unwrap();
+        // 1. Third-order with its peak near the mean input power (the issue's beta = -0.1),
+        //    25 dB: the known-channel LMMSE assumes the linear channel g H_UL H_DL and has an
+        //    error floor (the two UAV antennas compress by different amounts); the MLP lowers
+        //    it. Full study: -3.7e-2 [-5.8e-2, -1.7e-2].
+        let mut s = point(Nonlinearity::ThirdOrder, -0.1, 0.0, 25.0);
+        s.frames = 16;
+        s.data = 1000;
+        let r = simulate_point(&s, 1, None).unwrap();
+        let (lmmse, mlp) = (&r.receivers[0], &r.receivers[2]);
         assert_eq!(lmmse.symbols, mlp.symbols);
         assert_eq!(lmmse.symbols, 32_000);
-        assert!(
-            mlp.ser < 0.75 * lmmse.ser,
-            "mlp {} lmmse {}",
-            mlp.ser,
-            lmmse.ser
+        let d = paired(mlp, lmmse);
+        assert_eq!(d.verdict, SerComparison::Lower, "{d:?}");
+        // 2. The default front end (Rapp, p = 2, 3 dB back-off) at 5 dB: the MLP is worse than
+        //    the known-channel LMMSE (it only knows the pilots) and better than the pilot
+        //    LMMSE it starts from. Full study: +4.8e-2 [+4.1e-2, +5.4e-2] and
+        //    -7.8e-3 [-1.2e-2, -3.6e-3].
+        let mut s = point(Nonlinearity::Rapp, 0.0, 3.0, 5.0);
+        s.frames = 16;
+        s.data = 1000;
+        let r = simulate_point(&s, 1, None).unwrap();
+        let (lmmse, pilot, mlp) = (&r.receivers[0], &r.receivers[1], &r.receivers[2]);
+        assert_eq!(
+            paired(mlp, lmmse).verdict,
+            SerComparison::Higher,
+            "{:?}",
+            paired(mlp, lmmse)
         );
-        assert!(
-            mlp.ser < 0.75 * pilot.ser,
-            "mlp {} pilot {}",
-            mlp.ser,
-            pilot.ser
+        assert_eq!(
+            paired(mlp, pilot).verdict,
+            SerComparison::Lower,
+            "{:?}",
+            paired(mlp, pilot)
         );
-        assert!(mlp.ser_ci95[1] < lmmse.ser_ci95[0]);
-        // Where it does not win: no nonlinearity, 10 dB. Measured: LMMSE 0.088, MLP 0.097 (it
-        // only knows the pilots; it improves on the pilot LMMSE, 0.116, that it starts from).
-        let r0 = simulate_point(&strong(0.0, 10.0), 10, None).unwrap();
-        let (lmmse, pilot, mlp) = (&r0.receivers[0], &r0.receivers[1], &r0.receivers[2]);
-        assert!(mlp.ser > lmmse.ser, "mlp {} lmmse {}", mlp.ser, lmmse.ser);
-        assert!(mlp.ser < pilot.ser, "mlp {} pilot {}", mlp.ser, pilot.ser);
+    }
+
+    /// Checks a point's `order_exceptions` against its receivers: exactly the pairs whose SERs
+    /// differ and whose SINRs order them the other way, each with the reason the rules give.
+    fn assert_exceptions_are_exactly_the_disagreements(r: &PointResult, linear_chain: bool) {
+        let ms = &r.receivers;
+        let mut want = Vec::new();
+        for (i, a) in ms.iter().enumerate() {
+            for b in &ms[i + 1..] {
+                let (lo, hi) = if a.ser < b.ser { (a, b) } else { (b, a) };
+                if lo.ser < hi.ser && lo.sinr_unbiased_db < hi.sinr_unbiased_db {
+                    want.push((lo.receiver, hi.receiver));
+                }
+            }
+        }
+        let got: Vec<_> = r
+            .order_exceptions
+            .iter()
+            .map(|e| (e.lower_ser, e.higher_sinr))
+            .collect();
+        assert_eq!(got, want);
+        for e in &r.order_exceptions {
+            let lo = ms.iter().find(|m| m.receiver == e.lower_ser).unwrap();
+            let hi = ms.iter().find(|m| m.receiver == e.higher_sinr).unwrap();
+            let overlap = lo.ser_ci95[1] >= hi.ser_ci95[0];
+            let mlp = e.lower_ser == ReceiverKind::Mlp || e.higher_sinr == ReceiverKind::Mlp;
+            let reason = match (overlap, mlp, linear_chain) {
+                (true, _, _) => OrderReason::SerNotResolved,
+                (false, true, _) => OrderReason::NonlinearReceiver,
+                (false, false, false) => OrderReason::FrontEndNonlinear,
+                (false, false, true) => OrderReason::NonGaussianError,
+            };
+            assert_eq!(e.reason, reason, "{e:?}");
+            assert_eq!(e.explanation, reason.explanation());
+        }
+    }
+
+    #[test]
+    fn figures_of_merit_agree_with_the_decisions_or_say_why_not() {
+        // The issue's case: no nonlinearity, 20 dB. 4 frames x 20 000 vectors x 2 streams =
+        // 160 000 decisions each. The MLP errs more than the known-channel LMMSE, yet its
+        // output has the higher unbiased SINR (it pulls its estimates toward the points):
+        // flagged, with that reason. Measured, seed 1: LMMSE SER 1.1e-3 at 13.0 dB, MLP
+        // 2.0e-3 at 15.6 dB.
+        let mut s = point(Nonlinearity::None, 0.0, 3.0, 20.0);
+        s.data = 20_000;
+        s.receivers = vec![
+            ReceiverKind::Zf,
+            ReceiverKind::Lmmse,
+            ReceiverKind::LmmsePilot,
+            ReceiverKind::Mlp,
+        ];
+        let r = simulate_point(&s, 1, None).unwrap();
+        assert_exceptions_are_exactly_the_disagreements(&r, true);
+        let e = r
+            .order_exceptions
+            .iter()
+            .find(|e| e.lower_ser == ReceiverKind::Lmmse && e.higher_sinr == ReceiverKind::Mlp)
+            .unwrap_or_else(|| panic!("{:#?}", r.receivers));
+        assert_eq!(e.reason, OrderReason::NonlinearReceiver);
+        // The linear receivers alone: their SINRs order them as their SERs do.
+        assert!(
+            r.order_exceptions
+                .iter()
+                .all(|e| e.lower_ser == ReceiverKind::Mlp || e.higher_sinr == ReceiverKind::Mlp),
+            "{:#?}",
+            r.order_exceptions
+        );
+        // No constellation-limited rate exceeds log2 M per stream (the issue saw a
+        // "rate" of 15.1 bit/s/Hz from two QPSK streams), nor the Gaussian rate.
+        let check_rates = |r: &PointResult, bits: f64| {
+            for m in &r.receivers {
+                for st in &m.streams {
+                    assert!(st.rate_constellation_bps_hz <= bits, "{st:?}");
+                    assert!(st.rate_constellation_bps_hz <= st.rate_gaussian_bps_hz + 1e-12);
+                }
+                assert!(m.rate_constellation_bps_hz <= 2.0 * bits);
+                let sum: f64 = m.streams.iter().map(|s| s.rate_constellation_bps_hz).sum();
+                assert!((sum - m.rate_constellation_bps_hz).abs() < 1e-12);
+            }
+        };
+        check_rates(&r, 2.0);
+        // Every amplifier, both modulations, low and high SNR: exceptions are exactly the
+        // disagreeing pairs, with the rule's reason.
+        for (nl, beta) in [
+            (Nonlinearity::Rapp, 0.0),
+            (Nonlinearity::ThirdOrder, -0.1),
+            (Nonlinearity::PaperLiteral, -0.1),
+            (Nonlinearity::None, 0.0),
+        ] {
+            for (modulation, snr_db) in [(Modulation::Qpsk, 10.0), (Modulation::Qam16, 25.0)] {
+                let mut s = point(nl, beta, 0.0, snr_db);
+                s.frames = 2;
+                s.data = 2000;
+                s.relay.modulation = modulation;
+                s.mlp.epochs = 20;
+                s.receivers = vec![
+                    ReceiverKind::Zf,
+                    ReceiverKind::Lmmse,
+                    ReceiverKind::LmmsePilot,
+                    ReceiverKind::Mlp,
+                ];
+                let r = simulate_point(&s, 2, None).unwrap();
+                assert_exceptions_are_exactly_the_disagreements(&r, s.relay.is_linear());
+                check_rates(&r, modulation.bits() as f64);
+                assert_eq!(r.note, nl.note());
+            }
+        }
+    }
+
+    #[test]
+    fn paired_difference_over_frames() {
+        let mut s = awgn(Modulation::Qpsk, 4.0);
+        s.frames = 3;
+        s.data = 1000;
+        let r = simulate_point(&s, 5, None).unwrap();
+        let (zf, lmmse) = (&r.receivers[0], &r.receivers[1]);
+        assert_eq!(zf.frame_ser.len(), 3);
+        // The per-frame SERs average to the pooled SER.
+        assert!((zf.frame_ser.iter().sum::<f64>() / 3.0 - zf.ser).abs() < 1e-15);
+        let d = paired_ser_difference(zf, lmmse).unwrap();
+        assert!((d.mean - (zf.ser - lmmse.ser)).abs() < 1e-15);
+        // By hand: differences (0.1, 0.2, 0.3): mean 0.2, sd 0.1, t_2 = 4.3027 -> half width
+        // 4.3027 x 0.1 / sqrt 3 = 0.2484: not resolved; (0.1, 0.11, 0.12) is.
+        let (mut a, mut b) = (zf.clone(), zf.clone());
+        a.frame_ser = vec![0.1, 0.2, 0.3];
+        b.frame_ser = vec![0.0; 3];
+        let d = paired_ser_difference(&a, &b).unwrap();
+        assert!((d.mean - 0.2).abs() < 1e-15);
+        assert!(
+            (d.ci95[1] - d.mean - 4.302_653 * 0.1 / 3f64.sqrt()).abs() < 1e-6,
+            "{d:?}"
+        );
+        assert_eq!(d.verdict, SerComparison::NotResolved);
+        a.frame_ser = vec![0.1, 0.11, 0.12];
+        assert_eq!(
+            paired_ser_difference(&a, &b).unwrap().verdict,
+            SerComparison::Higher
+        );
+        assert_eq!(
+            paired_ser_difference(&b, &a).unwrap().verdict,
+            SerComparison::Lower
+        );
+        b.frame_ser.pop();
+        assert_eq!(paired_ser_difference(&a, &b), None);
+    }
+
+    #[test]
+    fn unbiased_sinr_by_hand() {
+        // s = (1, -1, 1, -1), s_hat = (0.6, -0.4, 0.5, -0.5): g = 2 / 4 = 0.5, residual
+        // s_hat - g s = (0.1, 0.1, 0, 0), error 0.02, signal 0.25 x 4 = 1: SINR = 50.
+        let s = [1.0, -1.0, 1.0, -1.0];
+        let z = [0.6, -0.4, 0.5, -0.5];
+        let mut c = StreamCounts::default();
+        for (s, z) in s.iter().zip(&z) {
+            let e = C64::new(z - s, 0.0);
+            c.es += e * s;
+            c.ee += e.norm_sqr();
+            c.ss += s * s;
+        }
+        let (g, sig, err) = unbiased(&c);
+        assert!((g - C64::new(0.5, 0.0)).norm() < 1e-15);
+        assert!((sig - 1.0).abs() < 1e-15 && (err - 0.02).abs() < 1e-15);
+        assert!((sinr_of(sig, err) - 50.0).abs() < 1e-12);
+        // A phase-rotated estimate has the same SINR (g absorbs the rotation).
+        let rot = C64::from_polar(1.0, 0.9);
+        let mut d = StreamCounts::default();
+        for (s, z) in s.iter().zip(&z) {
+            let e = rot * z - s;
+            d.es += e * s;
+            d.ee += e.norm_sqr();
+            d.ss += s * s;
+        }
+        let (g, sig, err) = unbiased(&d);
+        assert!((g - rot * 0.5).norm() < 1e-15);
+        assert!((sinr_of(sig, err) - 50.0).abs() < 1e-9);
+        // Error-free and signal-free estimates are clamped, not infinite.
+        assert_eq!(sinr_of(1.0, 0.0), SINR_LIMITS[1]);
+        assert_eq!(sinr_of(0.0, 1.0), SINR_LIMITS[0]);
     }
 
     #[test]

@@ -1,5 +1,6 @@
-//! Special functions used as closed-form oracles: the exponential integral `E1` (for the SISO
-//! Rayleigh ergodic capacity) and the Gaussian tail `Q` (for SER in AWGN).
+//! Special functions: the exponential integral `E1` (for the SISO Rayleigh ergodic capacity)
+//! and the Gaussian tail `Q` (for SER in AWGN), closed-form oracles of the tests, and the
+//! Student-t distribution behind the paired comparison of receivers over frames.
 
 /// Euler–Mascheroni constant.
 const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
@@ -74,10 +75,70 @@ pub fn qpsk_ser_awgn(snr: f64) -> f64 {
 }
 
 /// Symbol error rate of square 16-QAM in AWGN at a per-symbol SNR `Es/N0` (linear):
-/// `1 - (1 - p)^2` with `p = (3/2) Q(sqrt(snr / 5))` (per-rail error of 4-PAM).
+/// `1 - (1 - p)^2 = p (2 - p)` with `p = (3/2) Q(sqrt(snr / 5))` (per-rail error of 4-PAM;
+/// the product form keeps its relative precision at small error rates).
 pub fn qam16_ser_awgn(snr: f64) -> f64 {
     let p = 1.5 * q_function((snr / 5.0).sqrt());
-    1.0 - (1.0 - p) * (1.0 - p)
+    p * (2.0 - p)
+}
+
+/// `P(|T| <= t)` for Student's t with `df >= 1` degrees of freedom, by the finite sums of
+/// Abramowitz & Stegun 26.7.3-4 in `theta = atan(t / sqrt(df))` (exact up to rounding).
+pub fn student_t_two_sided_cdf(t: f64, df: usize) -> f64 {
+    if t.is_nan() || df == 0 {
+        return f64::NAN;
+    }
+    let t = t.abs();
+    if t.is_infinite() {
+        return 1.0;
+    }
+    let theta = (t / (df as f64).sqrt()).atan();
+    let (s, c) = theta.sin_cos();
+    let c2 = c * c;
+    if df % 2 == 1 {
+        // (2/pi) (theta + sin cos (1 + (2/3) cos^2 + (2 4)/(3 5) cos^4 + ...)), df odd.
+        let mut term = 1.0;
+        let mut sum = if df > 1 { 1.0 } else { 0.0 };
+        let mut k = 1;
+        while 2 * k + 1 < df {
+            term *= (2 * k) as f64 / (2 * k + 1) as f64 * c2;
+            sum += term;
+            k += 1;
+        }
+        (2.0 / std::f64::consts::PI * (theta + s * c * sum)).min(1.0)
+    } else {
+        // sin (1 + (1/2) cos^2 + (1 3)/(2 4) cos^4 + ...), df even.
+        let mut term = 1.0;
+        let mut sum = 1.0;
+        let mut k = 1;
+        while 2 * k < df {
+            term *= (2 * k - 1) as f64 / (2 * k) as f64 * c2;
+            sum += term;
+            k += 1;
+        }
+        (s * sum).min(1.0)
+    }
+}
+
+/// The two-sided 95% quantile of Student's t with `df >= 1` degrees of freedom (12.706 at
+/// 1, 1.960 in the limit), by bisection on [`student_t_two_sided_cdf`]; NaN for `df = 0`.
+pub fn student_t_975(df: usize) -> f64 {
+    if df == 0 {
+        return f64::NAN;
+    }
+    let (mut lo, mut hi) = (0.0f64, 1e3f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if student_t_two_sided_cdf(mid, df) < 0.95 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-13 {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
@@ -151,5 +212,65 @@ mod tests {
         // 10 dB: 2.906 514 808 bit/s/Hz; 0 dB: 0.860 347 382 (mpmath, 25 digits).
         assert!((siso_rayleigh_ergodic_bps_hz(10.0) - 2.906_514_808_414_805).abs() < 1e-12);
         assert!((siso_rayleigh_ergodic_bps_hz(1.0) - 0.860_347_382_270_886).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ser_closed_forms_keep_precision_at_small_error_rates() {
+        // 16-QAM at 25 dB: p = 1.5 Q(sqrt(316.23 / 5)), SER = 2p - p^2 ~ 2p to 1e-15.
+        let snr = 10f64.powf(2.5);
+        let p = 1.5 * q_function((snr / 5.0).sqrt());
+        assert!(
+            rel(qam16_ser_awgn(snr), 2.0 * p) < 1e-12,
+            "{} {}",
+            qam16_ser_awgn(snr),
+            2.0 * p
+        );
+        let q = q_function(snr.sqrt());
+        assert!(rel(qpsk_ser_awgn(snr), 2.0 * q) < 1e-12);
+        // SNR -> 0: (M - 1) / M.
+        assert!((qam16_ser_awgn(0.0) - 15.0 / 16.0).abs() < 1e-15);
+        assert!((qpsk_ser_awgn(0.0) - 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn student_t_quantiles() {
+        // Closed forms: df = 1 is Cauchy, t = tan(0.475 pi); df = 2: t = 2 (p - 1/2) /
+        // sqrt(2 p (1 - p)) at p = 0.975.
+        let t1 = (0.475 * std::f64::consts::PI).tan();
+        assert!((student_t_975(1) - t1).abs() < 1e-9, "{}", student_t_975(1));
+        let t2 = 0.95 / (2.0f64 * 0.975 * 0.025).sqrt();
+        assert!(
+            (student_t_975(2) - t2).abs() < 1e-10,
+            "{} {t2}",
+            student_t_975(2)
+        );
+        // Tabulated values (4 decimals) and the normal limit 1.959 964.
+        for (df, want) in [
+            (3, 3.1824),
+            (5, 2.5706),
+            (10, 2.2281),
+            (30, 2.0423),
+            (100, 1.9840),
+        ] {
+            assert!(
+                (student_t_975(df) - want).abs() < 1e-4,
+                "{df}: {}",
+                student_t_975(df)
+            );
+        }
+        assert!((student_t_975(100_000) - 1.959_964).abs() < 1e-4);
+        // Decreasing in df, CDF in [0, 1] and increasing in t.
+        for df in 1..60 {
+            assert!(student_t_975(df + 1) < student_t_975(df));
+        }
+        for df in [1, 2, 7, 8] {
+            let mut prev = 0.0;
+            for k in 0..200 {
+                let p = student_t_two_sided_cdf(0.05 * k as f64, df);
+                assert!((0.0..=1.0).contains(&p) && p >= prev);
+                prev = p;
+            }
+        }
+        assert!(student_t_975(0).is_nan());
     }
 }
