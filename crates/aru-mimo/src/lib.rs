@@ -1,6 +1,6 @@
 //! The MIMO relay link of the aerial radio unit (MODEL.md §5; paper eq. 6; Heath et al. 2016).
 //!
-//! * [`array`]: half-wavelength ULA and URA steering vectors;
+//! * [`array`](mod@array): half-wavelength ULA and URA steering vectors;
 //! * [`channel`]: i.i.d. Rayleigh and the narrowband geometric channel (L paths, the first
 //!   along the line of sight, Rician K-factor in LoS);
 //! * [`capacity`]: equal-power log-det capacity, water-filling, Monte Carlo ergodic and outage

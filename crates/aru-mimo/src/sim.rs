@@ -1,5 +1,12 @@
 //! Error-rate simulation of the relay link: every receiver decides the same symbols of the
-//! same frames, so their SER, BER, EVM and rate are compared on equal terms.
+//! same frames, so their SER, BER, EVM, SINR and rates are compared on equal terms.
+//!
+//! The figures of merit must agree with the decisions (MODEL.md §5): the SINR is that of the
+//! unbiased decision statistic, the Gaussian-input rate `log2(1 + SINR)` and the
+//! constellation-limited rate (at most `log2 M` per stream) are reported apart, and every pair
+//! of receivers whose SINR order contradicts its SER order is listed with the reason
+//! ([`OrderException`]). Per-frame SERs allow a paired comparison over channel draws
+//! ([`paired_ser_difference`]), which the Wilson intervals (given the channels) do not give.
 //!
 //! A point (one SNR, one beta) runs `frames` block-fading frames, each with fresh channels,
 //! `pilots` known symbol vectors (for the pilot-LMMSE and the MLP) and `data` symbol vectors
