@@ -869,8 +869,8 @@ mod tests {
         // The case: no nonlinearity, 20 dB. 4 frames x 20 000 vectors x 2 streams =
         // 160 000 decisions each. The MLP errs more than the known-channel LMMSE, yet its
         // output has the higher unbiased SINR (it pulls its estimates toward the points):
-        // flagged, with that reason. Measured, seed 1: LMMSE SER 1.1e-3 at 13.0 dB, MLP
-        // 2.0e-3 at 15.6 dB.
+        // flagged, with that reason. Measured, seed 1: LMMSE SER 1.18e-3 at 11.9 dB, MLP
+        // 3.17e-3 at 15.4 dB (ZF 1.83e-3 at 11.5 dB, pilot LMMSE 3.59e-3 at 10.8 dB).
         let mut s = point(Nonlinearity::None, 0.0, 3.0, 20.0);
         s.data = 20_000;
         s.receivers = vec![
@@ -880,6 +880,12 @@ mod tests {
             ReceiverKind::Mlp,
         ];
         let r = simulate_point(&s, 1, None).unwrap();
+        for m in &r.receivers {
+            eprintln!(
+                "{:?}: SER {:.2e} {:?}, SINR {:.1} dB",
+                m.receiver, m.ser, m.ser_ci95, m.sinr_unbiased_db
+            );
+        }
         assert_exceptions_are_exactly_the_disagreements(&r, true);
         let e = r
             .order_exceptions
