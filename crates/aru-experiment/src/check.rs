@@ -481,6 +481,14 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
     c.range("mimo.rician_k_db", m.rician_k_db, -100.0, 100.0, " dB");
     c.range("mimo.p_los", m.p_los, 0.0, 1.0, "");
     c.list("mimo.beta", &m.beta, 1, |b| in_range(b, -10.0, 10.0, ""));
+    c.range("mimo.rapp_smoothness", m.rapp_smoothness, 0.1, 100.0, "");
+    c.range(
+        "mimo.input_backoff_db",
+        m.input_backoff_db,
+        -30.0,
+        40.0,
+        " dB",
+    );
     let mut seen = Vec::new();
     c.list("mimo.receivers", &m.receivers, 1, |r| {
         let dup = seen.contains(&r);

@@ -301,6 +301,8 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
                     fronthaul: fronthaul.clone(),
                     nonlinearity: m.nonlinearity,
                     beta,
+                    rapp_smoothness: m.rapp_smoothness,
+                    input_backoff_db: m.input_backoff_db,
                     snr_db,
                     cu_snr_offset_db: m.cu_snr_offset_db,
                     uav_noise: m.uav_noise,

@@ -358,6 +358,10 @@ pub struct MimoSpec {
     pub large_scale: LargeScale,
     /// Receiver nonlinearity at the UAV.
     pub nonlinearity: Nonlinearity,
+    /// Rapp smoothness p.
+    pub rapp_smoothness: f64,
+    /// Input back-off of the Rapp amplifier over the mean input power, dB.
+    pub input_backoff_db: f64,
     /// Nonlinearity coefficients swept by `aru link ber`.
     pub beta: Vec<f64>,
     /// Channel of `aru link`.

@@ -89,7 +89,7 @@ pub struct BerArgs {
     /// rayleigh | geometric | awgn; sets mimo.channel (awgn needs --nt = --nu = --ncu).
     #[arg(long)]
     pub channel: Option<String>,
-    /// third-order | paper-literal; sets mimo.nonlinearity.
+    /// rapp | third-order | paper-literal | none; sets mimo.nonlinearity.
     #[arg(long)]
     pub nonlinearity: Option<String>,
     /// UE antennas = streams [default: nodes.antennas].
@@ -206,12 +206,12 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     let s = &r.summary;
     // CSV.
     let mut csv = String::from(
-        "modulation,snr_db,beta,receiver,symbols,symbol_errors,ser,ser_lo95,ser_hi95,bits,bit_errors,ber,ber_lo95,ber_hi95,evm_percent,sinr_db,rate_bps_hz\n",
+        "modulation,snr_db,beta,receiver,symbols,symbol_errors,ser,ser_lo95,ser_hi95,bits,bit_errors,ber,ber_lo95,ber_hi95,evm_percent,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz\n",
     );
     for p in &s.points {
         for x in &p.receivers {
             csv.push_str(&format!(
-                "{},{},{},{},{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:.4},{:.4},{:.4}\n",
+                "{},{},{},{},{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:.4},{:.4},{:.4},{:.4}\n",
                 s.modulation,
                 p.snr_db,
                 p.beta,
@@ -227,8 +227,9 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
                 x.ber_ci95[0],
                 x.ber_ci95[1],
                 x.evm_percent,
-                x.sinr_db,
-                x.rate_bps_hz
+                x.sinr_unbiased_db,
+                x.rate_gaussian_bps_hz,
+                x.rate_constellation_bps_hz
             ));
         }
     }

@@ -231,7 +231,7 @@ fn ber_awgn_qpsk_matches_the_closed_form() {
 }
 
 #[test]
-fn ber_writes_its_files_and_the_mlp_beats_lmmse_only_under_strong_compression() {
+fn ber_writes_its_files_and_third_order_compression_has_no_fold_over_floor() {
     let d = tmp();
     let args = [
         "link",
@@ -242,6 +242,8 @@ fn ber_writes_its_files_and_the_mlp_beats_lmmse_only_under_strong_compression() 
         "10,30",
         "--beta",
         "0,-0.1",
+        "--nonlinearity",
+        "third-order",
         "--receiver",
         "zf,lmmse,mlp",
         "--symbols",
@@ -275,19 +277,16 @@ fn ber_writes_its_files_and_the_mlp_beats_lmmse_only_under_strong_compression() 
             .unwrap();
         num(r, "ser")
     };
-    // Measured (seed 2, 6000 vectors = 12000 decisions per receiver): beta = -0.1 at 30 dB,
-    // LMMSE ~0.11 and MLP ~0.03. Asserted with margin: the MLP at most half the LMMSE's SER.
-    let (l, m) = (ser(30.0, -0.1, "lmmse"), ser(30.0, -0.1, "mlp"));
-    assert!(m < 0.5 * l, "mlp {m} lmmse {l}");
+    // The third-order amplifier folded over beyond its peak (1 - 0.15 |r|^2 < 0 for
+    // |r|^2 > 6.7), which gave the linear receivers an SER floor of about 0.11 at 30 dB,
+    // beta = -0.1 (seed 2). Held at its peak, what remains is the compression itself (the
+    // clip at |r|^2 = 1 / (4.5 |beta|) = 2.2 sits at the mean input power of 2): measured 0.041.
+    let l = ser(30.0, -0.1, "lmmse");
+    assert!(l < 0.07, "lmmse {l}");
     // Without nonlinearity the known-channel LMMSE is the better receiver: the MLP, which
     // only sees pilots, does not beat it (allowing 20% statistical slack).
     let (l, m) = (ser(10.0, 0.0, "lmmse"), ser(10.0, 0.0, "mlp"));
     assert!(m > 0.8 * l, "mlp {m} lmmse {l}");
-    let p = pts
-        .iter()
-        .find(|p| num(p, "snr_db") == 30.0 && num(p, "beta") == -0.1)
-        .unwrap();
-    assert_eq!(p["mlp_vs_lmmse"]["verdict"], "mlp better");
     // Reproducible: same seed, same bytes.
     let mut again = args.to_vec();
     let last = again.len() - 1;
