@@ -125,19 +125,26 @@ pub fn fly_episodes(
     let max_steps = Scenario::max_steps(world);
     let mut records = Vec::with_capacity(n);
     let mut window = vec![0.0f64; w];
+    let mut window_disc = vec![0.0f64; w];
     let mut sum = 0.0;
+    let mut sum_disc = 0.0;
+    let gamma = setup.learn.gamma;
     let mut steps_total = 0u64;
     for episode in 0..n {
         let start_state = world.reset(rng);
         let q0 = policy.value(start_state);
         let mut s = start_state;
         let mut g = 0.0;
+        let mut gd = 0.0;
+        let mut disc = 1.0;
         let mut steps = 0;
         let mut terminated = false;
         let mut truncated = false;
         while steps < max_steps {
             let st = world.step(policy.action(s), rng);
             g += st.reward;
+            gd += disc * st.reward;
+            disc *= gamma;
             steps += 1;
             s = st.next_state;
             if st.terminated {
@@ -156,7 +163,10 @@ pub fn fly_episodes(
         let slot = episode % w;
         sum += g - window[slot];
         window[slot] = g;
+        sum_disc += gd - window_disc[slot];
+        window_disc[slot] = gd;
         let running_ar = sum / (episode + 1).min(w) as f64;
+        let running_ar_discounted = sum_disc / (episode + 1).min(w) as f64;
         records.push(EpisodeRecord {
             episode,
             start_state,
@@ -166,6 +176,9 @@ pub fn fly_episodes(
             q0,
             running_ar,
             ratio: q0_ratio(q0, running_ar),
+            discounted_return: gd,
+            running_ar_discounted,
+            ratio_consistent: q0_ratio(q0, running_ar_discounted),
             terminated,
             truncated,
             alpha: 0.0,

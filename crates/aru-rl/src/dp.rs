@@ -125,6 +125,18 @@ pub enum DpError {
         /// Its expected reward.
         reward: f64,
     },
+    /// gamma = 1 but a cycle that a policy can repeat forever earns `total >= 0` per round.
+    #[error(
+        "gamma = 1 needs every cycle that a policy can repeat forever to lose reward, but the cycle through states {states:?} (actions {actions:?}) earns {total} >= 0 per round, so returns may be infinite; use gamma < 1"
+    )]
+    NonNegativeCycle {
+        /// The cycle's states, in order.
+        states: Vec<usize>,
+        /// The action taken in each.
+        actions: Vec<usize>,
+        /// Its total reward per round.
+        total: f64,
+    },
     /// gamma = 1 and the policy being evaluated never terminates from `state`.
     #[error(
         "gamma = 1 needs the policy to reach a terminal state, but from state {state} it never does; use gamma < 1"
@@ -236,12 +248,20 @@ fn check_proper(mdp: &FiniteMdp, gamma: f64) -> Result<(), DpError> {
     }
 }
 
-/// Why gamma = 1 is unsafe on `mdp`, or `None` when it is safe:
-/// [`DpError::CannotTerminate`] if from some state no policy reaches a terminal state;
-/// [`DpError::ImproperForGammaOne`] if some state-action pair can keep the process among
-/// non-terminal states forever (its successors all lie in the set `W` of [`improper_state`])
-/// with expected reward >= 0. When neither holds, every policy either terminates or has
-/// return -inf from some state, V* is finite and the solvers converge.
+/// Why gamma = 1 is unsafe on `mdp`, or `None` when it is safe (a proper stochastic
+/// shortest-path problem):
+///
+/// * [`DpError::CannotTerminate`] if from some state no policy reaches a terminal state;
+/// * with deterministic transitions, [`DpError::NonNegativeCycle`] if some cycle a policy can
+///   repeat forever among non-terminal states earns a total reward `>= 0` per round (found as
+///   the cycle of largest mean reward, Howard's policy iteration for the maximum cycle mean);
+///   when every such cycle loses reward, every policy that never terminates has return
+///   `-inf`, so `V*` is finite and value and policy iteration converge, even where single
+///   steps pay;
+/// * with stochastic transitions, the conservative test: [`DpError::ImproperForGammaOne`] if
+///   some state-action pair that keeps the process among such states has expected reward
+///   `>= 0` (a stochastic MDP can be proper without passing it; aru's scenarios do not need
+///   the general test).
 pub fn gamma_one_obstacle(mdp: &FiniteMdp) -> Option<DpError> {
     let g = Graph::new(mdp);
     if let Some(state) = g
@@ -254,16 +274,178 @@ pub fn gamma_one_obstacle(mdp: &FiniteMdp) -> Option<DpError> {
     }
     let w = g.non_terminating(mdp, |_, _| true);
     let na = mdp.num_actions();
+    let stays = |s: usize, a: usize| mdp.outcomes(s, a).all(|(t, _, _)| w[t]);
+    let mut first_free = None;
     for s in (0..mdp.num_states()).filter(|&s| w[s]) {
         for a in 0..na {
             let r = mdp.expected_reward(s, a);
-            if r >= 0.0 && mdp.outcomes(s, a).all(|(t, _, _)| w[t]) {
-                return Some(DpError::ImproperForGammaOne {
-                    state: s,
-                    action: a,
-                    reward: r,
-                });
+            if r >= 0.0 && stays(s, a) {
+                first_free = Some((s, a, r));
+                break;
             }
+        }
+        if first_free.is_some() {
+            break;
+        }
+    }
+    let (state, action, reward) = first_free?;
+    if !mdp.is_deterministic() {
+        return Some(DpError::ImproperForGammaOne {
+            state,
+            action,
+            reward,
+        });
+    }
+    match max_mean_cycle(mdp, &w) {
+        Some(c) if c.mean >= -1e-12 * c.scale => Some(DpError::NonNegativeCycle {
+            states: c.states,
+            actions: c.actions,
+            total: c.total,
+        }),
+        Some(_) => None,
+        // Howard's iteration did not settle within its cap: refuse rather than guess.
+        None => Some(DpError::ImproperForGammaOne {
+            state,
+            action,
+            reward,
+        }),
+    }
+}
+
+/// A cycle of a deterministic MDP with its mean and total reward per round.
+struct Cycle {
+    mean: f64,
+    total: f64,
+    /// Largest reward magnitude on the cycle (at least 1), for a relative tolerance.
+    scale: f64,
+    states: Vec<usize>,
+    actions: Vec<usize>,
+}
+
+/// The cycle of largest mean reward among the states `w` (each with at least one action
+/// whose successor stays in `w`) of a deterministic MDP, by Howard's policy iteration for the
+/// maximum cycle mean (Cochet-Terrasson et al. 1998): each round evaluates the functional
+/// graph of one chosen action per state (the mean of the cycle each state reaches and a
+/// bias), then switches to a better action, first by mean, then by bias. `None` if it has not
+/// settled within its iteration cap.
+fn max_mean_cycle(mdp: &FiniteMdp, w: &[bool]) -> Option<Cycle> {
+    let raw = mdp.raw();
+    let na = raw.num_actions;
+    let n = mdp.num_states();
+    let succ = |s: usize, a: usize| raw.det_next[s * na + a] as usize;
+    let rew = |s: usize, a: usize| raw.expected_reward[s * na + a];
+    let ok = |s: usize, a: usize| w[succ(s, a)];
+    let nodes: Vec<usize> = (0..n).filter(|&s| w[s]).collect();
+    let mut pol = vec![usize::MAX; n];
+    for &s in &nodes {
+        pol[s] = (0..na)
+            .filter(|&a| ok(s, a))
+            .max_by(|&a, &b| rew(s, a).total_cmp(&rew(s, b)))?;
+    }
+    let mut eta = vec![f64::NEG_INFINITY; n];
+    let mut x = vec![0.0f64; n];
+    let mut stamp = vec![0u32; n];
+    let mut path = Vec::new();
+    let scale = nodes
+        .iter()
+        .flat_map(|&s| (0..na).filter(move |&a| ok(s, a)).map(move |a| (s, a)))
+        .fold(1.0f64, |m, (s, a)| m.max(rew(s, a).abs()));
+    let eps = 1e-12 * scale;
+    for round in 1..=10_000u32 {
+        // Value determination on the functional graph s -> succ(s, pol[s]).
+        let base = round.wrapping_mul(2);
+        for &s0 in &nodes {
+            if stamp[s0] >= base {
+                continue;
+            }
+            path.clear();
+            let mut s = s0;
+            while stamp[s] < base {
+                stamp[s] = base;
+                path.push(s);
+                s = succ(s, pol[s]);
+            }
+            // `s` is on this path (a new cycle) or evaluated earlier (stamp base + 1).
+            if stamp[s] == base && path.contains(&s) {
+                let start = path.iter().position(|&v| v == s).unwrap_or(0);
+                let cyc = &path[start..];
+                let total: f64 = cyc.iter().map(|&v| rew(v, pol[v])).sum();
+                let mean = total / cyc.len() as f64;
+                x[s] = 0.0;
+                eta[s] = mean;
+                for &v in cyc[1..].iter().rev() {
+                    eta[v] = mean;
+                    x[v] = rew(v, pol[v]) - mean + x[succ(v, pol[v])];
+                }
+                for &v in cyc {
+                    stamp[v] = base + 1;
+                }
+                path.truncate(start);
+            }
+            for &v in path.iter().rev() {
+                let t = succ(v, pol[v]);
+                eta[v] = eta[t];
+                x[v] = rew(v, pol[v]) - eta[t] + x[t];
+                stamp[v] = base + 1;
+            }
+        }
+        // Improvement: first by the mean of the cycle reached, then by the bias.
+        let mut changed = false;
+        for &s in &nodes {
+            let mut best = (eta[s], pol[s]);
+            for a in (0..na).filter(|&a| ok(s, a)) {
+                let t = succ(s, a);
+                if eta[t] > best.0 + eps {
+                    best = (eta[t], a);
+                }
+            }
+            if best.1 != pol[s] {
+                pol[s] = best.1;
+                changed = true;
+            }
+        }
+        if !changed {
+            for &s in &nodes {
+                let mut best = (x[s], pol[s]);
+                for a in (0..na).filter(|&a| ok(s, a)) {
+                    let t = succ(s, a);
+                    if (eta[t] - eta[s]).abs() <= eps {
+                        let v = rew(s, a) - eta[s] + x[t];
+                        if v > best.0 + eps {
+                            best = (v, a);
+                        }
+                    }
+                }
+                if best.1 != pol[s] {
+                    pol[s] = best.1;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            let s0 = *nodes.iter().max_by(|&&a, &&b| eta[a].total_cmp(&eta[b]))?;
+            // Walk to the cycle s0 reaches and collect it.
+            let mut seen = vec![false; n];
+            let mut s = s0;
+            while !seen[s] {
+                seen[s] = true;
+                s = succ(s, pol[s]);
+            }
+            let mut states = vec![s];
+            let mut t = succ(s, pol[s]);
+            while t != s {
+                states.push(t);
+                t = succ(t, pol[t]);
+            }
+            let actions: Vec<usize> = states.iter().map(|&v| pol[v]).collect();
+            let total: f64 = states.iter().map(|&v| rew(v, pol[v])).sum();
+            return Some(Cycle {
+                mean: total / states.len() as f64,
+                total,
+                scale,
+                states,
+                actions,
+            });
         }
     }
     None
@@ -961,15 +1143,15 @@ mod tests {
         let e = value_iteration(&chain(), &DpOptions::new(1.0)).unwrap_err();
         assert_eq!(
             e,
-            DpError::ImproperForGammaOne {
-                state: 0,
-                action: 1,
-                reward: 0.0
+            DpError::NonNegativeCycle {
+                states: vec![0],
+                actions: vec![1],
+                total: 0.0
             }
         );
         assert!(
             e.to_string()
-                .contains("from state 0 action 1 can repeat forever"),
+                .contains("the cycle through states [0] (actions [1]) earns 0 >= 0"),
             "{e}"
         );
         assert_eq!(improper_state(&chain()), Some(0));
@@ -1166,10 +1348,10 @@ mod tests {
         .unwrap();
         assert_eq!(
             gamma_one_obstacle(&free),
-            Some(DpError::ImproperForGammaOne {
-                state: 1,
-                action: 1,
-                reward: 0.0
+            Some(DpError::NonNegativeCycle {
+                states: vec![1],
+                actions: vec![1],
+                total: 0.0
             })
         );
         // A state that cannot reach the terminal state at all.
@@ -1193,6 +1375,150 @@ mod tests {
         // Both are fine with gamma < 1.
         assert!(value_iteration(&free, &DpOptions::new(0.99)).is_ok());
         assert!(value_iteration(&stuck, &DpOptions::new(0.99)).is_ok());
+    }
+
+    /// A 4-state ring 0 -> 1 -> 2 -> 0 (action 0) with exits to the terminal 3 (action 1).
+    fn ring(r01: f64, r12: f64, r20: f64) -> FiniteMdp {
+        FiniteMdp::new(
+            4,
+            2,
+            vec![(0, 1.0)],
+            vec![3],
+            vec![
+                Transition::new(0, 0, 1, 1.0, r01),
+                Transition::new(1, 0, 2, 1.0, r12),
+                Transition::new(2, 0, 0, 1.0, r20),
+                Transition::new(0, 1, 3, 1.0, -1.0),
+                Transition::new(1, 1, 3, 1.0, -1.0),
+                Transition::new(2, 1, 3, 1.0, -1.0),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn gamma_one_by_cycles() {
+        // A paying step inside a losing cycle: proper, accepted, and value iteration agrees
+        // with policy iteration (the paying step is taken once, then the exit).
+        let m = ring(2.0, -1.5, -1.5);
+        assert_eq!(gamma_one_obstacle(&m), None);
+        let o = DpOptions::new(1.0);
+        let vi = value_iteration(&m, &o).unwrap();
+        let pi = policy_iteration(&m, &o).unwrap();
+        // From 0: 2 then exit from 1 = 1; from 2: exit = -1; from 1: exit = -1.
+        assert!((vi.values[0] - 1.0).abs() < 1e-9, "{:?}", vi.values);
+        assert!((pi.values[0] - 1.0).abs() < 1e-9);
+        // A cycle that breaks even is refused, with the whole cycle named.
+        let e = gamma_one_obstacle(&ring(2.0, -1.0, -1.0)).unwrap();
+        match &e {
+            DpError::NonNegativeCycle {
+                states,
+                actions,
+                total,
+            } => {
+                let mut st = states.clone();
+                st.sort();
+                assert_eq!(st, vec![0, 1, 2]);
+                assert_eq!(actions, &vec![0, 0, 0]);
+                assert!(total.abs() < 1e-12);
+            }
+            other => panic!("{other}"),
+        }
+        // A gaining one too, even if every single step but one loses.
+        assert!(matches!(
+            gamma_one_obstacle(&ring(5.0, -1.0, -1.0)),
+            Some(DpError::NonNegativeCycle { .. })
+        ));
+    }
+
+    /// Random deterministic MDP (one successor per pair).
+    fn arb_det_mdp() -> impl Strategy<Value = FiniteMdp> {
+        (2usize..7, 1usize..4).prop_flat_map(|(n, na)| {
+            prop::collection::vec((0..n, -3.0f64..2.0), (n - 1) * na).prop_map(move |outs| {
+                let ts = outs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(t, r))| Transition::new(i / na, i % na, t, 1.0, r))
+                    .collect();
+                FiniteMdp::new(n, na, vec![(0, 1.0)], vec![n - 1], ts).unwrap()
+            })
+        })
+    }
+
+    /// The largest mean over every cycle of stationary deterministic policies that stay
+    /// among the states `w`, by brute force over all such policies.
+    fn brute_max_cycle_mean(m: &FiniteMdp, w: &[bool]) -> Option<f64> {
+        let n = m.num_states();
+        let na = m.num_actions();
+        let succ = |s: usize, a: usize| m.outcomes(s, a).next().map(|o| o.0).unwrap_or(s);
+        let mut best: Option<f64> = None;
+        for code in 0..na.pow(n as u32) {
+            let mut c = code;
+            let pol: Vec<usize> = (0..n)
+                .map(|_| {
+                    let a = c % na;
+                    c /= na;
+                    a
+                })
+                .collect();
+            if (0..n).any(|s| w[s] && !w[succ(s, pol[s])]) {
+                continue;
+            }
+            for s0 in (0..n).filter(|&s| w[s]) {
+                let mut s = s0;
+                for _ in 0..n {
+                    s = succ(s, pol[s]);
+                }
+                let (mut t, mut total, mut len) = (s, 0.0, 0);
+                loop {
+                    total += m.expected_reward(t, pol[t]);
+                    len += 1;
+                    t = succ(t, pol[t]);
+                    if t == s {
+                        break;
+                    }
+                }
+                let mean = total / len as f64;
+                best = Some(best.map_or(mean, |b: f64| b.max(mean)));
+            }
+        }
+        best
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        #[test]
+        fn gamma_one_cycle_check_matches_brute_force(m in arb_det_mdp()) {
+            let g = Graph::new(&m);
+            let w = g.non_terminating(&m, |_, _| true);
+            let terminates = g.attractor(&m).iter().enumerate().all(|(s, a)| a.is_some() || m.is_terminal(s));
+            let obstacle = gamma_one_obstacle(&m);
+            if !terminates {
+                let is_cannot_terminate = matches!(obstacle, Some(DpError::CannotTerminate { .. }));
+                prop_assert!(is_cannot_terminate);
+            } else {
+                match brute_max_cycle_mean(&m, &w) {
+                    Some(mean) if mean >= -1e-9 => {
+                        let is_cycle = matches!(&obstacle, Some(DpError::NonNegativeCycle { .. }));
+                        prop_assert!(is_cycle, "mean {} but {:?}", mean, obstacle);
+                        if let Some(DpError::NonNegativeCycle { states, actions, total }) = &obstacle {
+                            // The named cycle is a real cycle with that total.
+                            let mut sum = 0.0;
+                            for (i, (&s, &a)) in states.iter().zip(actions).enumerate() {
+                                let t = m.outcomes(s, a).next().map(|o| o.0).unwrap();
+                                prop_assert_eq!(t, states[(i + 1) % states.len()]);
+                                sum += m.expected_reward(s, a);
+                            }
+                            prop_assert!((sum - total).abs() < 1e-9 && *total >= -1e-9);
+                        }
+                    }
+                    _ => {
+                        prop_assert!(obstacle.is_none(), "{:?}", obstacle);
+                        prop_assert!(value_iteration(&m, &DpOptions::new(1.0)).is_ok());
+                    }
+                }
+            }
+        }
     }
 
     /// Random MDP with strictly negative rewards (an SSP with costs).

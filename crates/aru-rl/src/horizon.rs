@@ -8,8 +8,9 @@
 //! collects its rewards until the limit. Once `V_{t+1} = V_t` exactly, every later iterate is
 //! the same (it is a fixed point of the Bellman operator), so the recursion stops early.
 
-use crate::dp::start_value;
+use crate::dp::{DpOptions, gamma_one_obstacle, start_value, value_iteration};
 use crate::mdp::FiniteMdp;
+use serde::Serialize;
 
 /// One backward-induction step into `next` from `cur`; `policy` fixes the actions if given.
 fn backup(mdp: &FiniteMdp, cur: &[f64], next: &mut [f64], policy: Option<&[usize]>) {
@@ -63,6 +64,154 @@ pub fn policy_value(mdp: &FiniteMdp, policy: &[usize], horizon: usize) -> f64 {
     start_value(mdp, &values(mdp, horizon, Some(&pi)))
 }
 
+/// How [`best_return`] found the optimum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OptimumMethod {
+    /// Every trajectory terminates within the horizon (the non-terminal states form a DAG no
+    /// deeper than it), so the horizon does not bind: value iteration with gamma = 1.
+    Acyclic,
+    /// A deterministic MDP whose cycles all lose reward (a proper shortest-path problem): value
+    /// iteration with gamma = 1, whose optimal path from the start ends within the horizon,
+    /// and no trajectory that is still running at the horizon can beat it
+    /// (`horizon * max reward <= V*`), so the finite-horizon optimum equals it.
+    ShortestPath,
+    /// Backward induction over the horizon, `O(horizon x transitions)`.
+    BackwardInduction,
+}
+
+/// The best expected undiscounted return within a horizon, and how it was found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BestReturn {
+    /// The value from the start distribution.
+    pub value: f64,
+    /// The method.
+    pub method: OptimumMethod,
+}
+
+/// Work (state-action-successor updates) above which [`best_return`] refuses backward
+/// induction by default.
+pub const DEFAULT_MAX_WORK: u64 = 2_000_000_000;
+
+/// The best expected undiscounted return from the start within `horizon` steps, without the
+/// `O(horizon x transitions)` sweep where the structure allows (see [`OptimumMethod`]);
+/// `None` when backward induction would take more than `max_work` updates.
+pub fn best_return(mdp: &FiniteMdp, horizon: usize, max_work: u64) -> Option<BestReturn> {
+    if let Some(depth) = dag_depth(mdp)
+        && depth <= horizon
+    {
+        let o = DpOptions {
+            tol: 1e-13,
+            ..DpOptions::new(1.0)
+        };
+        if let Ok(sol) = value_iteration(mdp, &o) {
+            return Some(BestReturn {
+                value: start_value(mdp, &sol.values),
+                method: OptimumMethod::Acyclic,
+            });
+        }
+    }
+    if mdp.is_deterministic() && gamma_one_obstacle(mdp).is_none() {
+        let o = DpOptions {
+            tol: 1e-13,
+            ..DpOptions::new(1.0)
+        };
+        if let Ok(sol) = value_iteration(mdp, &o) {
+            let r_max = (0..mdp.num_states())
+                .filter(|&s| !mdp.is_terminal(s))
+                .flat_map(|s| (0..mdp.num_actions()).map(move |a| (s, a)))
+                .map(|(s, a)| mdp.expected_reward(s, a))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let all_end = mdp.start().iter().all(|&(s0, _)| {
+                walk(mdp, &sol.policy, s0, horizon).1 && horizon as f64 * r_max <= sol.values[s0]
+            });
+            if all_end {
+                return Some(BestReturn {
+                    value: start_value(mdp, &sol.values),
+                    method: OptimumMethod::ShortestPath,
+                });
+            }
+        }
+    }
+    let work = (horizon as u64).saturating_mul(mdp.num_transitions() as u64);
+    (work <= max_work).then(|| BestReturn {
+        value: optimal_value(mdp, horizon),
+        method: OptimumMethod::BackwardInduction,
+    })
+}
+
+/// The expected undiscounted return of a deterministic MDP's policy from state `s` within
+/// `horizon` steps, and whether it terminated: the walk itself.
+fn walk(mdp: &FiniteMdp, policy: &[usize], mut s: usize, horizon: usize) -> (f64, bool) {
+    let mut g = 0.0;
+    for _ in 0..horizon {
+        if mdp.is_terminal(s) {
+            return (g, true);
+        }
+        let a = policy
+            .get(s)
+            .copied()
+            .filter(|&a| a < mdp.num_actions())
+            .unwrap_or(0);
+        g += mdp.expected_reward(s, a);
+        s = mdp.outcomes(s, a).next().map_or(s, |o| o.0);
+    }
+    (g, mdp.is_terminal(s))
+}
+
+/// The depth of the non-terminal states when they form a DAG under every action (longest
+/// chain of transitions before a terminal state), `None` if some cycle exists.
+fn dag_depth(mdp: &FiniteMdp) -> Option<usize> {
+    let n = mdp.num_states();
+    let na = mdp.num_actions();
+    let mut indeg = vec![0u32; n];
+    for s in (0..n).filter(|&s| !mdp.is_terminal(s)) {
+        for a in 0..na {
+            for (t, _, _) in mdp.outcomes(s, a) {
+                if !mdp.is_terminal(t) {
+                    indeg[t] += 1;
+                }
+            }
+        }
+    }
+    let mut depth = vec![1usize; n];
+    let mut queue: Vec<usize> = (0..n)
+        .filter(|&s| !mdp.is_terminal(s) && indeg[s] == 0)
+        .collect();
+    let mut seen = 0;
+    let mut deepest = 0;
+    while let Some(s) = queue.pop() {
+        seen += 1;
+        deepest = deepest.max(depth[s]);
+        for a in 0..na {
+            for (t, _, _) in mdp.outcomes(s, a) {
+                if !mdp.is_terminal(t) {
+                    depth[t] = depth[t].max(depth[s] + 1);
+                    indeg[t] -= 1;
+                    if indeg[t] == 0 {
+                        queue.push(t);
+                    }
+                }
+            }
+        }
+    }
+    let non_terminal = (0..n).filter(|&s| !mdp.is_terminal(s)).count();
+    (seen == non_terminal).then_some(deepest)
+}
+
+/// The expected undiscounted return of `policy` from the start within `horizon` steps:
+/// walked in `O(horizon)` on a deterministic MDP, by backward induction otherwise.
+pub fn policy_return(mdp: &FiniteMdp, policy: &[usize], horizon: usize) -> f64 {
+    if mdp.is_deterministic() {
+        mdp.start()
+            .iter()
+            .map(|&(s, p)| p * walk(mdp, policy, s, horizon).0)
+            .sum()
+    } else {
+        policy_value(mdp, policy, horizon)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,6 +247,77 @@ mod tests {
         assert_eq!(policy_value(&m, &[0, 0, 0], 10), 2.0);
         assert_eq!(policy_value(&m, &[1, 1, 0], 10), 5.0);
         assert_eq!(policy_value(&m, &[0, 0, 0], 1), 1.0);
+    }
+
+    #[test]
+    fn best_return_takes_the_shortcuts_only_when_they_are_exact() {
+        // The line with a paying "stay": backward induction (staying pays until the limit).
+        let m = line();
+        let b = best_return(&m, 10, u64::MAX).unwrap();
+        assert_eq!((b.value, b.method), (6.0, OptimumMethod::BackwardInduction));
+        assert_eq!(best_return(&m, 10, 5), None, "over the work budget");
+        // With a costly stay the shortest path is exact and found without the sweep.
+        let costly = FiniteMdp::new(
+            3,
+            2,
+            vec![(0, 1.0)],
+            vec![2],
+            vec![
+                Transition::new(0, 0, 1, 1.0, -1.0),
+                Transition::new(0, 1, 0, 1.0, -0.5),
+                Transition::new(1, 0, 2, 1.0, -1.0),
+                Transition::new(1, 1, 1, 1.0, -0.5),
+            ],
+        )
+        .unwrap();
+        for h in [4, 10, 100] {
+            let b = best_return(&costly, h, u64::MAX).unwrap();
+            assert_eq!(b.method, OptimumMethod::ShortestPath);
+            assert!((b.value - optimal_value(&costly, h)).abs() < 1e-9, "{h}");
+            assert!((b.value + 2.0).abs() < 1e-9);
+        }
+        // Short horizons: staying (-0.5 a step) beats the path (-2) until 4 steps, and the
+        // shortcut's condition (horizon x max reward <= V*) sees it, leaving it to the sweep.
+        for (h, want) in [(1, -0.5), (2, -1.0), (3, -1.5)] {
+            let b = best_return(&costly, h, u64::MAX).unwrap();
+            assert_eq!(
+                (b.value, b.method),
+                (want, OptimumMethod::BackwardInduction)
+            );
+        }
+        // A DAG: every trajectory ends within its depth.
+        let dag = FiniteMdp::new(
+            3,
+            2,
+            vec![(0, 1.0)],
+            vec![2],
+            vec![
+                Transition::new(0, 0, 1, 0.5, 3.0),
+                Transition::new(0, 0, 2, 0.5, 3.0),
+                Transition::new(0, 1, 2, 1.0, 1.0),
+                Transition::new(1, 0, 2, 1.0, 2.0),
+                Transition::new(1, 1, 2, 1.0, 5.0),
+            ],
+        )
+        .unwrap();
+        let b = best_return(&dag, 2, u64::MAX).unwrap();
+        assert_eq!(b.method, OptimumMethod::Acyclic);
+        assert!((b.value - optimal_value(&dag, 2)).abs() < 1e-12);
+        assert!((b.value - 5.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn policy_return_walks_deterministic_models() {
+        let m = line();
+        for h in [1, 2, 5, 10] {
+            for pol in [[0, 0, 0], [1, 1, 0], [1, 0, 0], [0, 1, 0]] {
+                assert_eq!(
+                    policy_return(&m, &pol, h),
+                    policy_value(&m, &pol, h),
+                    "{pol:?} {h}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -185,8 +185,16 @@ pub struct EpisodeRecord {
     pub q0: f64,
     /// Running AR: mean return of the last `window` episodes, this one included.
     pub running_ar: f64,
-    /// [`q0_ratio`]`(q0, running_ar)`; may be `+inf`.
+    /// [`q0_ratio`]`(q0, running_ar)`, the ratio as printed in the paper (eq. 9): a
+    /// discounted value against an undiscounted return; may be `+inf`.
     pub ratio: f64,
+    /// Discounted return `sum_t gamma^t r_t` of the episode (what Q0 estimates).
+    pub discounted_return: f64,
+    /// Mean discounted return of the last `window` episodes, this one included.
+    pub running_ar_discounted: f64,
+    /// [`q0_ratio`]`(q0, running_ar_discounted)`: the consistent form of eq. 9, which an exact
+    /// method drives to 0.
+    pub ratio_consistent: f64,
     /// Ended in a terminal state.
     pub terminated: bool,
     /// Cut by the step limit or by the environment.
@@ -286,6 +294,22 @@ where
     R: Rng + ?Sized,
     F: FnMut(&EpisodeRecord) -> ControlFlow<()>,
 {
+    learn_observed(env, cfg, rng, |r, _| observer(r))
+}
+
+/// [`learn`], the observer also given the table after the episode's updates (Double Q: the
+/// average of the two), e.g. to evaluate the greedy policy during learning.
+pub fn learn_observed<E, R, F>(
+    env: &mut E,
+    cfg: &LearnConfig,
+    rng: &mut R,
+    mut observer: F,
+) -> Result<LearnOutcome, LearnError>
+where
+    E: Env + ?Sized,
+    R: Rng + ?Sized,
+    F: FnMut(&EpisodeRecord, &QTable) -> ControlFlow<()>,
+{
     cfg.check()?;
     let (ns, na) = (env.num_states(), env.num_actions());
     if ns == 0 || na == 0 {
@@ -306,6 +330,7 @@ where
     };
     let mut records = Vec::with_capacity(cfg.episodes.min(1 << 20));
     let mut window = vec![0.0f64; cfg.window];
+    let mut window_disc = vec![0.0f64; cfg.window];
     let mut steps_total: u64 = 0;
     let mut stopped_early = false;
     let gamma = cfg.gamma;
@@ -321,7 +346,7 @@ where
             gamma,
             max_steps: cfg.max_steps,
         };
-        let (g, steps, terminated, truncated) = match cfg.algorithm {
+        let (g, gd, steps, terminated, truncated) = match cfg.algorithm {
             Algorithm::QLearning => {
                 run_episode::<Q_LEARNING, _, _>(env, &mut q, &mut qa, &mut qb, start, &ctx, rng)
             }
@@ -337,8 +362,10 @@ where
         };
         steps_total += steps as u64;
         window[ep % cfg.window] = g;
+        window_disc[ep % cfg.window] = gd;
         let filled = (ep + 1).min(cfg.window);
         let running_ar = window[..filled].iter().sum::<f64>() / filled as f64;
+        let running_ar_discounted = window_disc[..filled].iter().sum::<f64>() / filled as f64;
         let rec = EpisodeRecord {
             episode: ep,
             start_state: start,
@@ -348,13 +375,16 @@ where
             q0,
             running_ar,
             ratio: q0_ratio(q0, running_ar),
+            discounted_return: gd,
+            running_ar_discounted,
+            ratio_consistent: q0_ratio(q0, running_ar_discounted),
             terminated,
             truncated,
             alpha,
             epsilon: eps,
         };
         records.push(rec);
-        if observer(&rec).is_break() {
+        if observer(&rec, &q).is_break() {
             stopped_early = ep + 1 < cfg.episodes;
             break;
         }
@@ -382,7 +412,7 @@ struct StepCtx {
 }
 
 /// One episode from `start`, the algorithm fixed at compile time (no per-step dispatch).
-/// Returns (return, steps, terminated, truncated).
+/// Returns (return, discounted return, steps, terminated, truncated).
 #[inline(never)]
 fn run_episode<const ALG: u8, E, R>(
     env: &mut E,
@@ -392,7 +422,7 @@ fn run_episode<const ALG: u8, E, R>(
     start: usize,
     ctx: &StepCtx,
     rng: &mut R,
-) -> (f64, usize, bool, bool)
+) -> (f64, f64, usize, bool, bool)
 where
     E: Env + ?Sized,
     R: Rng + ?Sized,
@@ -407,12 +437,16 @@ where
     let mut s = start;
     let mut a = epsilon_greedy(q.row(s), eps, rng);
     let mut g = 0.0;
+    let mut gd = 0.0;
+    let mut disc = 1.0;
     let mut steps = 0usize;
     loop {
         let st = env.step(a, rng);
         steps += 1;
         let r = st.reward;
         g += r;
+        gd += disc * r;
+        disc *= gamma;
         let s2 = st.next_state;
         let trunc = !st.terminated && (st.truncated || steps >= max_steps);
         let mut next_a = usize::MAX;
@@ -463,7 +497,7 @@ where
             }
         }
         if st.terminated || trunc {
-            return (g, steps, st.terminated, trunc);
+            return (g, gd, steps, st.terminated, trunc);
         }
         s = s2;
         a = if next_a == usize::MAX {
