@@ -137,6 +137,8 @@ pub struct Valid {
     spec: Spec,
     start: [usize; 2],
     goal: [usize; 2],
+    /// Scenario 2's A and B, resolved lateral positions.
+    updown_ends: [usize; 2],
 }
 
 impl Spec {
@@ -396,9 +398,65 @@ impl Spec {
             );
         }
         c.count("grid.quadrature", g.quadrature, 1, MAX_QUADRATURE);
+        c.range("grid.energy_weight", g.energy_weight, 0.0, 1.0e6, "");
+        c.range("grid.landing_bonus", g.landing_bonus, -1.0e6, 1.0e6, "");
         let ud = &s.updown;
         c.range("updown.p_slip", ud.p_slip, 0.0, 1.0, "");
         c.range("updown.landing_bonus", ud.landing_bonus, -1.0e6, 1.0e6, "");
+        c.count("updown.columns", ud.columns, 2, MAX_CELLS_PER_SIDE);
+        c.count("updown.rows", ud.rows, 1, MAX_CELLS_PER_SIDE);
+        let lateral = match ud.axis {
+            Axis::Lateral => ud.rows,
+            Axis::Altitude => ud.altitude_levels_m.len(),
+        };
+        let what = match ud.axis {
+            Axis::Lateral => "rows (updown.rows)",
+            Axis::Altitude => "levels (updown.altitude_levels_m)",
+        };
+        let mut lat = |key: &str, v: i64| match resolve_index(v, lateral) {
+            Some(x) => Some(x),
+            None => {
+                c.push(
+                    key,
+                    format!(
+                        "{v} is outside the {lateral} {what}; allowed -{lateral} to {}",
+                        lateral as i64 - 1
+                    ),
+                );
+                None
+            }
+        };
+        let ud_start = lat("updown.start", ud.start);
+        let ud_goal = lat("updown.goal", ud.goal);
+        if ud.axis == Axis::Altitude && ud.row >= ud.rows {
+            c.push(
+                "updown.row",
+                format!(
+                    "{} is out of range; allowed 0 to {}",
+                    ud.row,
+                    ud.rows.saturating_sub(1)
+                ),
+            );
+        }
+        if let (Some(a), Some(b)) = (ud_start, ud_goal)
+            && (2..=MAX_CELLS_PER_SIDE).contains(&ud.columns)
+        {
+            let n = aru_uav::updown::landing_sequences(ud.columns - 1, lateral, a, b);
+            if n < 2 {
+                c.hint(
+                    "updown.columns",
+                    format!(
+                        "{} columns leave {n} sequence(s) of up/down moves that land in B's position from A's: the rewards cannot decide the path",
+                        ud.columns
+                    ),
+                    format!(
+                        "give more columns than the {} moves between A and B need, e.g. --set updown.columns={}",
+                        a.abs_diff(b),
+                        a.abs_diff(b) + 3
+                    ),
+                );
+            }
+        }
         let rp = &s.reproduce;
         c.count("reproduce.episodes", rp.episodes, 1, 100_000_000);
         c.count("reproduce.seeds", rp.seeds, 1, 10_000);
@@ -428,6 +486,8 @@ impl Spec {
         c.range("energy.rho_kg_m3", en.rho_kg_m3, 0.0, 100.0, " kg/m^3");
         c.range("energy.solidity", en.solidity, 0.0, 1.0, "");
         c.range("energy.rotor_area_m2", en.rotor_area_m2, 0.0, 1.0e3, " m^2");
+        c.range("energy.weight_n", en.weight_n, 0.0, 1.0e6, " N");
+        c.positive("energy.climb_speed_mps", en.climb_speed_mps, " m/s");
         if en.u_tip_mps.is_finite() && u.speed_mps.is_finite() && u.speed_mps > en.u_tip_mps {
             c.push(
                 "uav.speed_mps",
@@ -460,14 +520,16 @@ impl Spec {
             }
         }
         if c.out.is_empty() {
-            // Every rule above passed, so both cells resolved.
-            let (Some(start), Some(goal)) = (start, goal) else {
+            // Every rule above passed, so every index resolved.
+            let (Some(start), Some(goal), Some(us), Some(ug)) = (start, goal, ud_start, ud_goal)
+            else {
                 return Err(c.out);
             };
             Ok(Valid {
                 spec: self,
                 start,
                 goal,
+                updown_ends: [us, ug],
             })
         } else {
             Err(c.out)
@@ -624,6 +686,8 @@ impl Valid {
             node_tx_power_dbm: self.spec.nodes.tx_power_dbm,
             uav_tx_power_dbm: self.spec.uav.tx_power_dbm,
             tower_antennas: self.spec.towers.array_rows * self.spec.towers.array_cols,
+            access_interference: r.access_interference,
+            objective: r.objective,
         }
     }
 
@@ -656,7 +720,11 @@ impl Valid {
             metric: g.metric,
             reward: g.reward,
             normalisation: g.normalisation,
-            penalty: g.penalty,
+            rule: g.reward_rule,
+            energy_weight: g.energy_weight,
+            landing_bonus: g.landing_bonus,
+            power: s.energy,
+            speed_mps: s.uav.speed_mps,
             max_steps: g.max_steps,
             altitudes_m,
             serve_offset_m: s.uav.serve_offset_m,
@@ -665,30 +733,26 @@ impl Valid {
         }
     }
 
-    /// The up/down parameters: columns and rows from `[grid]`, A's and B's rows from
-    /// `grid.start` and `grid.goal` (altitude axis: from the highest level to the lowest).
+    /// The up/down parameters: `[updown]`'s geometry and bonus, `[grid]`'s reward.
     pub fn updown_spec(&self) -> UpDownSpec {
         let s = &self.spec;
         let g = &s.grid;
         let ud = &s.updown;
-        let (sy, gy) = (self.start[1], self.goal[1]);
         UpDownSpec {
-            cells_x: g.cells_x,
-            cells_y: g.cells_y,
+            cells_x: ud.columns,
+            cells_y: ud.rows,
             axis: ud.axis,
-            start: match ud.axis {
-                Axis::Lateral => sy,
-                Axis::Altitude => ud.altitude_levels_m.len().saturating_sub(1),
-            },
-            goal: match ud.axis {
-                Axis::Lateral => gy,
-                Axis::Altitude => 0,
-            },
-            row: sy,
+            start: self.updown_ends[0],
+            goal: self.updown_ends[1],
+            row: ud.row,
             altitude_m: s.uav.altitude_m,
             levels_m: ud.altitude_levels_m.clone(),
             p_slip: ud.p_slip,
             landing_bonus: ud.landing_bonus,
+            rule: g.reward_rule,
+            energy_weight: g.energy_weight,
+            power: s.energy,
+            speed_mps: s.uav.speed_mps,
             metric: g.metric,
             reward: g.reward,
             normalisation: g.normalisation,

@@ -17,6 +17,7 @@ use aru_rl::learn::{EpisodeRecord, LearnConfig};
 use aru_rl::mdp::FiniteMdp;
 use aru_rl::{Algorithm, Env};
 use aru_uav::energy::{Flight, PowerModel};
+use aru_uav::scenario::Optimum;
 use aru_uav::scenario::Scenario;
 use aru_uav::scene::Scene;
 use rayon::prelude::*;
@@ -31,9 +32,9 @@ pub struct Setup {
     pub world: World,
     /// The known model as an MDP.
     pub known: FiniteMdp,
-    /// Best achievable expected undiscounted return from A on the known model within the step
-    /// limit (finite-horizon DP).
-    pub best_expected_return: f64,
+    /// The best expected undiscounted return from A within the step limit, and whether it is
+    /// exact or a lower bound (docs/model.md §6).
+    pub optimum: Optimum,
     /// The learning parameters (each method sets its own algorithm).
     pub learn: LearnConfig,
     /// UAV speed, m/s.
@@ -67,13 +68,13 @@ impl Setup {
             .to_mdp()
             .map_err(ExperimentError::Model)?;
         let max_steps = Scenario::max_steps(&world);
-        let best_expected_return = aru_rl::horizon::optimal_value(&known, max_steps);
+        let optimum = world.optimum(&known, aru_rl::horizon::DEFAULT_MAX_WORK);
         Ok(Setup {
             kind,
             learn: valid.learn_config(Algorithm::QLearning, episodes, max_steps),
             world,
             known,
-            best_expected_return,
+            optimum,
             speed_mps: valid.spec().uav.speed_mps,
             power: valid.power_model(),
         })
@@ -112,9 +113,10 @@ pub struct RunOutput {
     pub wall_s: f64,
     /// The greedy trajectory from A.
     pub trajectory: Trajectory,
-    /// Expected undiscounted return of the policy on the known model (same horizon).
+    /// The exact expected undiscounted return of the policy in the environment, within the
+    /// step limit.
     pub policy_expected_return: f64,
-    /// `best_expected_return - policy_expected_return`.
+    /// `optimum - policy_expected_return` (against a lower bound when the optimum is one).
     pub optimality_gap: f64,
 }
 
@@ -135,7 +137,9 @@ pub fn fly(setup: &Setup, world: &mut World, policy: &dyn Policy, rng: &mut ExpR
     }
     let points_m: Vec<[f64; 3]> = states.iter().map(|&s| world.centre_m(s)).collect();
     let reached_goal = states.last().is_some_and(|&s| world.is_goal(s));
-    let flight = setup.power.flight(&points_m, setup.speed_mps);
+    let flight = setup
+        .power
+        .flight(&points_m, setup.speed_mps, world.step_time_s());
     Trajectory {
         return_,
         steps: states.len().saturating_sub(1),
@@ -182,7 +186,7 @@ pub fn run_one(
         wall_s,
         trajectory,
         policy_expected_return,
-        optimality_gap: setup.best_expected_return - policy_expected_return,
+        optimality_gap: setup.optimum.value - policy_expected_return,
     })
 }
 
@@ -197,4 +201,21 @@ pub fn run_seeds(
         .par_iter()
         .map(|&s| run_one(setup, method, s, tick))
         .collect()
+}
+
+/// The setup's optimum, where it is a lower bound raised to the best policy any of `runs`
+/// found (the optimum is at least each of them); an exact optimum is returned as it is.
+pub fn best_known(setup: &Setup, runs: &[&RunOutput]) -> Optimum {
+    let mut o = setup.optimum.clone();
+    if o.kind == aru_uav::scenario::OptimumKind::LowerBound {
+        for r in runs {
+            if r.policy_expected_return > o.value {
+                o.value = r.policy_expected_return;
+                o.method =
+                    "best policy found by the methods (more than 16 states: no exact optimum)"
+                        .into();
+            }
+        }
+    }
+    o
 }

@@ -12,8 +12,8 @@ use aru_mimo::{LargeScale, Modulation, Nonlinearity, ReceiverKind};
 use aru_radio::{Environment, EnvironmentName, LosModel};
 use aru_rl::{Algorithm, ScheduleKind};
 use aru_uav::energy::PowerModel;
-use aru_uav::reward::{Normalisation, RewardForm};
-use aru_uav::scene::Metric;
+use aru_uav::reward::{Normalisation, RewardForm, RewardRule};
+use aru_uav::scene::{AccessInterference, Metric, ObjectiveForm};
 use aru_uav::updown::Axis;
 use serde::{Deserialize, Serialize};
 
@@ -141,6 +141,10 @@ pub struct RadioSpec {
     pub fronthaul_environment: EnvironmentName,
     /// Optional per-sub-region access environments, row-major.
     pub environment_map: Vec<EnvironmentName>,
+    /// Access interference.
+    pub access_interference: AccessInterference,
+    /// The objective's form.
+    pub objective: ObjectiveForm,
     /// Fronthaul rate model.
     pub fronthaul_model: FronthaulModel,
     /// The `custom` environment.
@@ -257,6 +261,10 @@ pub struct RlSpec {
     pub delta: f64,
     /// Candidates of the discount-factor selection.
     pub gamma_candidates: Vec<f64>,
+    /// Greedy evaluation every this many episodes (0: never).
+    pub eval_every: usize,
+    /// Flights per greedy evaluation.
+    pub eval_episodes: usize,
 }
 
 /// `[grid]`: scenario 1.
@@ -277,8 +285,12 @@ pub struct GridSection {
     pub reward: RewardForm,
     /// Normalisation of the metric.
     pub normalisation: Normalisation,
-    /// The `-1` penalty rule.
-    pub penalty: bool,
+    /// How a step is rewarded.
+    pub reward_rule: RewardRule,
+    /// `markov`: the weight of the step's energy cost.
+    pub energy_weight: f64,
+    /// `markov`: the reward for reaching B.
+    pub landing_bonus: f64,
     /// Step limit; 0 means `4 N^2`.
     pub max_steps: usize,
     /// Altitude levels, m (empty: 2-D at `uav.altitude_m`).
@@ -295,6 +307,16 @@ pub struct GridSection {
 pub struct UpdownSection {
     /// What up and down move.
     pub axis: Axis,
+    /// Columns.
+    pub columns: usize,
+    /// Rows.
+    pub rows: usize,
+    /// A's lateral position (negative from the far edge).
+    pub start: i64,
+    /// B's lateral position (negative from the far edge).
+    pub goal: i64,
+    /// The row of the altitude axis.
+    pub row: usize,
     /// Probability of the opposite move.
     pub p_slip: f64,
     /// Reward for ending in B's row.

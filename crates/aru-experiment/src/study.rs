@@ -201,7 +201,7 @@ pub fn stats(setup: &Setup, method: MethodKind, runs: &[&RunOutput], delta: f64)
         reached_goal_fraction: runs.iter().filter(|r| r.trajectory.reached_goal).count() as f64 / k,
         flight_time_s: col(&|r| r.trajectory.flight.time_s),
         flight_energy_j: col(&|r| r.trajectory.flight.energy_j),
-        best_expected_return: setup.best_expected_return,
+        best_expected_return: setup.optimum.value,
         policy_expected_return: col(&|r| r.policy_expected_return),
         optimality_gap: col(&|r| r.optimality_gap),
         episodes_to_converge: spread(&conv.iter().map(|c| c.0).collect::<Vec<_>>()),

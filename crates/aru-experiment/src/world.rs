@@ -6,9 +6,11 @@
 use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::spec::ScenarioKind;
-use aru_rl::{Env, Step};
+use aru_rl::{Env, FiniteMdp, Step};
 use aru_uav::cells::KnownModel;
 use aru_uav::grid::GridWorld;
+use aru_uav::reward::RewardRule;
+use aru_uav::scenario::Optimum;
 use aru_uav::scenario::Scenario;
 use aru_uav::scene::{Metric, Scene};
 use aru_uav::updown::UpDown;
@@ -127,5 +129,23 @@ impl Scenario for World {
     }
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         dispatch!(self, w => Scenario::cell_edges_m(&**w))
+    }
+    fn rule(&self) -> RewardRule {
+        dispatch!(self, w => Scenario::rule(&**w))
+    }
+    fn step_time_s(&self) -> f64 {
+        dispatch!(self, w => Scenario::step_time_s(&**w))
+    }
+    fn known_model_is_exact(&self) -> bool {
+        dispatch!(self, w => Scenario::known_model_is_exact(&**w))
+    }
+    fn optimum(&self, known: &FiniteMdp, max_work: u64) -> Optimum {
+        dispatch!(self, w => Scenario::optimum(&**w, known, max_work))
+    }
+    fn policy_return(&self, known: &FiniteMdp, policy: &[usize]) -> f64 {
+        dispatch!(self, w => Scenario::policy_return(&**w, known, policy))
+    }
+    fn baseline(&self) -> Option<(&'static str, f64)> {
+        dispatch!(self, w => Scenario::baseline(&**w))
     }
 }

@@ -30,7 +30,8 @@ fn the_mimo_fronthaul_table_follows_mimo_seed() {
 }
 
 /// `aru map` built its scene without the configured fronthaul model; one builder now serves
-/// every command, so the objective map follows `mimo-ergodic`.
+/// every command, so the objective map follows `mimo-ergodic` (the paper's sum form, where
+/// the fronthaul rate enters everywhere; under `min` the access link is the bottleneck).
 #[test]
 fn the_objective_map_uses_the_configured_fronthaul_model() {
     let map = |model: &str| {
@@ -38,6 +39,7 @@ fn the_objective_map_uses_the_configured_fronthaul_model() {
             &[],
             &[
                 format!("radio.fronthaul_model={model}"),
+                "radio.objective=paper-sum".into(),
                 "map.metric=objective".into(),
                 "map.resolution_m=40".into(),
                 "mimo.fronthaul_trials=200".into(),

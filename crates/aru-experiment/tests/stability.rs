@@ -1,6 +1,7 @@
 //! Value stability (rand's style): exact values of a few seeded outputs, so that a refactor
 //! cannot change results silently. If a change is meant to alter them (a new random stream,
-//! a model fix), update the numbers in the same commit and say why in its message.
+//! a model fix), update the numbers in the same commit and say why in its message. (Updated
+//! when the default reward rule became `markov`: link reward minus the step's energy cost.)
 
 use aru_experiment::link::{CapacityParams, capacity};
 use aru_experiment::method::method;
@@ -71,13 +72,14 @@ fn capacity_estimate() {
 }
 
 const PINNED_GRID_REWARDS: [f64; 6] = [
-    0.7146101576719746,
-    0.5888317341160665,
-    0.7310585786300049,
-    0.5002499999791666,
-    0.586796116017733,
-    -1.0,
+    -0.28538984232802544,
+    -0.4111682658839335,
+    -0.2689414213699951,
+    -0.49975000002083336,
+    -0.41320388398226704,
+    -0.2689414213699951,
 ];
-const PINNED_Q_RETURNS: [f64; 3] = [1.8490118382415317, 2.952947723123064, 5.459661210882604];
-const PINNED_SARSA_RETURNS: [f64; 3] = [-1.7061362686458503, 3.673214661280695, 4.460365831183213];
+const PINNED_Q_RETURNS: [f64; 3] = [-25.63797314824903, -33.94144274218634, -33.27617397900875];
+const PINNED_SARSA_RETURNS: [f64; 3] =
+    [-35.44078093677055, -4.166303482403526, -19.167915773561003];
 const PINNED_CAPACITY: [f64; 3] = [1.663203286320889, 5.5038082744986285, 11.214521902058634];

@@ -38,6 +38,8 @@ fn scene() -> Scene {
             node_tx_power_dbm: 20.0,
             uav_tx_power_dbm: 30.0,
             tower_antennas: 100,
+            access_interference: aru_uav::scene::AccessInterference::CoChannel,
+            objective: aru_uav::scene::ObjectiveForm::Min,
         },
         &mut Xoshiro256PlusPlus::seed_from_u64(1),
     )

@@ -449,3 +449,77 @@ pub(crate) fn expected_fields(
         .collect();
     Ok((expected_metric, reward, expected_reward))
 }
+
+/// The energy cost of a step under the `markov` rule (docs/model.md §6): the step's energy
+/// over the energy of one horizontal move of the mean cell side `l = (cell_x + cell_y) / 2`
+/// at cruise speed, times the energy weight. A horizontal move along x costs
+/// `weight cell_x / l`; a step that goes nowhere (a bump into the boundary) hovers for `l / V`
+/// and costs `weight P(0) / P(V)`; a climb of `dh` costs `weight (W dh + P(0) dh / v_climb) /
+/// E_ref`, a descent `weight P(0) dh / v_climb / E_ref`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EnergyCost {
+    /// The power model.
+    pub power: crate::energy::PowerModel,
+    /// Cruise speed, m/s.
+    pub speed_mps: f64,
+    /// The energy weight.
+    pub weight: f64,
+    /// `E_ref = P(V) l / V`, J.
+    pub ref_energy_j: f64,
+    /// The time of one step, `l / V`, s (a bump hovers that long).
+    pub step_time_s: f64,
+}
+
+impl EnergyCost {
+    /// The cost of steps between cells of `cell_x_m x cell_y_m`.
+    pub fn new(
+        power: crate::energy::PowerModel,
+        speed_mps: f64,
+        weight: f64,
+        cell_x_m: f64,
+        cell_y_m: f64,
+    ) -> Self {
+        let l = 0.5 * (cell_x_m + cell_y_m);
+        Self {
+            power,
+            speed_mps,
+            weight,
+            ref_energy_j: power.power_w(speed_mps) * l / speed_mps,
+            step_time_s: l / speed_mps,
+        }
+    }
+
+    /// The cost of a step from the centre `a` to the centre `b` (`[x_m, y_m, h_m]`).
+    pub fn of(&self, a: [f64; 3], b: [f64; 3]) -> f64 {
+        let (e, _) = self
+            .power
+            .step_energy_j(a, b, self.speed_mps, self.step_time_s);
+        self.weight * e / self.ref_energy_j
+    }
+}
+
+/// Checks the energy parameters of the `markov` rule.
+pub(crate) fn check_energy(
+    power: &crate::energy::PowerModel,
+    speed_mps: f64,
+    weight: f64,
+    landing_bonus: f64,
+) -> Result<(), ScenarioError> {
+    power
+        .check()
+        .map_err(|e| out_of_range("power model", e, "a valid rotary-wing power model"))?;
+    if !(speed_mps.is_finite() && speed_mps > 0.0) {
+        return Err(out_of_range("speed_mps", speed_mps, "(0, inf) m/s"));
+    }
+    if !(weight.is_finite() && weight >= 0.0) {
+        return Err(out_of_range("energy_weight", weight, "[0, inf)"));
+    }
+    if !landing_bonus.is_finite() {
+        return Err(out_of_range(
+            "landing_bonus",
+            landing_bonus,
+            "a finite number",
+        ));
+    }
+    Ok(())
+}

@@ -51,6 +51,10 @@ pub struct PowerModel {
     pub solidity: f64,
     /// Rotor disc area `A`, m^2.
     pub rotor_area_m2: f64,
+    /// Aircraft weight `W`, N: a climb of `dh` needs `W dh` of work beyond hovering.
+    pub weight_n: f64,
+    /// Vertical speed of climbs and descents, m/s *(chosen here)*.
+    pub climb_speed_mps: f64,
 }
 
 impl Default for PowerModel {
@@ -64,11 +68,15 @@ impl Default for PowerModel {
             rho_kg_m3: 1.225,
             solidity: 0.05,
             rotor_area_m2: 0.503,
+            weight_n: 20.0,
+            climb_speed_mps: 5.0,
         }
     }
 }
 
-/// Length, time and energy of a flight along a path.
+/// Length, time and energy of a flight along a path: horizontal legs at the cruise speed,
+/// climbs and descents at [`PowerModel::climb_speed_mps`], and a zero-length step (a bump
+/// into the boundary) as hovering for one step's time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Flight {
     /// Path length (sum of 3-D segment lengths), m.
@@ -104,7 +112,18 @@ impl PowerModel {
                 });
             }
         }
-        for (field, value) in [("u_tip_mps", self.u_tip_mps), ("v0_mps", self.v0_mps)] {
+        if !(self.weight_n.is_finite() && self.weight_n >= 0.0) {
+            return Err(EnergyError::Invalid {
+                field: "weight_n",
+                value: self.weight_n,
+                allowed: "finite and >= 0",
+            });
+        }
+        for (field, value) in [
+            ("u_tip_mps", self.u_tip_mps),
+            ("v0_mps", self.v0_mps),
+            ("climb_speed_mps", self.climb_speed_mps),
+        ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(EnergyError::Invalid {
                     field,
@@ -171,10 +190,59 @@ impl PowerModel {
         )
     }
 
-    /// Length, time and energy of flying `path_m` (`[x_m, y_m, h_m]` points) at `speed_mps`.
-    /// A path of fewer than two points has length 0 (and time and energy 0); a positive length
-    /// at a speed that is not positive has infinite time and energy.
-    pub fn flight(&self, path_m: &[[f64; 3]], speed_mps: f64) -> Flight {
+    /// Energy of hovering for `time_s`, J.
+    pub fn hover_energy_j(&self, time_s: f64) -> f64 {
+        self.hover_power_w() * time_s
+    }
+
+    /// Energy of a climb of `dh_m` (> 0) at the climb speed: the work `W dh` plus hovering for
+    /// the climb's time, J.
+    pub fn climb_energy_j(&self, dh_m: f64) -> f64 {
+        self.weight_n * dh_m + self.hover_energy_j(dh_m / self.climb_speed_mps)
+    }
+
+    /// Energy of a descent of `dh_m` (> 0) at the climb speed: hovering for its time, J.
+    pub fn descent_energy_j(&self, dh_m: f64) -> f64 {
+        self.hover_energy_j(dh_m / self.climb_speed_mps)
+    }
+
+    /// Energy and time of one step from `a` to `b` (`[x_m, y_m, h_m]`): the horizontal leg at
+    /// `speed_mps`, then the climb or descent; a step that goes nowhere hovers for
+    /// `hover_time_s`. `(energy_j, time_s)`.
+    pub fn step_energy_j(
+        &self,
+        a: [f64; 3],
+        b: [f64; 3],
+        speed_mps: f64,
+        hover_time_s: f64,
+    ) -> (f64, f64) {
+        let dx = b[0] - a[0];
+        let dy = b[1] - a[1];
+        let dh = b[2] - a[2];
+        let horizontal = (dx * dx + dy * dy).sqrt();
+        if horizontal == 0.0 && dh == 0.0 {
+            return (self.hover_energy_j(hover_time_s), hover_time_s);
+        }
+        let mut energy = 0.0;
+        let mut time = 0.0;
+        if horizontal > 0.0 {
+            time += horizontal / speed_mps;
+            energy += self.power_w(speed_mps) * horizontal / speed_mps;
+        }
+        if dh > 0.0 {
+            time += dh / self.climb_speed_mps;
+            energy += self.climb_energy_j(dh);
+        } else if dh < 0.0 {
+            time += -dh / self.climb_speed_mps;
+            energy += self.descent_energy_j(-dh);
+        }
+        (energy, time)
+    }
+
+    /// Length, time and energy of a flight through `path_m` (`[x_m, y_m, h_m]` points) at
+    /// cruise speed `speed_mps`, each zero-length step hovering for `hover_time_s`; a speed
+    /// that is not positive gives infinite time and energy.
+    pub fn flight(&self, path_m: &[[f64; 3]], speed_mps: f64, hover_time_s: f64) -> Flight {
         let length_m: f64 = path_m
             .windows(2)
             .map(|w| {
@@ -182,13 +250,6 @@ impl PowerModel {
                 (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
             })
             .sum();
-        if length_m == 0.0 {
-            return Flight {
-                length_m,
-                time_s: 0.0,
-                energy_j: 0.0,
-            };
-        }
         if speed_mps.is_nan() || speed_mps <= 0.0 {
             return Flight {
                 length_m,
@@ -196,11 +257,16 @@ impl PowerModel {
                 energy_j: f64::INFINITY,
             };
         }
-        let time_s = length_m / speed_mps;
+        let (mut energy_j, mut time_s) = (0.0, 0.0);
+        for w in path_m.windows(2) {
+            let (e, t) = self.step_energy_j(w[0], w[1], speed_mps, hover_time_s);
+            energy_j += e;
+            time_s += t;
+        }
         Flight {
             length_m,
             time_s,
-            energy_j: self.power_w(speed_mps) * time_s,
+            energy_j,
         }
     }
 }
@@ -344,20 +410,28 @@ mod tests {
             [300.0, 400.0, 150.0],
             [300.0, 400.0, 270.0],
         ];
-        let f = m.flight(&path, 20.0);
+        // 500 m at 20 m/s (25 s), then a climb of 120 m at 5 m/s (24 s): W dh = 20 N x 120 m
+        // of work plus 24 s of hover power.
+        let f = m.flight(&path, 20.0, 4.0);
         assert!((f.length_m - 620.0).abs() < 1e-12);
-        assert!((f.time_s - 31.0).abs() < 1e-12);
-        assert!((f.energy_j - 31.0 * m.power_w(20.0)).abs() < 1e-9);
+        assert!((f.time_s - 49.0).abs() < 1e-12);
+        let want = 25.0 * m.power_w(20.0) + 2400.0 + 24.0 * m.hover_power_w();
+        assert!((f.energy_j - want).abs() < 1e-9, "{} {want}", f.energy_j);
+        // The same climb down costs only the hover power; a step in place hovers 4 s.
+        let down = [[0.0, 0.0, 270.0], [0.0, 0.0, 150.0], [0.0, 0.0, 150.0]];
+        let f = m.flight(&down, 20.0, 4.0);
+        assert!((f.time_s - 28.0).abs() < 1e-12);
+        assert!((f.energy_j - 28.0 * m.hover_power_w()).abs() < 1e-9);
         assert_eq!(
-            m.flight(&path[..1], 20.0),
+            m.flight(&path[..1], 20.0, 4.0),
             Flight {
                 length_m: 0.0,
                 time_s: 0.0,
                 energy_j: 0.0
             }
         );
-        assert_eq!(m.flight(&path, 0.0).energy_j, f64::INFINITY);
-        assert_eq!(m.flight(&path, f64::NAN).time_s, f64::INFINITY);
+        assert_eq!(m.flight(&path, 0.0, 4.0).energy_j, f64::INFINITY);
+        assert_eq!(m.flight(&path, f64::NAN, 4.0).time_s, f64::INFINITY);
     }
 
     #[test]

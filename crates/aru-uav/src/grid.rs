@@ -39,7 +39,9 @@ use crate::cells::{
     CellGrid, CellMetric, KnownModel, MAX_CELLS_PER_SIDE, MAX_STATES, ScenarioError, check_common,
     expected_fields, out_of_range,
 };
-use crate::reward::{Normalisation, Reward, RewardForm};
+use crate::cells::{EnergyCost, check_energy};
+use crate::energy::PowerModel;
+use crate::reward::{Normalisation, Reward, RewardForm, RewardRule};
 use crate::scene::{Metric, Scene};
 use aru_rl::{Env, Step};
 use rand::Rng;
@@ -79,8 +81,16 @@ pub struct GridSpec {
     pub reward: RewardForm,
     /// Normalisation of the metric.
     pub normalisation: Normalisation,
-    /// The `-1` penalty rule on or off.
-    pub penalty: bool,
+    /// How a step is rewarded.
+    pub rule: RewardRule,
+    /// `markov`: the weight of the step's energy cost (1 = one horizontal move).
+    pub energy_weight: f64,
+    /// `markov`: the reward for reaching B.
+    pub landing_bonus: f64,
+    /// The power model behind the energy costs and the flight energy.
+    pub power: PowerModel,
+    /// Cruise speed, m/s.
+    pub speed_mps: f64,
     /// Step limit per episode; `0` means `4 N^2`, `N = max(cells_x, cells_y)`.
     pub max_steps: usize,
     /// Altitude levels, m: one = 2-D at that altitude, several = the 3-D option.
@@ -95,8 +105,9 @@ pub struct GridSpec {
 }
 
 impl GridSpec {
-    /// The paper's scenario 1: 5 x 5 cells, A = (0, 0), B = (4, 4), access path loss,
-    /// sigmoid over min-max, penalty on, `4 N^2` steps, one altitude, offset 40 m, `k = 8`,
+    /// The paper's scenario 1 with aru's default reading: 5 x 5 cells, A = (0, 0), B = (4, 4),
+    /// access path loss, sigmoid over min-max, the `markov` rule (energy weight 1, no landing
+    /// bonus, Zeng's power model at 20 m/s), `4 N^2` steps, one altitude, offset 40 m, `k = 8`,
     /// path-loss tables on.
     pub fn paper(altitude_m: f64) -> Self {
         Self {
@@ -108,7 +119,11 @@ impl GridSpec {
             metric: Metric::AccessPl,
             reward: RewardForm::Sigmoid,
             normalisation: Normalisation::MinMax,
-            penalty: true,
+            rule: RewardRule::Markov,
+            energy_weight: 1.0,
+            landing_bonus: 0.0,
+            power: PowerModel::default(),
+            speed_mps: 20.0,
             max_steps: 0,
             altitudes_m: vec![altitude_m],
             serve_offset_m: 40.0,
@@ -132,6 +147,8 @@ pub struct GridWorld {
     start: usize,
     expected_metric: Vec<f64>,
     expected_reward: Vec<f64>,
+    energy: EnergyCost,
+    costs: StepCosts,
     // Episode state.
     state: usize,
     ix: usize,
@@ -191,7 +208,21 @@ impl GridWorld {
         if spec.start == spec.goal {
             return Err(ScenarioError::StartIsGoal { start: spec.start });
         }
+        check_energy(
+            &spec.power,
+            spec.speed_mps,
+            spec.energy_weight,
+            spec.landing_bonus,
+        )?;
         let grid = CellGrid::new(scene, nx, ny, spec.serve_offset_m, spec.quadrature);
+        let energy = EnergyCost::new(
+            spec.power,
+            spec.speed_mps,
+            spec.energy_weight,
+            grid.cell_x_m,
+            grid.cell_y_m,
+        );
+        let costs = StepCosts::new(&energy, &grid, &spec.altitudes_m);
         let centre = |s: usize| {
             let (ix, iy, l) = (s % nx, (s / nx) % ny, s / (nx * ny));
             grid.centre_m(ix, iy, spec.altitudes_m[l])
@@ -231,6 +262,8 @@ impl GridWorld {
             start,
             expected_metric,
             expected_reward,
+            energy,
+            costs,
             state: start,
             ix: spec.start[0],
             iy: spec.start[1],
@@ -393,7 +426,11 @@ impl GridWorld {
         s
     }
 
-    /// The cell-state known model (see the module docs for the reading of the penalty rule).
+    /// The cell-state known model: under `markov` the environment in expectation (the new
+    /// cell's expected reward minus the step's cost, plus the bonus at B); under `paper` the
+    /// rule read as Markov (a move earns the new cell's expected reward if it gets strictly
+    /// closer to B, else -1), which is a different problem than the environment (see the
+    /// module docs).
     pub fn known_model(&self) -> KnownModel {
         let n = self.visited.len();
         let goals = self.goal_states();
@@ -403,12 +440,30 @@ impl GridWorld {
                 continue;
             }
             let d = self.distance_to_goal(s);
+            let (_, _, level) = self.cell_of(s);
             for a in 0..self.num_actions {
                 let s2 = self.next_state(s, a);
-                let r = if !self.spec.penalty || self.distance_to_goal(s2) < d {
-                    self.expected_reward[s2]
-                } else {
-                    -1.0
+                let r = match self.spec.rule {
+                    RewardRule::Markov => {
+                        let cost = if s2 == s {
+                            self.costs.bump
+                        } else {
+                            self.costs.of_move(a, level)
+                        };
+                        let bonus = if self.is_goal(s2) {
+                            self.spec.landing_bonus
+                        } else {
+                            0.0
+                        };
+                        self.expected_reward[s2] - cost + bonus
+                    }
+                    RewardRule::Paper => {
+                        if self.distance_to_goal(s2) < d {
+                            self.expected_reward[s2]
+                        } else {
+                            -1.0
+                        }
+                    }
                 };
                 transitions.push((s, a, s2, 1.0, r));
             }
@@ -420,6 +475,191 @@ impl GridWorld {
             terminal: goals,
             transitions,
         }
+    }
+}
+
+/// The `markov` rule's cost of every kind of step, precomputed (no energy model per step).
+#[derive(Debug, Clone)]
+struct StepCosts {
+    /// North, south, east, west.
+    horizontal: [f64; 4],
+    /// A step that goes nowhere.
+    bump: f64,
+    /// Up from level `l` (to `l + 1`); the last entry is unused.
+    up: Vec<f64>,
+    /// Down from level `l` (to `l - 1`); the first entry is unused.
+    down: Vec<f64>,
+}
+
+impl StepCosts {
+    fn new(e: &EnergyCost, grid: &CellGrid, altitudes_m: &[f64]) -> Self {
+        let o = [0.0, 0.0, 0.0];
+        let (cx, cy) = (grid.cell_x_m, grid.cell_y_m);
+        let n = altitudes_m.len();
+        let up = (0..n)
+            .map(|l| match altitudes_m.get(l + 1) {
+                Some(h) => e.of([0.0, 0.0, altitudes_m[l]], [0.0, 0.0, *h]),
+                None => 0.0,
+            })
+            .collect();
+        let down = (0..n)
+            .map(|l| match l.checked_sub(1) {
+                Some(k) => e.of([0.0, 0.0, altitudes_m[l]], [0.0, 0.0, altitudes_m[k]]),
+                None => 0.0,
+            })
+            .collect();
+        Self {
+            horizontal: [
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+            ],
+            bump: e.of(o, o),
+            up,
+            down,
+        }
+    }
+
+    /// The cost of `action` from `level` when it moves (a move that stays is a bump).
+    #[inline]
+    fn of_move(&self, action: usize, level: usize) -> f64 {
+        match action {
+            UP => self.up[level],
+            DOWN => self.down[level],
+            a if a < 4 => self.horizontal[a],
+            _ => self.bump,
+        }
+    }
+}
+
+/// Largest number of states for the exact optimum of the `paper` rule (its state is the cell
+/// and the set of cells visited: `2^n n` values).
+pub const MAX_PAPER_EXACT_STATES: usize = 16;
+
+impl GridWorld {
+    /// The energy cost model of the `markov` rule.
+    pub fn energy_cost(&self) -> &EnergyCost {
+        &self.energy
+    }
+
+    /// The expected reward of the `paper` rule for the move `s -> s2` when the cells in
+    /// `visited` (a predicate) have been visited.
+    fn paper_reward(&self, s: usize, s2: usize, fresh: bool) -> f64 {
+        if fresh || self.distance_to_goal(s2) < self.distance_to_goal(s) {
+            self.expected_reward[s2]
+        } else {
+            -1.0
+        }
+    }
+
+    /// The exact best expected return of the `paper` rule within the step limit: backward
+    /// induction over (cell, set of visited cells), `None` beyond
+    /// [`MAX_PAPER_EXACT_STATES`] states (cells times levels). The cell-state known model does
+    /// not hold the visited set, so its optimum is not this one.
+    pub fn paper_optimum(&self) -> Option<f64> {
+        let n = self.visited.len();
+        if n > MAX_PAPER_EXACT_STATES {
+            return None;
+        }
+        let masks = 1usize << n;
+        let na = self.num_actions;
+        let next: Vec<usize> = (0..n * na)
+            .map(|i| self.next_state(i / na, i % na))
+            .collect();
+        let dist: Vec<usize> = (0..n).map(|s| self.distance_to_goal(s)).collect();
+        let goal: Vec<bool> = (0..n).map(|s| self.is_goal(s)).collect();
+        let er = &self.expected_reward;
+        // cur[mask * n + s]: best return in the remaining steps from s having visited mask.
+        let mut cur = vec![0.0f64; masks * n];
+        let mut nxt = vec![0.0f64; masks * n];
+        for _ in 0..self.max_steps {
+            for mask in 1..masks {
+                for s in (0..n).filter(|&s| mask >> s & 1 == 1) {
+                    let v = if goal[s] {
+                        0.0
+                    } else {
+                        let mut best = f64::NEG_INFINITY;
+                        for &s2 in &next[s * na..(s + 1) * na] {
+                            let r = if mask >> s2 & 1 == 0 || dist[s2] < dist[s] {
+                                er[s2]
+                            } else {
+                                -1.0
+                            };
+                            let m2 = mask | 1 << s2;
+                            best = best.max(r + if goal[s2] { 0.0 } else { cur[m2 * n + s2] });
+                        }
+                        best
+                    };
+                    nxt[mask * n + s] = v;
+                }
+            }
+            std::mem::swap(&mut cur, &mut nxt);
+        }
+        Some(cur[(1usize << self.start) * n + self.start])
+    }
+
+    /// The exact expected return of the `paper` rule for a deterministic cell policy (one
+    /// action per state) from A within the step limit: the moves are deterministic, so the
+    /// path is, and the return is the sum of the expected rewards along it with the visited
+    /// set tracked. Any grid size.
+    pub fn paper_policy_return(&self, policy: &[usize]) -> f64 {
+        self.paper_actions_return(|s, _| policy.get(s).copied().unwrap_or(0))
+    }
+
+    fn paper_actions_return(&self, mut action: impl FnMut(usize, usize) -> usize) -> f64 {
+        let mut seen = vec![false; self.visited.len()];
+        let mut s = self.start;
+        seen[s] = true;
+        let mut g = 0.0;
+        for t in 0..self.max_steps {
+            let s2 = self.next_state(s, action(s, t));
+            g += self.paper_reward(s, s2, !seen[s2]);
+            seen[s2] = true;
+            s = s2;
+            if self.is_goal(s) {
+                break;
+            }
+        }
+        g
+    }
+
+    /// The boustrophedon sweep (rows back and forth from A = (0, 0), the last two rows by
+    /// columns when their number is even, then B = the far corner), as an action sequence at
+    /// A's level, with its exact expected return under the `paper` rule: a baseline that
+    /// visits every cell, for the lower bound where the exact optimum is out of reach. `None`
+    /// unless A and B are the corners (0, 0) and (nx - 1, ny - 1).
+    pub fn sweep(&self) -> Option<(Vec<usize>, f64)> {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        if self.spec.start != [0, 0] || self.spec.goal != [nx - 1, ny - 1] {
+            return None;
+        }
+        let mut actions = Vec::new();
+        let rows = if ny % 2 == 1 { ny } else { ny - 2 };
+        for r in 0..rows {
+            let dir = if r % 2 == 0 { EAST } else { WEST };
+            actions.extend(std::iter::repeat_n(dir, nx - 1));
+            if r + 1 < rows {
+                actions.push(NORTH);
+            }
+        }
+        if ny % 2 == 0 {
+            // From (0, ny - 3) (or (0, 0) when ny = 2): into the last two rows, by columns.
+            if ny > 2 {
+                actions.push(NORTH);
+            }
+            for c in 0..nx {
+                actions.push(if c % 2 == 0 { NORTH } else { SOUTH });
+                if c + 1 < nx {
+                    actions.push(EAST);
+                }
+            }
+            if nx % 2 == 0 {
+                actions.push(NORTH);
+            }
+        }
+        let ret = self.paper_actions_return(|_, t| actions.get(t).copied().unwrap_or(NORTH));
+        Some((actions, ret))
     }
 }
 
@@ -447,19 +687,36 @@ impl Env for GridWorld {
         let [gx, gy] = self.spec.goal;
         let d_old = self.ix.abs_diff(gx) + self.iy.abs_diff(gy);
         let d_new = ix.abs_diff(gx) + iy.abs_diff(gy);
-        let fresh = self.visited[s] != self.epoch;
-        self.visited[s] = self.epoch;
-        let reward = if !self.spec.penalty || fresh || d_new < d_old {
-            self.reward.of(x)
-        } else {
-            -1.0
+        let terminated = d_new == 0;
+        let reward = match self.spec.rule {
+            RewardRule::Markov => {
+                let cost = if s == self.state {
+                    self.costs.bump
+                } else {
+                    self.costs.of_move(action, self.level)
+                };
+                self.reward.of(x) - cost
+                    + if terminated {
+                        self.spec.landing_bonus
+                    } else {
+                        0.0
+                    }
+            }
+            RewardRule::Paper => {
+                let fresh = self.visited[s] != self.epoch;
+                self.visited[s] = self.epoch;
+                if fresh || d_new < d_old {
+                    self.reward.of(x)
+                } else {
+                    -1.0
+                }
+            }
         };
         self.state = s;
         (self.ix, self.iy, self.level) = (ix, iy, l);
         self.steps += 1;
         self.position_m = pos;
         self.metric_value = x;
-        let terminated = d_new == 0;
         Step {
             next_state: s,
             reward,
@@ -519,12 +776,60 @@ impl crate::scenario::Scenario for GridWorld {
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         self.grid.edges_m()
     }
+    fn rule(&self) -> RewardRule {
+        self.spec.rule
+    }
+    fn step_time_s(&self) -> f64 {
+        self.energy.step_time_s
+    }
+    fn known_model_is_exact(&self) -> bool {
+        self.spec.rule == RewardRule::Markov
+    }
+    fn optimum(&self, known: &aru_rl::FiniteMdp, max_work: u64) -> crate::scenario::Optimum {
+        use crate::scenario::{Optimum, OptimumKind};
+        match self.spec.rule {
+            RewardRule::Markov => Optimum::of_known_model(known, self.max_steps, max_work),
+            RewardRule::Paper => match self.paper_optimum() {
+                Some(value) => Optimum {
+                    value,
+                    kind: OptimumKind::Exact,
+                    method: "backward induction over (cell, visited set)".into(),
+                },
+                None => match self.sweep() {
+                    Some((_, value)) => Optimum {
+                        value,
+                        kind: OptimumKind::LowerBound,
+                        method: "boustrophedon sweep (more than 16 states: no exact optimum)"
+                            .into(),
+                    },
+                    None => Optimum {
+                        value: f64::NEG_INFINITY,
+                        kind: OptimumKind::LowerBound,
+                        method: "none yet (more than 16 states: no exact optimum)".into(),
+                    },
+                },
+            },
+        }
+    }
+    fn policy_return(&self, known: &aru_rl::FiniteMdp, policy: &[usize]) -> f64 {
+        match self.spec.rule {
+            RewardRule::Markov => aru_rl::horizon::policy_return(known, policy, self.max_steps),
+            RewardRule::Paper => self.paper_policy_return(policy),
+        }
+    }
+    fn baseline(&self) -> Option<(&'static str, f64)> {
+        match self.spec.rule {
+            RewardRule::Paper => self.sweep().map(|(_, v)| ("boustrophedon sweep", v)),
+            RewardRule::Markov => None,
+        }
+    }
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
     use crate::cells::{NO_SUBREGION, U_MAX};
+    use crate::energy::PowerModel;
     use crate::layout::LayoutSpec;
     use crate::scene::SceneSpec;
     use aru_radio::PathLossTable;
@@ -554,6 +859,8 @@ pub(crate) mod tests {
                 node_tx_power_dbm: 20.0,
                 uav_tx_power_dbm: 30.0,
                 tower_antennas: 100,
+                access_interference: crate::scene::AccessInterference::CoChannel,
+                objective: crate::scene::ObjectiveForm::Min,
             },
             &mut Xoshiro256PlusPlus::seed_from_u64(1),
         )
@@ -563,11 +870,13 @@ pub(crate) mod tests {
         Xoshiro256PlusPlus::seed_from_u64(7)
     }
 
+    /// An n x n grid under the paper's rule (the tests of the penalty rule).
     fn spec(n: usize) -> GridSpec {
         GridSpec {
             cells_x: n,
             cells_y: n,
             goal: [n - 1, n - 1],
+            rule: RewardRule::Paper,
             ..GridSpec::paper(150.0)
         }
     }
@@ -736,9 +1045,9 @@ pub(crate) mod tests {
         assert_eq!(w.step(WEST, &mut r).reward, -1.0);
         assert!(w.step(EAST, &mut r).reward > 0.0);
         assert_eq!(w.step(WEST, &mut r).reward, -1.0);
-        // Penalty off: never -1.
+        // Markov without energy cost: the link reward alone, never -1.
         let mut sp = spec(3);
-        sp.penalty = false;
+        (sp.rule, sp.energy_weight) = (RewardRule::Markov, 0.0);
         let mut w = GridWorld::new(&scene(), &sp).unwrap();
         w.reset(&mut r);
         for a in [WEST, SOUTH, EAST, WEST, WEST] {
@@ -811,7 +1120,7 @@ pub(crate) mod tests {
     #[test]
     fn expected_metric_is_the_midpoint_rule_and_matches_monte_carlo() {
         let mut sp = spec(5);
-        sp.penalty = false;
+        (sp.rule, sp.energy_weight) = (RewardRule::Markov, 0.0);
         sp.quadrature = 16;
         let mut w = GridWorld::new(&scene(), &sp).unwrap();
         let sc = scene();
@@ -936,9 +1245,9 @@ pub(crate) mod tests {
             assert!((g - v).abs() < 1e-12, "{n}: brute {g} dp {v}");
             assert_eq!(len, 2 * (n - 1), "the optimum is a shortest path");
         }
-        // Penalty off, horizon shorter than the shortest path: the optimum wanders.
+        // Markov without cost, horizon shorter than the shortest path: the optimum wanders.
         let mut sp = spec(3);
-        sp.penalty = false;
+        (sp.rule, sp.energy_weight) = (RewardRule::Markov, 0.0);
         let m = GridWorld::new(&scene(), &sp).unwrap().known_model();
         assert!((brute(&m, 3).0 - dp(&m, 3)).abs() < 1e-12);
     }
@@ -1105,7 +1414,7 @@ pub(crate) mod tests {
     fn paper_literal_none_sigmoid_rewards_are_all_one() {
         let mut sp = spec(5);
         sp.normalisation = Normalisation::None;
-        sp.penalty = false;
+        (sp.rule, sp.energy_weight) = (RewardRule::Markov, 0.0);
         let mut w = GridWorld::new(&scene(), &sp).unwrap();
         assert!(w.expected_reward().iter().all(|&r| r == 1.0));
         let mut r = rng();
@@ -1113,5 +1422,194 @@ pub(crate) mod tests {
         for i in 0..100 {
             assert_eq!(w.step(i % 4, &mut r).reward, 1.0);
         }
+    }
+
+    /// An n x n grid under the markov rule.
+    fn markov(n: usize) -> GridSpec {
+        GridSpec {
+            rule: RewardRule::Markov,
+            ..spec(n)
+        }
+    }
+
+    #[test]
+    fn markov_rewards_by_hand() {
+        let mut sp = markov(5);
+        sp.landing_bonus = 3.0;
+        sp.energy_weight = 2.0;
+        let mut w = GridWorld::new(&scene(), &sp).unwrap();
+        let p = PowerModel::default();
+        let mut r = rng();
+        w.reset(&mut r);
+        // A horizontal move of one (square) cell costs the weight; the link reward is
+        // recomputed at the drawn position.
+        let st = w.step(EAST, &mut r);
+        assert!((st.reward - (w.reward_fn().of(w.last_metric()) - 2.0)).abs() < 1e-12);
+        // A bump hovers one step's time: the weight times P(0) / P(V).
+        w.reset(&mut r);
+        let st = w.step(WEST, &mut r);
+        let bump = 2.0 * p.hover_power_w() / p.power_w(20.0);
+        assert!((st.reward - (w.reward_fn().of(w.last_metric()) - bump)).abs() < 1e-12);
+        // Reaching B adds the landing bonus.
+        w.reset_at(w.state_of(4, 3, 0).unwrap());
+        let st = w.step(NORTH, &mut r);
+        assert!(st.terminated);
+        assert!((st.reward - (w.reward_fn().of(w.last_metric()) - 2.0 + 3.0)).abs() < 1e-12);
+        // The known model holds the same rewards in expectation.
+        let km = w.known_model();
+        let t = km
+            .transitions
+            .iter()
+            .find(|t| t.0 == 0 && t.1 == WEST)
+            .unwrap();
+        assert_eq!(t.2, 0);
+        assert!((t.4 - (w.expected_reward()[0] - bump)).abs() < 1e-12);
+        // 3-D: a climb of 50 m costs W dh + P(0) dh / v_climb over one move's energy.
+        let mut sp = markov(3);
+        sp.altitudes_m = vec![100.0, 150.0];
+        let mut w = GridWorld::new(&scene(), &sp).unwrap();
+        w.reset(&mut r);
+        let st = w.step(UP, &mut r);
+        let e_ref = p.power_w(20.0) * (400.0 / 3.0) / 20.0;
+        let climb = (20.0 * 50.0 + p.hover_power_w() * 10.0) / e_ref;
+        assert!((st.reward - (w.reward_fn().of(w.last_metric()) - climb)).abs() < 1e-12);
+        let st = w.step(DOWN, &mut r);
+        let descent = p.hover_power_w() * 10.0 / e_ref;
+        assert!((st.reward - (w.reward_fn().of(w.last_metric()) - descent)).abs() < 1e-12);
+    }
+
+    /// The best return of the paper rule over every action sequence of at most `depth` steps,
+    /// written independently of the environment: expected rewards, visited set, "closer".
+    fn paper_brute(w: &GridWorld, depth: usize) -> f64 {
+        fn go(w: &GridWorld, s: usize, visited: u64, left: usize) -> f64 {
+            if left == 0 || w.is_goal(s) {
+                return 0.0;
+            }
+            let mut best = f64::NEG_INFINITY;
+            for a in 0..w.num_actions() {
+                let s2 = w.next_state(s, a);
+                let fresh = visited >> s2 & 1 == 0;
+                let r = if fresh || w.distance_to_goal(s2) < w.distance_to_goal(s) {
+                    w.expected_reward()[s2]
+                } else {
+                    -1.0
+                };
+                best = best.max(r + go(w, s2, visited | 1 << s2, left - 1));
+            }
+            best
+        }
+        go(w, w.start_state(), 1 << w.start_state(), depth)
+    }
+
+    #[test]
+    fn paper_optimum_equals_brute_force() {
+        for (nx, ny, steps) in [(2, 2, 8), (2, 3, 8), (3, 3, 8), (3, 2, 9)] {
+            let mut sp = spec(2);
+            (sp.cells_x, sp.cells_y, sp.goal, sp.max_steps) = (nx, ny, [nx - 1, ny - 1], steps);
+            let w = GridWorld::new(&scene(), &sp).unwrap();
+            let dp = w.paper_optimum().unwrap();
+            let bf = paper_brute(&w, steps);
+            assert!((dp - bf).abs() < 1e-12, "{nx} x {ny}: dp {dp} brute {bf}");
+        }
+        // Visiting cells pays: on 3 x 3 with the full step limit, the optimum beats the
+        // shortest path's return and the cell-state model's optimum.
+        let w = GridWorld::new(&scene(), &spec(3)).unwrap();
+        let exact = w.paper_optimum().unwrap();
+        let known = w.known_model().to_mdp().unwrap();
+        let cell_state = aru_rl::horizon::optimal_value(&known, w.max_steps());
+        assert!(exact > cell_state + 1.0, "{exact} {cell_state}");
+        // Beyond 16 states there is no exact optimum.
+        assert_eq!(
+            GridWorld::new(&scene(), &spec(5)).unwrap().paper_optimum(),
+            None
+        );
+    }
+
+    #[test]
+    fn sweep_and_paper_policy_returns_are_exact() {
+        use crate::scenario::Scenario;
+        for n in [3, 4, 5] {
+            let mut w = GridWorld::new(&scene(), &spec(n)).unwrap();
+            let (actions, ret) = w.sweep().unwrap();
+            // Flown in the environment, the sweep's mean return is its exact return.
+            let mut r = rng();
+            let flights = 3000;
+            let (mut sum, mut sum2) = (0.0, 0.0);
+            for _ in 0..flights {
+                w.reset(&mut r);
+                let mut g = 0.0;
+                for (t, &a) in actions.iter().enumerate() {
+                    let st = w.step(a, &mut r);
+                    g += st.reward;
+                    if st.terminated || t + 1 >= w.max_steps() {
+                        assert!(st.terminated, "{n}: the sweep lands");
+                        break;
+                    }
+                }
+                sum += g;
+                sum2 += g * g;
+            }
+            let mean = sum / flights as f64;
+            let se = ((sum2 / flights as f64 - mean * mean) / flights as f64).sqrt();
+            assert!(
+                (mean - ret).abs() < 4.0 * se + 1e-9,
+                "{n}: {mean} ± {se} vs {ret}"
+            );
+            // It visits every cell (but the last of an even grid) and beats the cell-state
+            // model's optimum, which pays only moves toward B.
+            let known = w.known_model().to_mdp().unwrap();
+            let cell_state = aru_rl::horizon::optimal_value(&known, w.max_steps());
+            assert!(
+                ret > cell_state,
+                "{n}: sweep {ret} cell-state optimum {cell_state}"
+            );
+            if n <= 4 {
+                assert!(w.paper_optimum().unwrap() >= ret - 1e-12, "{n}");
+            }
+            // A cell policy's exact return: the greedy policy of the known model, walked.
+            let vi = aru_rl::dp::value_iteration(&known, &aru_rl::DpOptions::new(0.8)).unwrap();
+            let pr = w.paper_policy_return(&vi.policy);
+            assert!(pr.is_finite());
+            assert_eq!(Scenario::policy_return(&w, &known, &vi.policy), pr);
+        }
+    }
+
+    #[test]
+    fn dp_climbs_when_the_link_pays_and_not_otherwise() {
+        // Two levels; the sigmoid of the min-max normalised path loss is higher at 200 m (the
+        // path loss grows with height), so flying high pays up to ~0.23 a step over the 8
+        // steps to B. A climb of 100 m costs (W dh + P(0) dh / v_climb) / E_ref: about 7.5
+        // moves for Zeng's 20 N aircraft at 5 m/s, about 1.5 for a 2 N one climbing at 20 m/s.
+        // At weight 1 hovering never pays (P(0) / P(V) = 0.945 > any link reward), so the
+        // problem is proper and value iteration at gamma = 1 gives the exact optimum.
+        let policy_climbs = |power: PowerModel| {
+            let mut sp = markov(5);
+            sp.altitudes_m = vec![100.0, 200.0];
+            sp.power = power;
+            let w = GridWorld::new(&scene(), &sp).unwrap();
+            let m = w.known_model().to_mdp().unwrap();
+            let vi = aru_rl::dp::value_iteration(&m, &aru_rl::DpOptions::new(1.0)).unwrap();
+            let mut s = w.start_state();
+            let mut up = false;
+            for _ in 0..w.max_steps() {
+                if w.is_goal(s) {
+                    break;
+                }
+                up |= vi.policy[s] == UP;
+                s = w.next_state(s, vi.policy[s]);
+            }
+            assert!(w.is_goal(s), "the DP policy lands");
+            let high = w.expected_reward()[25..].iter().sum::<f64>();
+            let low = w.expected_reward()[..25].iter().sum::<f64>();
+            assert!(high > low, "the link pays at 200 m");
+            up
+        };
+        let light = PowerModel {
+            weight_n: 2.0,
+            climb_speed_mps: 20.0,
+            ..PowerModel::default()
+        };
+        assert!(policy_climbs(light), "a cheap climb is taken");
+        assert!(!policy_climbs(PowerModel::default()), "a dear climb is not");
     }
 }

@@ -47,6 +47,29 @@ pub enum RewardError {
     },
 }
 
+/// How a step is rewarded (docs/model.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RewardRule {
+    /// The link reward of the new position minus the step's energy cost (relative to one
+    /// horizontal cell move, times the energy weight), plus the landing bonus at B: Markov in
+    /// the cell, so the known model is the environment in expectation.
+    Markov,
+    /// The paper's rule: the link reward on a move to a cell not visited in this episode or
+    /// closer (Manhattan) to B, else -1; no landing bonus. It depends on the visited set.
+    Paper,
+}
+
+impl RewardRule {
+    /// The name, as typed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Markov => "markov",
+            Self::Paper => "paper",
+        }
+    }
+}
+
 /// The reward's functional form (paper eq. 14).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

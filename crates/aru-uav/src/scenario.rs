@@ -4,8 +4,59 @@
 //! scenario is a new module implementing it.
 
 use crate::cells::KnownModel;
+use crate::reward::RewardRule;
 use crate::scene::{Metric, Scene};
-use aru_rl::Env;
+use aru_rl::horizon::{BestReturn, OptimumMethod, best_return, policy_return};
+use aru_rl::{Env, FiniteMdp};
+use serde::Serialize;
+
+/// What a number called the optimum is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OptimumKind {
+    /// The exact best expected return of the environment the learners train in.
+    Exact,
+    /// The best return found (a baseline or a method): the optimum is at least this.
+    LowerBound,
+    /// Not computed (too large for the work budget).
+    Unknown,
+}
+
+/// The best expected return from A within the step limit, and what it is.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Optimum {
+    /// The value (NaN when unknown).
+    pub value: f64,
+    /// Exact, a lower bound, or unknown.
+    pub kind: OptimumKind,
+    /// How it was found.
+    pub method: String,
+}
+
+impl Optimum {
+    /// From the known model when it is the environment in expectation.
+    pub fn of_known_model(known: &FiniteMdp, horizon: usize, max_work: u64) -> Optimum {
+        match best_return(known, horizon, max_work) {
+            Some(BestReturn { value, method }) => Optimum {
+                value,
+                kind: OptimumKind::Exact,
+                method: match method {
+                    OptimumMethod::Acyclic => "value iteration (acyclic known model)",
+                    OptimumMethod::ShortestPath => {
+                        "value iteration (proper shortest-path known model, path within the step limit)"
+                    }
+                    OptimumMethod::BackwardInduction => "backward induction over the step limit",
+                }
+                .into(),
+            },
+            None => Optimum {
+                value: f64::NAN,
+                kind: OptimumKind::Unknown,
+                method: "over the work budget".into(),
+            },
+        }
+    }
+}
 
 /// A scenario of the aerial radio unit: an environment with a known model and a geometry.
 pub trait Scenario: Env + Clone + Send + Sync {
@@ -41,4 +92,28 @@ pub trait Scenario: Env + Clone + Send + Sync {
     fn last_metric(&self) -> f64;
     /// The cell edges along x and y, m (for figures).
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>);
+    /// The reward rule.
+    fn rule(&self) -> RewardRule;
+    /// The time of one step, s: a step that goes nowhere hovers that long.
+    fn step_time_s(&self) -> f64;
+    /// Whether the known model is this environment in expectation (then its optimum and a
+    /// policy's return on it are exact).
+    fn known_model_is_exact(&self) -> bool {
+        true
+    }
+    /// The best expected return from A within the step limit. By default from the known
+    /// model; a scenario whose known model is not exact overrides it.
+    fn optimum(&self, known: &FiniteMdp, max_work: u64) -> Optimum {
+        Optimum::of_known_model(known, self.max_steps(), max_work)
+    }
+    /// The exact expected return of a deterministic policy (one action per state) from A
+    /// within the step limit. By default on the known model.
+    fn policy_return(&self, known: &FiniteMdp, policy: &[usize]) -> f64 {
+        policy_return(known, policy, self.max_steps())
+    }
+    /// A hand-written baseline and its exact expected return, where the scenario has one
+    /// (the gridworld's boustrophedon sweep under the `paper` rule).
+    fn baseline(&self) -> Option<(&'static str, f64)> {
+        None
+    }
 }

@@ -55,6 +55,27 @@ impl Metric {
     }
 }
 
+/// Whether the other clusters interfere with the served one (docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AccessInterference {
+    /// Every cluster transmits at once (paper §IV): the others are interference.
+    CoChannel,
+    /// Clusters take turns (TDMA): the access link is limited by noise alone.
+    Orthogonal,
+}
+
+/// The problem's objective at a position (docs/model.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectiveForm {
+    /// The end-to-end rate of a decode-and-forward relay, `min(access, fronthaul)`.
+    Min,
+    /// The paper's printed sum `R_access + R_fronthaul`, feasible only where
+    /// `R_fronthaul >= R_access` (NaN elsewhere).
+    PaperSum,
+}
+
 /// Radio parameters of a scene. Checked by the caller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneSpec {
@@ -77,6 +98,10 @@ pub struct SceneSpec {
     pub uav_tx_power_dbm: f64,
     /// Receive antennas of each tower's array (scalar array gain `10 log10(N_r)`).
     pub tower_antennas: usize,
+    /// Whether the other clusters interfere.
+    pub access_interference: AccessInterference,
+    /// The objective's form.
+    pub objective: ObjectiveForm,
 }
 
 impl SceneSpec {
@@ -99,6 +124,8 @@ impl SceneSpec {
             node_tx_power_dbm: 20.0,
             uav_tx_power_dbm: 30.0,
             tower_antennas: 100,
+            access_interference: AccessInterference::CoChannel,
+            objective: ObjectiveForm::Min,
         }
     }
 }
@@ -126,7 +153,8 @@ pub struct LinkMetrics {
     pub e2e_rate_bps_hz: f64,
     /// `fronthaul rate >= access rate`.
     pub feasible: bool,
-    /// `R_access + R_fronthaul` where feasible, NaN where not, bit/s/Hz.
+    /// The objective: the end-to-end rate, or (`paper-sum`) `R_access + R_fronthaul` where
+    /// feasible and NaN where not, bit/s/Hz.
     pub objective_bps_hz: f64,
 }
 
@@ -143,6 +171,8 @@ pub struct Scene {
     noise_dbm: f64,
     array_gain_db: f64,
     fronthaul_rate_by_cell: Option<FronthaulTable>,
+    interference: AccessInterference,
+    objective: ObjectiveForm,
 }
 
 /// A precomputed fronthaul rate per sub-region (e.g. the MIMO ergodic capacity).
@@ -172,6 +202,8 @@ impl Scene {
             noise_dbm,
             array_gain_db: linear_to_db(spec.tower_antennas.max(1) as f64),
             fronthaul_rate_by_cell: None,
+            interference: spec.access_interference,
+            objective: spec.objective,
         }
     }
 
@@ -217,6 +249,10 @@ impl Scene {
     #[inline]
     fn sinr_linear(&self, uav: [f64; 3]) -> f64 {
         let s = self.layout.subregion_at(uav[0], uav[1]);
+        if self.interference == AccessInterference::Orthogonal {
+            let p = 10f64.powf((self.node_tx_power_dbm - self.access_pl_db(uav)) / 10.0);
+            return p / self.noise_mw;
+        }
         let mut signal = 0.0;
         let mut interference = 0.0;
         for (i, (c, m)) in self.layout.clusters_m.iter().zip(&self.access).enumerate() {
@@ -273,10 +309,10 @@ impl Scene {
             fronthaul_rate_bps_hz: fronthaul_rate,
             e2e_rate_bps_hz: access_rate.min(fronthaul_rate),
             feasible,
-            objective_bps_hz: if feasible {
-                access_rate + fronthaul_rate
-            } else {
-                f64::NAN
+            objective_bps_hz: match self.objective {
+                ObjectiveForm::Min => access_rate.min(fronthaul_rate),
+                ObjectiveForm::PaperSum if feasible => access_rate + fronthaul_rate,
+                ObjectiveForm::PaperSum => f64::NAN,
             },
         }
     }
@@ -324,6 +360,8 @@ mod tests {
             node_tx_power_dbm: 20.0,
             uav_tx_power_dbm: 30.0,
             tower_antennas: 100,
+            access_interference: AccessInterference::CoChannel,
+            objective: ObjectiveForm::Min,
         }
     }
 
@@ -371,12 +409,15 @@ mod tests {
     #[test]
     fn objective_is_nan_when_infeasible() {
         let mut sp = spec();
+        sp.objective = ObjectiveForm::PaperSum;
         sp.uav_tx_power_dbm = -50.0; // a fronthaul far weaker than access
         sp.tower_antennas = 1;
         let s = Scene::new(&sp, &mut rng());
         let m = s.metrics([380.0, 20.0, 150.0]);
         assert!(!m.feasible && m.objective_bps_hz.is_nan(), "{m:?}");
-        let s = Scene::new(&spec(), &mut rng());
+        let mut sum = spec();
+        sum.objective = ObjectiveForm::PaperSum;
+        let s = Scene::new(&sum, &mut rng());
         let m = s.metrics([380.0, 20.0, 150.0]);
         assert!(m.feasible);
         assert!(
@@ -385,6 +426,30 @@ mod tests {
         assert_eq!(
             m.e2e_rate_bps_hz,
             m.access_rate_bps_hz.min(m.fronthaul_rate_bps_hz)
+        );
+        // The default objective is the end-to-end rate of the relay, never NaN.
+        let s = Scene::new(&spec(), &mut rng());
+        let m = s.metrics([380.0, 20.0, 150.0]);
+        assert_eq!(m.objective_bps_hz, m.e2e_rate_bps_hz);
+        let mut weak = spec();
+        weak.uav_tx_power_dbm = -50.0;
+        weak.tower_antennas = 1;
+        let m = Scene::new(&weak, &mut rng()).metrics([380.0, 20.0, 150.0]);
+        assert_eq!(m.objective_bps_hz, m.fronthaul_rate_bps_hz);
+    }
+
+    #[test]
+    fn orthogonal_access_is_limited_by_noise_alone() {
+        let mut sp = spec();
+        sp.access_interference = AccessInterference::Orthogonal;
+        let s = Scene::new(&sp, &mut rng());
+        let uav = [200.0, 200.0, 150.0];
+        let snr = 20.0 - s.access_pl_db(uav) - s.noise_dbm();
+        assert!((s.sinr_db(uav) - snr).abs() < 1e-9);
+        let co = Scene::new(&spec(), &mut rng());
+        assert!(
+            co.sinr_db(uav) < s.sinr_db(uav) - 10.0,
+            "the others interfere"
         );
     }
 

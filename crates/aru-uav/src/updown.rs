@@ -27,10 +27,11 @@
 //! normaliser, plus the bonus; so DP solves the environment exactly (in expectation).
 
 use crate::cells::{
-    CellGrid, CellMetric, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError, check_common,
-    expected_fields, out_of_range,
+    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError, check_common,
+    check_energy, expected_fields, out_of_range,
 };
-use crate::reward::{Normalisation, Reward, RewardForm};
+use crate::energy::PowerModel;
+use crate::reward::{Normalisation, Reward, RewardForm, RewardRule};
 use crate::scene::{Metric, Scene};
 use aru_rl::{Env, Step};
 use rand::{Rng, RngExt};
@@ -86,6 +87,14 @@ pub struct UpDownSpec {
     pub p_slip: f64,
     /// Reward for entering the last column in B's lateral position.
     pub landing_bonus: f64,
+    /// How a step is rewarded (`markov`: minus the step's energy cost; `paper`: no cost).
+    pub rule: RewardRule,
+    /// `markov`: the weight of the step's energy cost.
+    pub energy_weight: f64,
+    /// The power model behind the energy costs.
+    pub power: PowerModel,
+    /// Cruise speed, m/s.
+    pub speed_mps: f64,
     /// The link metric behind the reward.
     pub metric: Metric,
     /// Reward form.
@@ -101,13 +110,14 @@ pub struct UpDownSpec {
 }
 
 impl UpDownSpec {
-    /// The paper's scenario 2 over the 5 x 5 grid: lateral axis, A in row 0, B in row 4,
-    /// levels 100/150/200 m (landing at level 0 if the axis is switched to altitude, along row
-    /// 0), `p_slip` 0.1, bonus 1, access path loss, sigmoid over min-max, offset 40 m, `k = 8`,
-    /// path-loss tables on.
+    /// The paper's scenario 2 with a choice (docs/model.md §7): 9 columns x 5 rows, lateral
+    /// axis, A in row 0, B in row 4 (8 moves, 6 up and 2 down land, in many orders), levels
+    /// 100/150/200 m for the altitude axis (along row 0), `p_slip` 0.1, bonus 1, the `markov`
+    /// rule (weight 1, Zeng's power model at 20 m/s), access path loss, sigmoid over min-max,
+    /// offset 40 m, `k = 8`, path-loss tables on.
     pub fn paper(altitude_m: f64) -> Self {
         Self {
-            cells_x: 5,
+            cells_x: 9,
             cells_y: 5,
             axis: Axis::Lateral,
             start: 0,
@@ -117,6 +127,10 @@ impl UpDownSpec {
             levels_m: vec![100.0, 150.0, 200.0],
             p_slip: 0.1,
             landing_bonus: 1.0,
+            rule: RewardRule::Markov,
+            energy_weight: 1.0,
+            power: PowerModel::default(),
+            speed_mps: 20.0,
             metric: Metric::AccessPl,
             reward: RewardForm::Sigmoid,
             normalisation: Normalisation::MinMax,
@@ -147,6 +161,9 @@ pub struct UpDown {
     start: usize,
     expected_metric: Vec<f64>,
     expected_reward: Vec<f64>,
+    energy: EnergyCost,
+    /// `markov`: the cost of a step from lateral `l` that stays, goes up, goes down.
+    step_cost: Vec<[f64; 3]>,
     // Episode state.
     col: usize,
     lat: usize,
@@ -204,6 +221,12 @@ impl UpDown {
                 "a finite number",
             ));
         }
+        check_energy(
+            &spec.power,
+            spec.speed_mps,
+            spec.energy_weight,
+            spec.landing_bonus,
+        )?;
         let grid = CellGrid::new(
             scene,
             spec.cells_x,
@@ -211,6 +234,20 @@ impl UpDown {
             spec.serve_offset_m,
             spec.quadrature,
         );
+        let energy = EnergyCost::new(
+            spec.power,
+            spec.speed_mps,
+            spec.energy_weight,
+            grid.cell_x_m,
+            grid.cell_y_m,
+        );
+        let step_cost = (0..lateral)
+            .map(|l| {
+                let from = centre_of(&grid, spec, 0, l);
+                let to = |k: usize| energy.of(from, centre_of(&grid, spec, 1, k));
+                [to(l), to((l + 1).min(lateral - 1)), to(l.saturating_sub(1))]
+            })
+            .collect();
         let n = spec.cells_x * lateral;
         let centre = |s: usize| centre_of(&grid, spec, s / lateral, s % lateral);
         let (expected_metric, reward, expected_reward) = expected_fields(
@@ -234,6 +271,8 @@ impl UpDown {
             start,
             expected_metric,
             expected_reward,
+            energy,
+            step_cost,
             col: 0,
             lat: spec.start,
             position_m: [0.0; 3],
@@ -347,6 +386,27 @@ impl UpDown {
         }
     }
 
+    /// The `markov` cost of a step from lateral position `from` to `to` (0 under `paper`).
+    #[inline]
+    fn cost(&self, from: usize, to: usize) -> f64 {
+        if self.spec.rule == RewardRule::Paper {
+            return 0.0;
+        }
+        let c = &self.step_cost[from];
+        if to == from {
+            c[0]
+        } else if to > from {
+            c[1]
+        } else {
+            c[2]
+        }
+    }
+
+    /// The energy cost model of the `markov` rule.
+    pub fn energy_cost(&self) -> &EnergyCost {
+        &self.energy
+    }
+
     #[inline]
     fn bonus(&self, col: usize, lat: usize) -> f64 {
         if col + 1 == self.spec.cells_x && lat == self.spec.goal {
@@ -370,7 +430,8 @@ impl UpDown {
                     let mut push = |lat: usize, prob: f64| {
                         if prob > 0.0 {
                             let s2 = (c + 1) * nl + lat;
-                            let r = self.expected_reward[s2] + self.bonus(c + 1, lat);
+                            let r = self.expected_reward[s2] + self.bonus(c + 1, lat)
+                                - self.cost(l, lat);
                             transitions.push((s, a, s2, prob, r));
                         }
                     };
@@ -391,6 +452,26 @@ impl UpDown {
             transitions,
         }
     }
+}
+
+/// The number of action sequences (up/down, no slip) of `moves` steps from lateral `start` to
+/// `goal` among `lateral` positions, moves clamped at the edges (saturating).
+pub fn landing_sequences(moves: usize, lateral: usize, start: usize, goal: usize) -> u64 {
+    let mut ways = vec![0u64; lateral];
+    if start < lateral {
+        ways[start] = 1;
+    }
+    for _ in 0..moves {
+        let mut next = vec![0u64; lateral];
+        for (l, &w) in ways.iter().enumerate() {
+            let up = (l + 1).min(lateral - 1);
+            let down = l.saturating_sub(1);
+            next[up] = next[up].saturating_add(w);
+            next[down] = next[down].saturating_add(w);
+        }
+        ways = next;
+    }
+    ways.get(goal).copied().unwrap_or(0)
 }
 
 fn centre_of(grid: &CellGrid, spec: &UpDownSpec, col: usize, lat: usize) -> [f64; 3] {
@@ -434,7 +515,7 @@ impl Env for UpDown {
         let x = self
             .cell_metric
             .at(&self.scene, iy * self.grid.nx + col, level, pos);
-        let reward = self.reward.of(x) + self.bonus(col, lat);
+        let reward = self.reward.of(x) + self.bonus(col, lat) - self.cost(self.lat, lat);
         (self.col, self.lat) = (col, lat);
         self.position_m = pos;
         self.metric_value = x;
@@ -497,6 +578,12 @@ impl crate::scenario::Scenario for UpDown {
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         self.grid.edges_m()
     }
+    fn rule(&self) -> RewardRule {
+        self.spec.rule
+    }
+    fn step_time_s(&self) -> f64 {
+        self.energy.step_time_s
+    }
 }
 
 #[cfg(test)]
@@ -511,6 +598,43 @@ mod tests {
         Xoshiro256PlusPlus::seed_from_u64(11)
     }
 
+    /// The 5 x 5 layout of the paper's figure under its own rule (no energy cost): the tests
+    /// below were written on it. (One sequence lands there; the configuration refuses it.)
+    fn five() -> UpDownSpec {
+        UpDownSpec {
+            cells_x: 5,
+            rule: RewardRule::Paper,
+            ..UpDownSpec::paper(150.0)
+        }
+    }
+
+    #[test]
+    fn landing_sequences_by_hand() {
+        // 5 columns (4 moves) from row 0 to row 4 of 5: only up, up, up, up.
+        assert_eq!(landing_sequences(4, 5, 0, 4), 1);
+        // 9 columns (8 moves), 5 rows: many.
+        let n = landing_sequences(8, 5, 0, 4);
+        assert!(n >= 2, "{n}");
+        // Brute force over the 2^8 sequences with clamping.
+        let brute = (0..256u32)
+            .filter(|code| {
+                let mut l = 0usize;
+                for k in 0..8 {
+                    l = if code >> k & 1 == 1 {
+                        (l + 1).min(4)
+                    } else {
+                        l.saturating_sub(1)
+                    };
+                }
+                l == 4
+            })
+            .count() as u64;
+        assert_eq!(n, brute);
+        // One lateral position: every sequence lands, and saturates instead of overflowing.
+        assert_eq!(landing_sequences(3, 1, 0, 0), 8);
+        assert_eq!(landing_sequences(200, 1, 0, 0), u64::MAX);
+    }
+
     #[test]
     fn moves_clamp_and_advance() {
         let mut e = UpDown::new(
@@ -518,7 +642,7 @@ mod tests {
             &UpDownSpec {
                 p_slip: 0.0,
                 path_loss_table: false,
-                ..UpDownSpec::paper(150.0)
+                ..five()
             },
         )
         .unwrap();
@@ -550,7 +674,7 @@ mod tests {
 
     #[test]
     fn landing_bonus_only_in_bs_row_of_the_last_column() {
-        let mut sp = UpDownSpec::paper(150.0);
+        let mut sp = five();
         sp.p_slip = 0.0;
         sp.landing_bonus = 5.0;
         let mut e = UpDown::new(&scene(), &sp).unwrap();
@@ -572,7 +696,7 @@ mod tests {
 
     #[test]
     fn altitude_axis_moves_levels_along_a_row() {
-        let mut sp = UpDownSpec::paper(150.0);
+        let mut sp = five();
         sp.axis = Axis::Altitude;
         sp.row = 2;
         sp.start = 2;
@@ -611,7 +735,7 @@ mod tests {
 
     #[test]
     fn known_model_probabilities_sum_to_one_and_merge_at_one_lateral() {
-        let e = UpDown::new(&scene(), &UpDownSpec::paper(150.0)).unwrap();
+        let e = UpDown::new(&scene(), &five()).unwrap();
         let m = e.known_model();
         let mut sums = vec![vec![0.0; 2]; m.num_states];
         for &(s, a, _, p, _) in &m.transitions {
@@ -630,7 +754,7 @@ mod tests {
         assert_eq!(t.len(), 2);
         assert_eq!((t[0].2, t[0].3), (5, 0.9));
         assert_eq!((t[1].2, t[1].3), (6, 0.1));
-        let mut sp = UpDownSpec::paper(150.0);
+        let mut sp = five();
         sp.cells_y = 1;
         sp.goal = 0;
         let m = UpDown::new(&scene(), &sp).unwrap().known_model();
@@ -640,7 +764,7 @@ mod tests {
 
     #[test]
     fn sampled_rewards_and_slips_match_the_known_model() {
-        let mut sp = UpDownSpec::paper(150.0);
+        let mut sp = five();
         sp.p_slip = 0.1;
         sp.landing_bonus = 1.0;
         let mut e = UpDown::new(&scene(), &sp).unwrap();
@@ -685,7 +809,7 @@ mod tests {
 
     #[test]
     fn dp_value_matches_flying_the_dp_policy() {
-        let mut sp = UpDownSpec::paper(150.0);
+        let mut sp = five();
         sp.p_slip = 0.2;
         sp.landing_bonus = 2.0;
         let mut e = UpDown::new(&scene(), &sp).unwrap();
@@ -738,7 +862,7 @@ mod tests {
     fn refuses_bad_specs() {
         let sc = scene();
         let bad = |f: &dyn Fn(&mut UpDownSpec)| {
-            let mut sp = UpDownSpec::paper(150.0);
+            let mut sp = five();
             f(&mut sp);
             UpDown::new(&sc, &sp).unwrap_err().to_string()
         };

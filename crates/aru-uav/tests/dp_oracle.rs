@@ -39,6 +39,8 @@ fn scene(side_m: f64) -> Scene {
             node_tx_power_dbm: 20.0,
             uav_tx_power_dbm: 30.0,
             tower_antennas: 100,
+            access_interference: aru_uav::scene::AccessInterference::CoChannel,
+            objective: aru_uav::scene::ObjectiveForm::Min,
         },
         &mut Xoshiro256PlusPlus::seed_from_u64(3),
     )
@@ -70,6 +72,7 @@ fn grid_dp_equals_brute_force_over_all_paths() {
         (3usize, RewardForm::Sigmoid),
         (3, RewardForm::InverseSigmoid),
         (4, RewardForm::Sigmoid),
+        (4, RewardForm::InverseSigmoid),
     ] {
         let sc = scene(400.0);
         let mut spec = GridSpec::paper(150.0);
@@ -77,30 +80,65 @@ fn grid_dp_equals_brute_force_over_all_paths() {
         spec.cells_y = n;
         spec.goal = [n - 1, n - 1];
         spec.reward = form;
-        let w = GridWorld::new(&sc, &spec).unwrap();
+        // A step limit short enough to enumerate every path within it (4^8 and 4^8 paths),
+        // long enough for every shortest path and detours of two extra steps.
+        spec.max_steps = 2 * (n - 1) + 2;
+        let mut w = GridWorld::new(&sc, &spec).unwrap();
         let km = w.known_model();
         let m = mdp(&km);
-        // Depth 2(n-1) + 2 covers every shortest path and every detour of two extra steps.
-        let depth = 2 * (n - 1) + 2;
-        let b = brute(&km, km.start, depth);
-        let h = optimal_value(&m, depth);
+        let b = brute(&km, km.start, w.max_steps());
+        let h = optimal_value(&m, w.max_steps());
         assert!((b - h).abs() < 1e-12, "{n}: brute {b} horizon {h}");
-        // Detours cost -1 per step away, so the optimum within the full step limit is the same.
-        let full = optimal_value(&m, w.max_steps());
-        assert!((full - b).abs() < 1e-12);
-        // The `mdp` method's policy (value iteration at gamma = 0.8) flies a shortest path and
-        // its expected return is at most the optimum (gamma = 1 value iteration is refused here:
-        // a north-south loop earns +r then -1, and the check demands negative rewards on loops).
-        let vi = value_iteration(&m, &DpOptions::new(0.8)).unwrap();
+        let opt = aru_rl::horizon::best_return(&m, w.max_steps(), u64::MAX).unwrap();
+        assert!((opt.value - b).abs() < 1e-9, "{n}: {opt:?} vs {b}");
+        // gamma = 1 is accepted (every cycle loses). Its policy is optimal without a step
+        // limit; within this short one a trajectory cut by the limit can do better (hovering
+        // over a good cell costs little under the inverse sigmoid), which best_return detects:
+        // it then takes the backward induction, and the policy is at most the optimum.
+        let vi = value_iteration(&m, &DpOptions::new(1.0)).unwrap();
         let pv = policy_value(&m, &vi.policy, w.max_steps());
-        assert!(pv <= b + 1e-12 && pv > 0.0, "{n}: policy {pv} optimum {b}");
-        let mut s = km.start;
-        let mut steps = 0;
-        while !km.terminal.contains(&s) && steps < 100 {
-            s = w.next_state(s, vi.policy[s]);
-            steps += 1;
+        assert!(pv <= b + 1e-9, "{n}: policy {pv} optimum {b}");
+        if opt.method == aru_rl::horizon::OptimumMethod::ShortestPath {
+            assert!((pv - b).abs() < 1e-9, "{n}: policy {pv} optimum {b}");
         }
-        assert_eq!(steps, 2 * (n - 1), "the optimal path is a shortest path");
+        if form == RewardForm::Sigmoid {
+            assert!(
+                (pv - b).abs() < 1e-9,
+                "{n}: the sigmoid's shortest path is optimal"
+            );
+            let mut s = km.start;
+            let mut steps = 0;
+            while !km.terminal.contains(&s) && steps < 100 {
+                s = w.next_state(s, vi.policy[s]);
+                steps += 1;
+            }
+            assert_eq!(steps, 2 * (n - 1), "the optimal path is a shortest path");
+        }
+        // Flown many times in the environment (random in-cell positions), the DP policy's
+        // mean return is the DP value within its confidence interval.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(17);
+        let flights = 4000;
+        let (mut sum, mut sum2) = (0.0, 0.0);
+        for _ in 0..flights {
+            let mut s = aru_rl::Env::reset(&mut w, &mut rng);
+            let mut g = 0.0;
+            for _ in 0..w.max_steps() {
+                let st = aru_rl::Env::step(&mut w, vi.policy[s], &mut rng);
+                g += st.reward;
+                s = st.next_state;
+                if st.terminated {
+                    break;
+                }
+            }
+            sum += g;
+            sum2 += g * g;
+        }
+        let mean = sum / flights as f64;
+        let se = ((sum2 / flights as f64 - mean * mean) / flights as f64).sqrt();
+        assert!(
+            (mean - pv).abs() < 4.0 * se + 1e-9,
+            "{n}: flown {mean} ± {se}, DP {pv}"
+        );
     }
 }
 

@@ -7,9 +7,11 @@ use crate::output::{ensure_dir, write_atomic, write_json};
 use anyhow::Result;
 use aru_experiment::method::method;
 use aru_experiment::policy::{POLICY_FORMAT_VERSION, PolicyFile};
+use aru_experiment::run::best_known;
 use aru_experiment::stats::{Spread, smoothing, spread, tail_mean};
 use aru_experiment::{Builder, RunOutput, Setup, Trajectory, Valid, run_seeds};
 use aru_rl::learn::final_ratio;
+use aru_uav::scenario::OptimumKind;
 use aru_uav::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -95,9 +97,14 @@ struct Summary {
     flight_length_m: f64,
     flight_time_s: f64,
     flight_energy_j: f64,
+    reward_rule: &'static str,
     best_expected_return: f64,
+    optimum_kind: OptimumKind,
+    optimum_method: String,
     policy_expected_return: f64,
     optimality_gap: f64,
+    /// What `optimality_gap` is measured against: `exact optimum` or `lower bound`.
+    gap_against: &'static str,
     runs: Vec<RunSummary>,
     across_runs: Option<Across>,
 }
@@ -198,7 +205,11 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
     };
     let rl = &valid.spec().rl;
     ensure_dir(out)?;
-    let per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
+    let optimum = best_known(setup, &runs.iter().collect::<Vec<_>>());
+    let mut per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
+    for r in &mut per_run {
+        r.optimality_gap = optimum.value - r.policy_expected_return;
+    }
     let steps_total: u64 = runs.iter().map(|r| r.steps_total).sum();
     let wall: f64 = runs.iter().map(|r| r.wall_s).sum();
     let col = |f: &dyn Fn(&RunSummary) -> f64| per_run.iter().map(f).collect::<Vec<f64>>();
@@ -234,9 +245,17 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
         flight_length_m: f.flight_length_m,
         flight_time_s: f.flight_time_s,
         flight_energy_j: f.flight_energy_j,
-        best_expected_return: setup.best_expected_return,
+        reward_rule: setup.world.rule().name(),
+        best_expected_return: optimum.value,
+        optimum_kind: optimum.kind,
+        optimum_method: optimum.method.clone(),
         policy_expected_return: f.policy_expected_return,
         optimality_gap: f.optimality_gap,
+        gap_against: match optimum.kind {
+            OptimumKind::Exact => "exact optimum",
+            OptimumKind::LowerBound => "lower bound",
+            OptimumKind::Unknown => "nothing (no optimum computed)",
+        },
         runs: per_run,
         across_runs: across,
     };

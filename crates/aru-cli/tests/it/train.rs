@@ -169,10 +169,11 @@ fn dp_policy_is_optimal_on_the_updown_model() {
     );
     let s = json_file(&d.path().join("u").join("summary.json"));
     assert!(s["optimality_gap"].as_f64().unwrap().abs() < 1e-9, "{s}");
+    assert_eq!(s["optimum_kind"], "exact", "{s}");
     assert_eq!(
         s["trajectory"].as_array().unwrap().len(),
-        5,
-        "4 steps across 5 columns"
+        9,
+        "8 steps across the default 9 columns"
     );
 }
 
