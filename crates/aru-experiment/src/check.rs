@@ -467,9 +467,26 @@ impl Spec {
             100_000_000,
         );
         c.count("reproduce.quick_seeds", rp.quick_seeds, 1, 10_000);
+        c.count(
+            "reproduce.tuned_episodes",
+            rp.tuned_episodes,
+            1,
+            100_000_000,
+        );
+        c.count(
+            "reproduce.quick_tuned_episodes",
+            rp.quick_tuned_episodes,
+            1,
+            100_000_000,
+        );
         for (key, sizes) in [
             ("reproduce.grid_sizes", &rp.grid_sizes),
             ("reproduce.quick_grid_sizes", &rp.quick_grid_sizes),
+            ("reproduce.table_i_grid_sizes", &rp.table_i_grid_sizes),
+            (
+                "reproduce.quick_table_i_grid_sizes",
+                &rp.quick_table_i_grid_sizes,
+            ),
         ] {
             c.list(key, sizes, 1, |n| {
                 (!(2..=MAX_CELLS_PER_SIDE).contains(&n)).then(|| {

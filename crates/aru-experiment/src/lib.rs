@@ -31,7 +31,7 @@ pub mod world;
 
 pub use check::{Valid, Violation};
 pub use error::ExperimentError;
-pub use load::{Builder, ConfigError, DEFAULT_TOML, Origin, Problem, load};
+pub use load::{Builder, ConfigError, DEFAULT_TOML, Origin, Problem, TUNED_TOML, load};
 pub use method::{Method, Trained};
 pub use policy::{Policy, PolicyFile, SavedPolicy};
 pub use run::{RunOutput, Setup, Trajectory, run_one, run_seeds};

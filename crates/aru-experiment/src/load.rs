@@ -18,6 +18,10 @@ use toml::{Table, Value};
 /// The embedded defaults, with a comment on every key (printed by `aru config default`).
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
+/// The tuned settings shipped as `configs/tuned.toml` (decayed alpha and epsilon, gamma 0.99,
+/// 10,000 episodes), which `aru reproduce` runs beside Table I's.
+pub const TUNED_TOML: &str = include_str!("../../../configs/tuned.toml");
+
 /// Where a key's value came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Origin {

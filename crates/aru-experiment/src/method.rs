@@ -10,10 +10,11 @@ use crate::run::Setup;
 use crate::spec::MethodKind;
 use crate::world::World;
 use aru_rl::dp::{DpOptions, value_iteration};
-use aru_rl::learn::{EpisodeRecord, LearnConfig, learn, q0_ratio};
+use aru_rl::learn::{EpisodeRecord, LearnConfig, learn_observed, q0_ratio};
 use aru_rl::{Algorithm, Env};
 use aru_uav::scenario::Scenario;
 use std::ops::ControlFlow;
+use std::time::Instant;
 
 /// What training produced.
 #[derive(Debug)]
@@ -24,20 +25,28 @@ pub struct Trained {
     pub episodes: Vec<EpisodeRecord>,
     /// Environment steps taken.
     pub steps_total: u64,
+    /// Wall-clock time until the policy existed, s: the whole learning for a learner, the
+    /// dynamic programming alone for `mdp` (not its recorded flights).
+    pub policy_time_s: f64,
 }
+
+/// Called with `(episodes done, the greedy policy then)` every `rl.eval_every` episodes.
+pub type Checkpoint<'a> = dyn FnMut(usize, &dyn Policy) + 'a;
 
 /// A method that trains on a scenario.
 pub trait Method: Send + Sync {
     /// The method's name, as typed in `rl.algo`.
     fn name(&self) -> &'static str;
     /// Trains on `world` (a fresh clone of the setup's environment) with `setup.learn`'s
-    /// episodes and parameters, drawing from `rng`; `tick` is called after every episode.
+    /// episodes and parameters, drawing from `rng`; `tick` is called after every episode,
+    /// `checkpoint` after every `setup.eval_every`-th (never if 0) with the greedy policy.
     fn train(
         &self,
         setup: &Setup,
         world: &mut World,
         rng: &mut ExpRng,
         tick: &(dyn Fn() + Sync),
+        checkpoint: &mut Checkpoint<'_>,
     ) -> Result<Trained, ExperimentError>;
 }
 
@@ -64,13 +73,19 @@ impl Method for Tabular {
         world: &mut World,
         rng: &mut ExpRng,
         tick: &(dyn Fn() + Sync),
+        checkpoint: &mut Checkpoint<'_>,
     ) -> Result<Trained, ExperimentError> {
         let cfg = LearnConfig {
             algorithm: self.0,
             ..setup.learn
         };
-        let out = learn(world, &cfg, rng, |_| {
+        let every = setup.eval_every;
+        let t0 = Instant::now();
+        let out = learn_observed(world, &cfg, rng, |r, q| {
             tick();
+            if every > 0 && (r.episode + 1) % every == 0 {
+                checkpoint(r.episode + 1, q);
+            }
             ControlFlow::Continue(())
         })
         .map_err(ExperimentError::Learn)?;
@@ -78,13 +93,15 @@ impl Method for Tabular {
             policy: Box::new(out.q),
             episodes: out.episodes,
             steps_total: out.steps_total,
+            policy_time_s: t0.elapsed().as_secs_f64(),
         })
     }
 }
 
 /// Value iteration on the scenario's known model (discount `rl.gamma`); the greedy policy is
 /// then flown `rl.episodes` times in the true environment, recorded like a learner's
-/// episodes (Q0 is then constant).
+/// episodes (Q0 is then constant), and evaluated at the same checkpoints as a learner. Its
+/// `policy_time_s` is the value iteration alone.
 #[derive(Debug, Clone, Copy)]
 pub struct DynamicProgramming;
 
@@ -99,14 +116,24 @@ impl Method for DynamicProgramming {
         world: &mut World,
         rng: &mut ExpRng,
         tick: &(dyn Fn() + Sync),
+        checkpoint: &mut Checkpoint<'_>,
     ) -> Result<Trained, ExperimentError> {
+        let t0 = Instant::now();
         let sol = value_iteration(&setup.known, &DpOptions::new(setup.learn.gamma))
             .map_err(ExperimentError::Dp)?;
+        let policy_time_s = t0.elapsed().as_secs_f64();
         let (episodes, steps_total) = fly_episodes(setup, world, &sol.q, rng, tick);
+        let every = setup.eval_every;
+        if every > 0 {
+            for e in (every..=setup.learn.episodes).step_by(every) {
+                checkpoint(e, &sol.q);
+            }
+        }
         Ok(Trained {
             policy: Box::new(sol.q),
             episodes,
             steps_total,
+            policy_time_s,
         })
     }
 }

@@ -18,6 +18,9 @@ pub enum Stream {
     Learning = 2,
     /// Greedy flights of the learned policy (`aru train`'s trajectory, `aru eval`).
     Evaluation = 3,
+    /// Greedy evaluation flights during learning, every `rl.eval_every` episodes (the
+    /// learning curve that compares methods fairly).
+    Checkpoint = 4,
 }
 
 /// The generator of `stream` for `seed`: Xoshiro256++ seeded (through SplitMix64) from a
@@ -42,5 +45,6 @@ mod tests {
         assert_ne!(draw(1, Stream::Learning), draw(1, Stream::Evaluation));
         assert_ne!(draw(1, Stream::Learning), draw(2, Stream::Learning));
         assert_ne!(draw(1, Stream::Layout), draw(1, Stream::Learning));
+        assert_ne!(draw(1, Stream::Checkpoint), draw(1, Stream::Evaluation));
     }
 }

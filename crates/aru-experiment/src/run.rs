@@ -41,6 +41,10 @@ pub struct Setup {
     pub speed_mps: f64,
     /// The power model.
     pub power: PowerModel,
+    /// Greedy evaluation every this many episodes (0: never), `rl.eval_every`.
+    pub eval_every: usize,
+    /// Flights per evaluation, `rl.eval_episodes`.
+    pub eval_episodes: usize,
 }
 
 impl Setup {
@@ -77,6 +81,8 @@ impl Setup {
             optimum,
             speed_mps: valid.spec().uav.speed_mps,
             power: valid.power_model(),
+            eval_every: valid.spec().rl.eval_every,
+            eval_episodes: valid.spec().rl.eval_episodes,
         })
     }
 }
@@ -98,6 +104,19 @@ pub struct Trajectory {
     pub flight: Flight,
 }
 
+/// One greedy evaluation during learning (docs/model.md §8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EvalPoint {
+    /// Episodes of learning done.
+    pub episode: usize,
+    /// Mean undiscounted return of `rl.eval_episodes` greedy flights (own random stream).
+    pub mean_return: f64,
+    /// Fraction of those flights that reached B.
+    pub reached: f64,
+    /// The exact expected return of the greedy policy then (the scenario's policy return).
+    pub expected_return: f64,
+}
+
 /// One run of one method with one seed.
 #[derive(Debug)]
 pub struct RunOutput {
@@ -109,8 +128,12 @@ pub struct RunOutput {
     pub policy: Box<dyn Policy>,
     /// Environment steps in learning (for `mdp`: in the flown episodes).
     pub steps_total: u64,
-    /// Wall-clock time of the training, s.
+    /// Wall-clock time of the training, s (for `mdp`: with its recorded flights).
     pub wall_s: f64,
+    /// Wall-clock time until the policy existed, s (for `mdp`: the value iteration alone).
+    pub policy_time_s: f64,
+    /// The greedy evaluations during learning, every `rl.eval_every` episodes.
+    pub eval_curve: Vec<EvalPoint>,
     /// The greedy trajectory from A.
     pub trajectory: Trajectory,
     /// The exact expected undiscounted return of the policy in the environment, within the
@@ -150,15 +173,49 @@ pub fn fly(setup: &Setup, world: &mut World, policy: &dyn Policy, rng: &mut ExpR
     }
 }
 
-/// The expected undiscounted return of `policy` from A on the setup's known model.
+/// The exact expected undiscounted return of `policy` from A within the step limit, in the
+/// environment the learners train in (the scenario's own policy return: the known model
+/// where it is exact, the walk over visited sets under the paper rule).
 pub fn policy_expected_return(setup: &Setup, policy: &dyn Policy) -> f64 {
     let actions: Vec<usize> = (0..setup.known.num_states())
         .map(|s| policy.action(s))
         .collect();
-    aru_rl::horizon::policy_value(&setup.known, &actions, Scenario::max_steps(&setup.world))
+    setup.world.policy_return(&setup.known, &actions)
 }
 
-/// Trains `method` once with `seed` (learning on the seed's learning stream), then flies the
+/// Flies `policy` `setup.eval_episodes` times on `rng` and computes its exact expected return.
+pub fn evaluate(
+    setup: &Setup,
+    world: &mut World,
+    policy: &dyn Policy,
+    rng: &mut ExpRng,
+    episode: usize,
+) -> EvalPoint {
+    let n = setup.eval_episodes.max(1);
+    let (mut sum, mut reached) = (0.0, 0usize);
+    let max_steps = Scenario::max_steps(world);
+    for _ in 0..n {
+        let mut s = world.reset(rng);
+        for _ in 0..max_steps {
+            let st = world.step(policy.action(s), rng);
+            sum += st.reward;
+            s = st.next_state;
+            if st.terminated || st.truncated {
+                break;
+            }
+        }
+        reached += world.is_goal(s) as usize;
+    }
+    EvalPoint {
+        episode,
+        mean_return: sum / n as f64,
+        reached: reached as f64 / n as f64,
+        expected_return: policy_expected_return(setup, policy),
+    }
+}
+
+/// Trains `method` once with `seed` (learning on the seed's learning stream, greedy
+/// evaluations every `rl.eval_every` episodes on its checkpoint stream), then flies the
 /// policy once on the seed's evaluation stream; `tick` is called after every episode.
 pub fn run_one(
     setup: &Setup,
@@ -168,8 +225,14 @@ pub fn run_one(
 ) -> Result<RunOutput, ExperimentError> {
     let mut rng = stream_rng(seed, Stream::Learning);
     let mut world = setup.world.clone();
+    let mut eval_world = setup.world.clone();
+    let mut eval_rng = stream_rng(seed, Stream::Checkpoint);
+    let mut eval_curve = Vec::new();
+    let mut checkpoint = |episode: usize, p: &dyn Policy| {
+        eval_curve.push(evaluate(setup, &mut eval_world, p, &mut eval_rng, episode));
+    };
     let t0 = Instant::now();
-    let trained = method.train(setup, &mut world, &mut rng, tick)?;
+    let trained = method.train(setup, &mut world, &mut rng, tick, &mut checkpoint)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let trajectory = fly(
         setup,
@@ -184,6 +247,8 @@ pub fn run_one(
         policy: trained.policy,
         steps_total: trained.steps_total,
         wall_s,
+        policy_time_s: trained.policy_time_s,
+        eval_curve,
         trajectory,
         policy_expected_return,
         optimality_gap: setup.optimum.value - policy_expected_return,

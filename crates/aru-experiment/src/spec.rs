@@ -341,6 +341,14 @@ pub struct ReproduceSpec {
     pub quick_seeds: usize,
     /// Grid sizes with `--quick`.
     pub quick_grid_sizes: Vec<usize>,
+    /// Grid sizes of the size study with Table I's settings.
+    pub table_i_grid_sizes: Vec<usize>,
+    /// The same with `--quick`.
+    pub quick_table_i_grid_sizes: Vec<usize>,
+    /// Episodes per run with the tuned settings (configs/tuned.toml).
+    pub tuned_episodes: usize,
+    /// The same with `--quick`.
+    pub quick_tuned_episodes: usize,
 }
 
 /// The small-scale channel of `aru link`.

@@ -216,12 +216,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             BarSeries {
                 name: "Q-learning".into(),
                 values: vec![3.2, 6.1, 11.8, 20.5],
-                errors: Some(vec![0.2, 0.4, 0.9, 1.8]),
+                errors: Some(vec![(0.2, 0.2), (0.4, 0.4), (0.9, 0.9), (1.8, 1.8)]),
             },
             BarSeries {
                 name: "SARSA".into(),
                 values: vec![3.0, 6.3, 12.4, 22.0],
-                errors: Some(vec![0.3, 0.5, 0.8, 1.5]),
+                errors: Some(vec![(0.3, 0.3), (0.5, 0.5), (0.8, 0.8), (1.5, 1.5)]),
             },
             BarSeries {
                 name: "MDP".into(),
@@ -278,7 +278,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ));
     s2.push(Block::claim(
         "SARSA does better on larger grids",
-        Verdict::Mixed,
+        Verdict::NotTestable,
         "40 x 40: SARSA 22.0 vs Q-learning 20.5; MDP not run.",
     ));
     s2.push(Block::claim(

@@ -23,8 +23,10 @@ pub struct BarSeries {
     pub name: String,
     /// One value per category; NaN draws no bar (marked "n/a").
     pub values: Vec<f64>,
-    /// Optional symmetric error half-widths (e.g. 95% CI), one per category.
-    pub errors: Option<Vec<f64>>,
+    /// Optional whiskers `(below, above)` the value, both non-negative, one per category:
+    /// e.g. a 95% interval's half-width twice, or the distances to the quartiles around a
+    /// median (which, for a quantity that cannot be negative, never reach below zero).
+    pub errors: Option<Vec<(f64, f64)>>,
 }
 
 /// A grouped bar chart: `categories[i]` is a group with one bar per series.
@@ -85,7 +87,7 @@ impl<'c, 'a> Prepared<'c, 'a> {
                         ),
                     ));
                 }
-                if let Some(k) = e.iter().position(|v| *v < 0.0) {
+                if let Some(k) = e.iter().position(|v| v.0 < 0.0 || v.1 < 0.0) {
                     return Err(bad(
                         WHAT,
                         format!("series[{i}] ({}) errors[{k}] is negative", s.name),
@@ -97,9 +99,14 @@ impl<'c, 'a> Prepared<'c, 'a> {
                     continue;
                 }
                 ys.push(v);
-                if let Some(e) = s.errors.as_ref().map(|e| e[k]).filter(|e| e.is_finite()) {
-                    ys.push(v - e);
-                    ys.push(v + e);
+                if let Some((b, a)) = s
+                    .errors
+                    .as_ref()
+                    .map(|e| e[k])
+                    .filter(|e| e.0.is_finite() && e.1.is_finite())
+                {
+                    ys.push(v - b);
+                    ys.push(v + a);
                 }
             }
         }
@@ -233,15 +240,23 @@ impl Plot for Prepared<'_, '_> {
                         .map_err(draw_err)?;
                     continue;
                 }
-                let err = s.errors.as_ref().map(|e| e[i]).filter(|e| e.is_finite());
-                let top = v + err.unwrap_or(0.0).copysign(v);
-                if let Some(e) = err {
+                let err = s
+                    .errors
+                    .as_ref()
+                    .map(|e| e[i])
+                    .filter(|e| e.0.is_finite() && e.1.is_finite());
+                let top = match err {
+                    Some((_, a)) if v >= 0.0 => v + a,
+                    Some((b, _)) => v - b,
+                    None => v,
+                };
+                if let Some((b, a)) = err {
                     let cap = (bar_px * 0.25).clamp(2.0, 8.0) as i32;
                     let style = BLACK.stroke_width(1);
                     chart
-                        .draw_series([PathElement::new(vec![(xc, v - e), (xc, v + e)], style)])
+                        .draw_series([PathElement::new(vec![(xc, v - b), (xc, v + a)], style)])
                         .map_err(draw_err)?;
-                    for yb in [v - e, v + e] {
+                    for yb in [v - b, v + a] {
                         chart
                             .draw_series(std::iter::once(
                                 EmptyElement::at((xc, yb))

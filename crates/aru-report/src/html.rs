@@ -71,7 +71,8 @@ pub struct Table {
 pub enum Verdict {
     Held,
     DidNotHold,
-    Mixed,
+    /// The runs cannot decide it (a part missing, no exact optimum, ...).
+    NotTestable,
 }
 
 impl Verdict {
@@ -80,7 +81,7 @@ impl Verdict {
         match self {
             Verdict::Held => "held",
             Verdict::DidNotHold => "did not hold",
-            Verdict::Mixed => "mixed",
+            Verdict::NotTestable => "not testable here",
         }
     }
 
@@ -88,15 +89,18 @@ impl Verdict {
         match self {
             Verdict::Held => "held",
             Verdict::DidNotHold => "failed",
-            Verdict::Mixed => "mixed",
+            Verdict::NotTestable => "mixed",
         }
     }
 }
 
-/// A claim under test, its verdict and the evidence (computed numbers, in words).
+/// A claim under test, the rule that decides it, its verdict and the evidence (computed
+/// numbers, in words).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claim {
     pub claim: String,
+    /// The rule the verdict follows, written before the numbers are known (may be empty).
+    pub rule: String,
     pub verdict: Verdict,
     pub evidence: String,
 }
@@ -162,6 +166,7 @@ impl Block {
     pub fn claim(claim: impl Into<String>, verdict: Verdict, evidence: impl Into<String>) -> Self {
         Block::Claim(Claim {
             claim: claim.into(),
+            rule: String::new(),
             verdict,
             evidence: evidence.into(),
         })
@@ -397,10 +402,18 @@ fn block(out: &mut String, b: &Block, depth: usize, st: &mut State) {
             let _ = writeln!(
                 out,
                 "<div class=\"claim {}\">\n<div><span class=\"text\">{}</span>\
-                 <span class=\"verdict\">{}</span></div>\n<p class=\"evidence\">{}</p>\n</div>",
+                 <span class=\"verdict\">{}</span></div>\n{}<p class=\"evidence\">{}</p>\n</div>",
                 c.verdict.class(),
                 escape_html(&c.claim),
                 c.verdict.label(),
+                if c.rule.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "<p class=\"evidence\"><b>Rule:</b> {}</p>\n",
+                        escape_html(&c.rule)
+                    )
+                },
                 escape_html(&c.evidence)
             );
         }

@@ -23,7 +23,9 @@ const WHAT: &str = "line chart";
 /// Where the legend goes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum LegendPlace {
-    /// The plot corner with the fewest data points under it.
+    /// A plot corner with no data point under the legend; where every corner has some, the
+    /// y axis grows headroom above the data for it (unless `y_range` is fixed). A legend
+    /// never covers a curve.
     #[default]
     Auto,
     UpperLeft,
@@ -88,6 +90,8 @@ struct Prepared<'c, 'a> {
     x_range: (f64, f64),
     /// In log10 units when `log_y`.
     y_range: (f64, f64),
+    /// The corner of an `Auto` legend.
+    auto_legend: SeriesLabelPosition,
 }
 
 impl<'c, 'a> Prepared<'c, 'a> {
@@ -128,6 +132,8 @@ impl<'c, 'a> Prepared<'c, 'a> {
         let ok = |y: f64| y.is_finite() && (!log || y > 0.0);
         let mut xs = Vec::new();
         let mut ys = Vec::new();
+        let mut pts: Vec<(f64, f64)> = Vec::new();
+        let to_plot = |y: f64| if log { y.log10() } else { y };
         for s in &chart.series {
             for (k, (&x, &y)) in s.xs.iter().zip(&s.ys).enumerate() {
                 if !x.is_finite() {
@@ -136,12 +142,14 @@ impl<'c, 'a> Prepared<'c, 'a> {
                 let mut any = false;
                 if ok(y) {
                     ys.push(y);
+                    pts.push((x, to_plot(y)));
                     any = true;
                 }
                 if let Some((lo, hi)) = &s.band {
                     for v in [lo[k], hi[k]] {
                         if ok(v) {
                             ys.push(v);
+                            pts.push((x, to_plot(v)));
                             any = true;
                         }
                     }
@@ -186,11 +194,21 @@ impl<'c, 'a> Prepared<'c, 'a> {
         } else {
             pad_range(y_lo, y_hi, 0.06)
         };
+        let x_range = fixed_x.unwrap_or(x_range);
+        let mut y_range = fixed_y.unwrap_or(y_range);
+        let (auto_legend, grow) = legend_corner(chart, &pts, x_range, y_range);
+        if let Some(frac) = grow
+            && fixed_y.is_none()
+        {
+            let hi = y_range.0 + (y_range.1 - y_range.0) / (1.0 - frac);
+            y_range.1 = if log { hi.ceil() } else { hi };
+        }
         Ok(Self {
             chart,
             opts,
-            x_range: fixed_x.unwrap_or(x_range),
-            y_range: fixed_y.unwrap_or(y_range),
+            x_range,
+            y_range,
+            auto_legend,
         })
     }
 
@@ -509,7 +527,7 @@ impl Plot for Prepared<'_, '_> {
             chart.draw_series(std::iter::once(e)).map_err(draw_err)?;
         }
         let place = match self.opts.legend {
-            LegendPlace::Auto => Some(best_corner(&all_pts, self.x_range, self.y_range)),
+            LegendPlace::Auto => Some(self.auto_legend.clone()),
             LegendPlace::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
             LegendPlace::UpperRight => Some(SeriesLabelPosition::UpperRight),
             LegendPlace::LowerLeft => Some(SeriesLabelPosition::LowerLeft),
@@ -586,32 +604,63 @@ fn jagged(run: &[(f64, f64)], y_range: (f64, f64), plot_h: usize, plot_w: usize)
     travel * plot_h as f64 > 12.0 * plot_w.max(1) as f64
 }
 
-/// The legend corner with the fewest data points under it.
-fn best_corner(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+/// The fraction of the plot's height and width a legend of `chart`'s named series takes
+/// (estimated for the default sizes; generous, so that the estimate errs on the empty side).
+fn legend_box(chart: &LineChart<'_>) -> (f64, f64) {
+    let named: Vec<&str> = chart
+        .series
+        .iter()
+        .filter(|s| !s.name.is_empty())
+        .map(|s| s.name.as_str())
+        .collect();
+    let longest = named.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    let h = (named.len() as f64 * 0.055 + 0.06).min(0.6);
+    let w = (longest as f64 * 0.012 + 0.1).min(0.7);
+    (h, w)
+}
+
+/// The corner for an `Auto` legend: one with no point under the legend's box if there is one
+/// (upper right, upper left, lower right, lower left in that order); else the upper corner with
+/// fewer points and `Some(fraction)` of the height to add above the data for it.
+fn legend_corner(
+    chart: &LineChart<'_>,
+    pts: &[(f64, f64)],
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> (SeriesLabelPosition, Option<f64>) {
+    let (h, w) = legend_box(chart);
+    let (xs, ys) = (
+        (xr.1 - xr.0).max(f64::MIN_POSITIVE),
+        (yr.1 - yr.0).max(f64::MIN_POSITIVE),
+    );
+    let under = |right: bool, top: bool| {
+        pts.iter()
+            .filter(|(x, y)| {
+                let fx = (x - xr.0) / xs;
+                let fy = (y - yr.0) / ys;
+                let in_x = if right { fx > 1.0 - w } else { fx < w };
+                let in_y = if top { fy > 1.0 - h } else { fy < h };
+                in_x && in_y
+            })
+            .count()
+    };
     let corners = [
         (SeriesLabelPosition::UpperRight, true, true),
         (SeriesLabelPosition::UpperLeft, false, true),
         (SeriesLabelPosition::LowerRight, true, false),
         (SeriesLabelPosition::LowerLeft, false, false),
     ];
-    let (xs, ys) = (xr.1 - xr.0, yr.1 - yr.0);
-    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
     for (pos, right, top) in corners {
-        let n = pts
-            .iter()
-            .filter(|(x, y)| {
-                let fx = (x - xr.0) / xs;
-                let fy = (y - yr.0) / ys;
-                let in_x = if right { fx > 0.55 } else { fx < 0.45 };
-                let in_y = if top { fy > 0.6 } else { fy < 0.4 };
-                in_x && in_y
-            })
-            .count();
-        if n < best.0 {
-            best = (n, pos);
+        if under(right, top) == 0 {
+            return (pos, None);
         }
     }
-    best.1
+    let pos = if under(true, true) <= under(false, true) {
+        SeriesLabelPosition::UpperRight
+    } else {
+        SeriesLabelPosition::UpperLeft
+    };
+    (pos, Some(h + 0.03))
 }
 
 #[cfg(test)]

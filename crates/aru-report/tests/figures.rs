@@ -325,7 +325,7 @@ fn bar_chart_draws_groups() {
             BarSeries {
                 name: "SARSA".into(),
                 values: vec![0.5, -1.0, 3.0],
-                errors: Some(vec![0.1, 0.2, 0.3]),
+                errors: Some(vec![(0.1, 0.1), (0.05, 0.2), (0.3, 0.3)]),
             },
         ],
     };

@@ -63,7 +63,7 @@ fn sample_report() -> Report {
     ));
     inner.push(Block::claim(
         "Shortest path",
-        Verdict::Mixed,
+        Verdict::NotTestable,
         "2 of 3 seeds",
     ));
     s.push(Block::Section(inner));
@@ -129,7 +129,7 @@ fn every_figure_table_and_claim_is_included() {
             && html.contains("claim failed")
             && html.contains("claim mixed")
     );
-    for v in ["held", "did not hold", "mixed"] {
+    for v in ["held", "did not hold", "not testable here"] {
         assert!(
             html.contains(&format!("<span class=\"verdict\">{v}</span>")),
             "{v}"

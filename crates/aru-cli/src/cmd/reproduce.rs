@@ -1,23 +1,26 @@
-//! `aru reproduce`: the paper's study end to end with the embedded defaults: Fig. 5, 6 and 7,
-//! the discount-factor selection, Table I as used, a grid-size study that tests the paper's
-//! claims (docs/model.md §10), the paper-literal reward finding, optimality gaps, the
-//! non-convexity of the objective, and a self-contained HTML report whose every number is in
-//! results.json. The study itself (its sweeps, runs, tables and verdicts) is
-//! `aru_experiment::study`; this module draws and writes it.
+//! `aru reproduce`: the paper's study end to end with the embedded defaults, under Table I's
+//! settings and the tuned ones (configs/tuned.toml): Fig. 5 (behaviour and greedy curves), 6
+//! and 7, the discount-factor selection in both ratio forms, grid-size studies with exact
+//! optimality gaps and the targets, the paper's reward rule solved exactly where it
+//! can be, scenario 2, a scene where the radio decides the path, the energy-link trade-off,
+//! the claims decided by stated rules, and a self-contained HTML report whose every number is
+//! in results.json. The study itself is `aru_experiment::study`; this module draws and
+//! writes it.
 
 use crate::cmd::train::progress;
 use crate::figures::{chart, metric_label, scene_overlays, series, trajectory_map};
 use crate::output::{ensure_dir, write_atomic, write_json};
 use anyhow::{Context, Result};
-use aru_experiment::stats::smoothing;
+use aru_experiment::stats::{mean_band_points, smoothing};
 use aru_experiment::study::{
-    ClaimVerdict, FORMS, METHODS, MethodStats, Results, Verdict as StudyVerdict, f3, plan_study, pm,
+    ClaimOut, MethodStats, PartOut, Results, StudyPart, VariantOut, Verdict as StudyVerdict, f3,
+    kn, mq, plan_study, sp,
 };
 use aru_experiment::{Builder, MethodKind};
-use aru_report::{Block, Claim, Report, ReportFigure, Section, Table, Verdict};
+use aru_report::{Block, Claim, Report, ReportFigure, Section, Series, Table, Verdict};
 use aru_report::{Figure, Heatmap, Marker};
 use aru_rl::EpisodeRecord;
-use aru_uav::scenario::Scenario;
+use aru_uav::scenario::{OptimumKind, Scenario};
 use std::path::PathBuf;
 
 /// Arguments of `aru reproduce`.
@@ -35,7 +38,7 @@ fn verdict(v: StudyVerdict) -> Verdict {
     match v {
         StudyVerdict::Held => Verdict::Held,
         StudyVerdict::DidNotHold => Verdict::DidNotHold,
-        StudyVerdict::Mixed => Verdict::Mixed,
+        StudyVerdict::NotTestable => Verdict::NotTestable,
     }
 }
 
@@ -47,14 +50,51 @@ fn svg_fig(caption: String, f: &Figure) -> Block {
     Block::Figure(ReportFigure::svg(caption, f))
 }
 
-fn line(
-    title: &str,
-    y_label: &str,
-    series: Vec<aru_report::Series>,
-    hlines: Vec<(f64, String)>,
-    log_y: bool,
-) -> Result<Figure> {
-    chart(title, "episode", y_label, series, hlines, log_y)
+/// The greedy evaluation curves of `runs`: the exact expected return of the greedy policy at
+/// each evaluation, mean and Student-t band over seeds.
+fn greedy_series(name: &str, runs: &[&aru_experiment::RunOutput]) -> Series {
+    let curves: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|r| {
+            r.eval_curve
+                .iter()
+                .map(|p| (p.episode as f64, p.expected_return))
+                .collect()
+        })
+        .collect();
+    let (xs, ys, band) = mean_band_points(&curves);
+    Series {
+        name: name.into(),
+        xs,
+        ys,
+        band,
+        dashed: false,
+    }
+}
+
+/// The optimum's label for a figure's reference line.
+fn optimum_label(v: &VariantOut) -> String {
+    match v.optimum_kind {
+        OptimumKind::Exact => format!("exact optimum {}", f3(v.best_expected_return)),
+        _ => format!("lower bound {}", f3(v.best_expected_return)),
+    }
+}
+
+/// Greedy curves of every method of a part's variant.
+fn greedy_figure(part: &StudyPart, v: usize, out: &VariantOut, title: &str) -> Result<Figure> {
+    let s: Vec<Series> = part
+        .methods
+        .iter()
+        .map(|&m| greedy_series(m.name(), &part.runs(v, m)))
+        .collect();
+    chart(
+        title,
+        "episode",
+        "expected return of the greedy policy",
+        s,
+        vec![(out.best_expected_return, optimum_label(out))],
+        false,
+    )
 }
 
 /// Runs `aru reproduce`.
@@ -63,18 +103,38 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let pb = progress(study.total_episodes(), "reproduce");
     study.run(&|| pb.inc(1))?;
     pb.finish_and_clear();
-    let episodes = study.episodes;
-    let delta = study.base.spec().rl.delta;
     let base_spec = study.base.spec().clone();
+    let delta = base_spec.rl.delta;
+    let obj = study.objective()?;
+    let mut ov = scene_overlays(&obj.scene);
+    if let Some(w) = &obj.nonconvexity.witness {
+        for (xy_m, label) in [
+            (w.p, "p"),
+            (w.q, "q"),
+            ([(w.p[0] + w.q[0]) / 2.0, (w.p[1] + w.q[1]) / 2.0], "mid"),
+        ] {
+            ov.markers.push(Marker {
+                xy_m,
+                label: label.into(),
+            });
+        }
+    }
+    let nonconvexity = obj.nonconvexity;
+    let results = study.analyse(nonconvexity)?;
 
     ensure_dir(&args.out)?;
     let out = |name: &str| args.out.join(name);
-    let save = |name: &str, f: &Figure| -> Result<()> {
+    let mut figs: Vec<(String, Figure)> = Vec::new();
+    let mut save = |name: &str, f: Figure| -> Result<usize> {
         write_atomic(&out(&format!("{name}.png")), &f.png)?;
-        write_atomic(&out(&format!("{name}.svg")), f.svg.as_bytes())
+        write_atomic(&out(&format!("{name}.svg")), f.svg.as_bytes())?;
+        figs.push((name.to_string(), f));
+        Ok(figs.len() - 1)
     };
-    let sm = smoothing(episodes);
+    let part_out = |name: &str| results.parts.iter().find(|p| p.name == name);
     let main = study.part("main").context("the study has no main part")?;
+    let main_out = part_out("main").context("the study has no main part")?;
+    let sm = smoothing(study.episodes);
     let records = |v: usize, m: MethodKind| -> Vec<&[EpisodeRecord]> {
         main.runs(v, m)
             .into_iter()
@@ -82,62 +142,112 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
             .collect()
     };
 
-    // Fig. 5: average reward per episode, both reward forms.
+    // Fig. 5: the behaviour curves (exploring) and the greedy curves, both reward forms.
     let mut fig5 = Vec::new();
-    for (v, form) in FORMS.iter().enumerate() {
-        let s: Vec<_> = METHODS
+    for (v, vo) in main_out.variants.iter().enumerate() {
+        let s: Vec<_> = main
+            .methods
             .iter()
             .map(|&m| series(m.name(), &records(v, m), |e| e.avg_reward, sm, false))
             .collect();
-        let title = format!("Fig. 5: average reward per episode, {form} reward");
-        let f = line(&title, "average reward G / steps", s, vec![], false)?;
-        save(&format!("fig5_{form}"), &f)?;
-        fig5.push((*form, f));
+        let form = vo.label.replace(' ', "_");
+        let title = format!(
+            "Fig. 5: average reward per episode (behaviour policy), {}",
+            vo.label
+        );
+        let b = save(
+            &format!("fig5_{}", form.trim_end_matches("_reward")),
+            chart(
+                &title,
+                "episode",
+                "average reward G / steps",
+                s,
+                vec![],
+                false,
+            )?,
+        )?;
+        let title = format!(
+            "Fig. 5, like with like: greedy policy during learning, {}",
+            vo.label
+        );
+        let g = save(
+            &format!("fig5_greedy_{}", form.trim_end_matches("_reward")),
+            greedy_figure(main, v, vo, &title)?,
+        )?;
+        fig5.push((vo.label.clone(), b, g));
     }
 
-    // Fig. 6: Q0 against AR per episode (one panel per method), and the ratio with the Delta
-    // line (sigmoid reward).
+    // Fig. 6: Q0 against AR per method (sigmoid), and the ratio in both forms.
     let mut fig6 = Vec::new();
-    let mut s6r = Vec::new();
-    for &m in &METHODS {
+    let mut ratio_p = Vec::new();
+    let mut ratio_c = Vec::new();
+    for &m in &main.methods {
         let recs = records(0, m);
         let s6 = vec![
             series("Q0 = max_a Q(A, a)", &recs, |e| e.q0, 1, false),
-            series("AR (running mean return)", &recs, |e| e.running_ar, 1, true),
+            series("AR, undiscounted returns", &recs, |e| e.running_ar, 1, true),
+            series(
+                "AR, discounted returns",
+                &recs,
+                |e| e.running_ar_discounted,
+                1,
+                true,
+            ),
         ];
-        let f = line(
+        let f = chart(
             &format!("Fig. 6: Q0 and AR per episode, {}", m.name()),
+            "episode",
             "return",
             s6,
             vec![],
             false,
         )?;
-        save(&format!("fig6_q0_ar_{}", m.name()), &f)?;
-        fig6.push((m, f));
-        s6r.push(series(m.name(), &recs, |e| e.ratio, sm, false));
+        fig6.push((m, save(&format!("fig6_q0_ar_{}", m.name()), f)?));
+        ratio_p.push(series(m.name(), &recs, |e| e.ratio, sm, false));
+        ratio_c.push(series(m.name(), &recs, |e| e.ratio_consistent, sm, false));
     }
-    let f6r = line(
-        "Fig. 6: ratio |Q0 - AR| / |Q0 + AR| per episode",
-        "ratio (log scale)",
-        s6r,
-        vec![(delta, format!("Delta = {delta}"))],
-        true,
+    let dl = vec![(delta, format!("Delta = {delta}"))];
+    let f6p = save(
+        "fig6_ratio",
+        chart(
+            "Fig. 6: ratio |Q0 - AR| / |Q0 + AR| as printed (AR of undiscounted returns)",
+            "episode",
+            "ratio (log scale)",
+            ratio_p,
+            dl.clone(),
+            true,
+        )?,
     )?;
-    save("fig6_ratio", &f6r)?;
+    let f6c = save(
+        "fig6_ratio_consistent",
+        chart(
+            "Fig. 6, consistent form: |Q0 - AR| / |Q0 + AR| with AR of discounted returns",
+            "episode",
+            "ratio (log scale)",
+            ratio_c,
+            dl,
+            true,
+        )?,
+    )?;
 
-    // Fig. 7: the learned trajectories from A to B (sigmoid reward, first seed).
+    // Fig. 7: trajectories (sigmoid reward, first seed).
     let setup0 = main.setup(0);
     let g = setup0.world.goal_centre_m();
     let goal = [g[0], g[1]];
     let metric = base_spec.grid.metric;
     let mut fig7 = Vec::new();
-    for m in [MethodKind::Sarsa, MethodKind::QLearning, MethodKind::Mdp] {
+    for &m in &main.methods {
         let runs = main.runs(0, m);
         let r = runs.first().context("no run of the main part")?;
         let title = format!(
-            "Fig. 7: {} trajectory, A to B in {} steps",
+            "Fig. 7: {} greedy trajectory, {} steps{}",
             m.name(),
-            r.trajectory.steps
+            r.trajectory.steps,
+            if r.trajectory.reached_goal {
+                ""
+            } else {
+                " (did not reach B)"
+            }
         );
         let f = trajectory_map(
             setup0.world.scene(),
@@ -152,27 +262,159 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         } else {
             format!("fig7_trajectory_{}", m.name())
         };
-        save(&name, &f)?;
-        fig7.push((m, f));
+        fig7.push((m, save(&name, f)?));
     }
 
-    // Non-convexity of the objective.
-    let obj = study.objective()?;
-    let mut ov = scene_overlays(&obj.scene);
-    if let Some(w) = &obj.nonconvexity.witness {
-        ov.markers.push(Marker {
-            xy_m: w.p,
-            label: "p".into(),
-        });
-        ov.markers.push(Marker {
-            xy_m: w.q,
-            label: "q".into(),
-        });
-        ov.markers.push(Marker {
-            xy_m: [(w.p[0] + w.q[0]) / 2.0, (w.p[1] + w.q[1]) / 2.0],
-            label: "mid".into(),
-        });
+    // Size studies: median relative gap with quartile whiskers (never below zero).
+    let mut size_figs = Vec::new();
+    for name in ["size-tuned", "size-table-i"] {
+        let (Some(p), Some(po)) = (study.part(name), part_out(name)) else {
+            continue;
+        };
+        let bars: Vec<aru_report::BarSeries> = p
+            .methods
+            .iter()
+            .map(|m| {
+                let of = |v: &VariantOut| v.methods.iter().find(|s| s.method == m.name()).cloned();
+                let vals: Vec<Option<MethodStats>> = po.variants.iter().map(of).collect();
+                aru_report::BarSeries {
+                    name: m.name().into(),
+                    values: vals
+                        .iter()
+                        .map(|s| s.as_ref().map_or(f64::NAN, |s| s.relative_gap.median))
+                        .collect(),
+                    errors: Some(
+                        vals.iter()
+                            .map(|s| {
+                                s.as_ref().map_or((0.0, 0.0), |s| {
+                                    let r = &s.relative_gap;
+                                    ((r.median - r.q1).max(0.0), (r.q3 - r.median).max(0.0))
+                                })
+                            })
+                            .collect(),
+                    ),
+                }
+            })
+            .collect();
+        let title = format!(
+            "Relative optimality gap per grid size, {} settings (median, quartiles)",
+            p.settings.name()
+        );
+        let f = aru_report::bar_chart(
+            &aru_report::BarChart {
+                title: &title,
+                x_label: "grid (cells per side)",
+                y_label: "(optimum - policy's expected return) / |optimum|",
+                categories: p.labels.clone(),
+                series: bars,
+            },
+            1000,
+            600,
+        )
+        .context("cannot draw the grid-size figure")?;
+        let bar = save(&format!("{}_gap", name.replace('-', "_")), f)?;
+        // Greedy curves on the largest grid.
+        let last = p.variants() - 1;
+        let vo = &po.variants[last];
+        let title = format!(
+            "Greedy policy during learning, {} settings, {}",
+            p.settings.name(),
+            vo.label
+        );
+        let curves = save(
+            &format!("{}_curves", name.replace('-', "_")),
+            greedy_figure(p, last, vo, &title)?,
+        )?;
+        size_figs.push((name, bar, curves));
     }
+
+    // The radio decides the path.
+    let mut radio_figs = Vec::new();
+    if let (Some(c), Some((_, t_opt, t_short))) = (&study.radio, study.radio()?) {
+        let w = &c.setup.world;
+        let g = w.goal_centre_m();
+        for (name, t, title) in [
+            ("radio_optimal", &t_opt, "DP trajectory: the radio decides"),
+            (
+                "radio_shortest",
+                &t_short,
+                "An arbitrary shortest path: east, then north",
+            ),
+        ] {
+            let f = trajectory_map(
+                w.scene(),
+                Scenario::metric(w),
+                c.setup.world.centre_m(0)[2],
+                &format!("{title} ({} steps)", t.steps),
+                t,
+                [g[0], g[1]],
+            )?;
+            radio_figs.push(save(name, f)?);
+        }
+    }
+
+    // The energy-link trade-off.
+    let pareto_fig = if results.pareto.is_empty() {
+        None
+    } else {
+        // One dot per distinct trajectory, named by the weights that chose it.
+        let mut groups: Vec<(Vec<f64>, &aru_experiment::study::PathOut)> = Vec::new();
+        for p in &results.pareto {
+            match groups.iter_mut().find(|g| g.1.cells == p.path.cells) {
+                Some(g) => g.0.push(p.energy_weight),
+                None => groups.push((vec![p.energy_weight], &p.path)),
+            }
+        }
+        let s: Vec<Series> = groups
+            .iter()
+            .map(|(ws, p)| Series {
+                name: format!(
+                    "energy weight {}: {} steps",
+                    ws.iter()
+                        .map(|w| w.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    p.steps
+                ),
+                xs: vec![p.flight_energy_j / 1e3],
+                ys: vec![p.link_reward],
+                band: None,
+                dashed: false,
+            })
+            .collect();
+        let pad = |v: Vec<f64>| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let m = ((hi - lo) * 0.15).max(0.05 * hi.abs().max(1e-9));
+            (lo - m, hi + m)
+        };
+        let xr = pad(s.iter().flat_map(|x| x.xs.clone()).collect());
+        let yr = pad(s.iter().flat_map(|x| x.ys.clone()).collect());
+        let f = aru_report::line_chart_with(
+            &aru_report::LineChart {
+                title: "Energy-link trade-off: DP trajectories as the energy weight varies",
+                x_label: "flight energy (kJ)",
+                y_label: "link reward collected (sum of R over the cells entered)",
+                series: s,
+                hlines: vec![],
+                log_y: false,
+            },
+            &aru_report::LineOptions {
+                x_range: Some(xr),
+                y_range: Some(yr),
+                ..Default::default()
+            },
+            1000,
+            600,
+        )
+        .context("cannot draw the energy-link trade-off")?;
+        Some(save("energy_link_front", f)?)
+    };
+
+    // The objective.
     let fobj = aru_report::heatmap(
         &Heatmap {
             title: &format!("Objective at h = {} m", base_spec.uav.altitude_m),
@@ -188,276 +430,172 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         800,
     )
     .context("cannot draw the objective map")?;
-    save("objective_map", &fobj)?;
+    let fobj = save("objective_map", fobj)?;
 
-    let (results, claims) = study.analyse(obj.nonconvexity);
-
-    // Grid-size figures.
-    let size_rows = &results.grid_size_study;
-    let cats: Vec<String> = size_rows
-        .iter()
-        .map(|r| format!("{0} x {0}", r.cells_per_side))
-        .collect();
-    let bars =
-        |f: &dyn Fn(&MethodStats) -> &aru_experiment::stats::Spread| -> Vec<aru_report::BarSeries> {
-            METHODS
-            .iter()
-            .map(|m| {
-                let of = |r: &aru_experiment::study::SizeRow| -> Option<aru_experiment::stats::Spread> {
-                    r.methods.iter().find(|s| s.method == m.name()).map(|s| *f(s))
-                };
-                aru_report::BarSeries {
-                    name: m.name().into(),
-                    values: size_rows.iter().map(|r| of(r).map_or(f64::NAN, |s| s.mean)).collect(),
-                    errors: Some(size_rows.iter().map(|r| of(r).map_or(0.0, |s| s.ci95)).collect()),
-                }
-            })
-            .collect()
-        };
-    let fsize = aru_report::bar_chart(
-        &aru_report::BarChart {
-            title: "Optimality gap of the greedy policy per grid size",
-            x_label: "grid (cells per side)",
-            y_label: "best expected return - policy's expected return",
-            categories: cats.clone(),
-            series: bars(&|s| &s.optimality_gap),
-        },
-        1000,
-        600,
-    )
-    .context("cannot draw the grid-size figure")?;
-    save("grid_size_gap", &fsize)?;
-    let fflight = aru_report::bar_chart(
-        &aru_report::BarChart {
-            title: "Flight time of the greedy trajectory per grid size",
-            x_label: "grid (cells per side)",
-            y_label: "flight time (s)",
-            categories: cats,
-            series: bars(&|s| &s.flight_time_s),
-        },
-        1000,
-        600,
-    )
-    .context("cannot draw the flight-time figure")?;
-    save("grid_size_flight", &fflight)?;
-
-    let html = build_report(
-        &results, &fig5, &fig6, &f6r, &fig7, &fobj, &fsize, &fflight, &claims,
-    );
-    write_atomic(&out("report.html"), html.as_bytes())?;
-    write_json(&out("results.json"), &results)?;
-    eprintln!(
-        "aru reproduce: {} runs in {:.1} s; report: {}",
-        results.timing.runs,
-        results.timing.total_s,
-        out("report.html").display()
-    );
-    Ok(())
-}
-
-fn stats_table(caption: String, stats: &[MethodStats]) -> Block {
-    let best = stats
-        .first()
-        .map(|s| s.best_expected_return)
-        .unwrap_or(f64::NAN);
-    Block::Table(Table {
-        caption: Some(format!(
-            "{caption} Best achievable expected return from A on the known model: {}.",
-            f3(best)
-        )),
-        header: [
-            "method",
-            "final avg reward",
-            "final ratio",
-            "trajectory steps",
-            "reached B",
-            "flight time (s)",
-            "policy expected return",
-            "optimality gap",
-            "wall time (ms)",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
-        rows: stats
-            .iter()
-            .map(|s| {
-                vec![
-                    s.method.to_string(),
-                    pm(&s.final_avg_reward),
-                    pm(&s.final_ratio),
-                    pm(&s.trajectory_steps),
-                    format!("{:.0}%", 100.0 * s.reached_goal_fraction),
-                    pm(&s.flight_time_s),
-                    pm(&s.policy_expected_return),
-                    pm(&s.optimality_gap),
-                    f3(1e3 * s.wall_time_s.mean),
-                ]
-            })
-            .collect(),
-    })
-}
-
-#[allow(clippy::too_many_arguments)]
-fn build_report(
-    r: &Results,
-    fig5: &[(&str, Figure)],
-    fig6: &[(MethodKind, Figure)],
-    f6r: &Figure,
-    fig7: &[(MethodKind, Figure)],
-    fobj: &Figure,
-    fsize: &Figure,
-    fflight: &Figure,
-    claims: &[ClaimVerdict],
-) -> String {
+    let f = |i: usize| &figs[i].1;
     let mut rep = Report::new("aru: reproduction of the aerial radio unit trajectory study");
     rep.subtitle = Some(format!(
-        "aru {} reproduce{}: {} episodes per run, seeds {:?}; every number below is in results.json",
+        "aru {} reproduce{}: Table I settings {} episodes per run, tuned settings {}, seeds {:?}; every number below is in results.json",
         env!("CARGO_PKG_VERSION"),
-        if r.quick { " --quick" } else { "" },
-        r.episodes,
-        r.seeds
+        if results.quick { " --quick" } else { "" },
+        results.episodes,
+        results.tuned_episodes,
+        results.seeds
     ));
-    rep.push(Block::paragraph(
-        "A UAV carrying an O-RAN radio unit flies from take-off A to landing B over IoT sub-regions; its reward at each step is a sigmoid of the normalised air-to-ground path loss at a random position in its cell, with a -1 penalty for steps that neither reach a new cell nor get closer to B. Q-learning and SARSA learn from episodes; MDP solves the cell-state model by value iteration and flies the policy. Returns are undiscounted; the known model gives the best achievable expected return and each policy's optimality gap.",
-    ));
+    rep.push(Block::paragraph(format!(
+        "A UAV carrying an O-RAN radio unit flies from take-off A to landing B over IoT sub-regions. Reward rule: {} (docs/model.md §6). Under the markov rule a step earns the link reward R of its new position (a sigmoid of the normalised link metric) minus its energy over one cell move's, so the cell-state known model is the environment in expectation: dynamic programming on it gives the exact optimum, and every gap below against an 'exact optimum' is exact. Where an optimum is only a lower bound (the paper's rule beyond 16 cells), it says so, and its gaps are gaps against the best found. Returns are undiscounted; a policy's expected return is computed exactly, not sampled. Statistics over seeds: medians with quartiles [q1, q3], means with Student-t 95% intervals, and success counts k/n; outcomes that either reach B or never do are split, never averaged.",
+        results.reward_rule
+    )));
 
-    let mut s = Section::new("Claims of the paper, tested");
-    for (_, c, v, e) in claims {
-        s.push(Block::Claim(Claim {
-            claim: c.clone(),
-            verdict: verdict(*v),
-            evidence: e.clone(),
-        }));
+    let mut s = Section::new("Claims of the paper, tested by stated rules");
+    for c in &results.claims {
+        s.push(claim_block(c));
     }
     rep.push(Block::Section(s));
 
-    let mut s = Section::new("Fig. 5: average reward per episode");
-    for (form, f) in fig5 {
-        s.push(svg_fig(format!("Average reward G/steps per episode, {form} reward: mean over {} seeds, moving average over {} episodes, band: 95% over seeds.", r.seeds.len(), smoothing(r.episodes)), f));
+    let mut s = Section::new("Fig. 5: average reward per episode, and the greedy policy");
+    for (label, b, g) in &fig5 {
+        s.push(svg_fig(format!("Behaviour policy (epsilon-greedy, it explores), {label}: average reward G/steps per episode, mean over {} seeds, moving average over {sm} episodes, band: Student-t 95% over seeds. MDP flies its fixed greedy policy.", results.seeds.len()), f(*b)));
+        s.push(svg_fig(format!("Like with like, {label}: the exact expected return of each method's greedy policy every {} episodes (mean, Student-t 95% band), against the optimum.", base_spec.rl.eval_every), f(*g)));
     }
-    for (form, stats) in &r.main {
-        s.push(stats_table(format!("Scenario 1, 5 x 5 gridworld, {form} reward: final values are means over the last W episodes; ± is a 95% interval over seeds."), stats));
+    for v in &main_out.variants {
+        s.push(stats_table(main_out, v));
     }
     rep.push(Block::Section(s));
 
     let mut s = Section::new("Fig. 6: Q0 against AR, and the discount-factor ratio");
-    for (m, f) in fig6 {
-        s.push(svg_fig(format!("{}: Q0 = max_a Q(A, a) at the start of each episode (solid) and the running average return AR over the last W episodes (dashed); band: 95% over seeds.", m.name()), f));
+    for (m, i) in &fig6 {
+        s.push(svg_fig(format!("{}: Q0 = max_a Q(A, a) at the start of each episode (solid), the running average over the last W episodes of the undiscounted return (as the paper prints it) and of the discounted return (the consistent form), dashed; bands: Student-t 95% over seeds.", m.name()), f(*i)));
     }
+    s.push(svg_fig(format!("The ratio as printed (Q0, a discounted value, against AR of undiscounted returns: it cannot reach 0 even for an exact method), with Delta = {delta}."), f(f6p)));
     s.push(svg_fig(
         format!(
-            "|Q0 - AR| / |Q0 + AR| per episode with the threshold Delta = {}.",
-            r.delta
+            "The ratio in the consistent form (AR of discounted returns), with Delta = {delta}."
         ),
-        f6r,
+        f(f6c),
     ));
     rep.push(Block::Section(s));
 
     let mut s = Section::new("Fig. 7: learned trajectories");
-    for (m, f) in fig7 {
-        s.push(png_fig(format!("Greedy trajectory of {} from A to B over the map of the reward's metric at the flight altitude (first seed, cell centres; the shortest path has {} steps).", m.name(), r.main.first().map(|x| x.1[0].shortest_steps).unwrap_or(0)), f));
+    for (m, i) in &fig7 {
+        s.push(png_fig(format!("Greedy trajectory of {} from A to B over the map of the reward's metric at the flight altitude (first seed, cell centres).", m.name()), f(*i)));
     }
     rep.push(Block::Section(s));
 
-    let mut s = Section::new("Discount-factor selection (paper eq. 9)");
-    let g = &r.gamma_selection;
-    let mut header = vec!["gamma".to_string()];
-    header.extend(g.methods.iter().map(|m| format!("{m} final ratio")));
-    let rows = g
-        .rows
-        .iter()
-        .map(|row| {
-            let mut v = vec![format!("{}", row.gamma)];
-            v.extend(
-                row.final_ratio
-                    .iter()
-                    .zip(&row.qualifies)
-                    .map(|(x, q)| format!("{}{}", f3(*x), if *q { " ✓" } else { "" })),
-            );
-            v
-        })
-        .collect();
+    rep.push(Block::Section(gamma_section(&results)));
+
+    let mut s = Section::new("Grid-size studies and targets");
+    s.push(Block::paragraph(format!(
+        "Tuned settings (configs/tuned.toml, applied over the configuration): {}.",
+        results.tuned
+    )));
+    let mut rows = Vec::new();
+    for t in &results.targets {
+        rows.push(vec![
+            format!("{0} x {0}", t.cells_per_side),
+            t.method.to_string(),
+            f3(t.median_relative_gap),
+            kn(&t.within_1pct),
+            if t.met { "met" } else { "not met" }.to_string(),
+        ]);
+    }
     s.push(Block::Table(Table {
-        caption: Some(format!("Final ratio = mean of |Q0 - AR| / |Q0 + AR| over the last W = {} episodes, averaged over seeds; ✓ marks ratio <= Delta = {}.", g.window, g.delta)),
-        header,
+        caption: Some("Target: Q-learning with the tuned settings within 1% of the exact optimum, median over seeds.".into()),
+        header: ["grid", "method", "median relative gap", "seeds within 1%", "target"].iter().map(|x| x.to_string()).collect(),
         rows,
     }));
-    s.push(Block::List(
-        g.methods
-            .iter()
-            .zip(&g.selected)
-            .map(|(m, sel)| match sel {
-                Some(x) => format!("{m}: selected gamma = {x}"),
-                None => format!("{m}: no candidate qualifies"),
-            })
-            .collect(),
-    ));
+    for (name, bar, curves) in &size_figs {
+        let p = part_out(name).context("size part")?;
+        s.push(png_fig(format!("{}: relative optimality gap of each method's greedy policy per grid size (bar: median over seeds; whiskers: quartiles).", p.what), f(*bar)));
+        s.push(svg_fig(format!("{}: the greedy policy's exact expected return during learning on the largest grid (mean, Student-t 95% band over seeds).", p.what), f(*curves)));
+        for v in &p.variants {
+            s.push(stats_table(p, v));
+        }
+    }
     rep.push(Block::Section(s));
 
-    let mut s = Section::new("Grid-size study");
-    s.push(png_fig(
-        "Optimality gap of each method's greedy policy per grid size (mean and 95% over seeds)."
-            .into(),
-        fsize,
-    ));
-    s.push(png_fig(
-        "Flight time of the greedy trajectory per grid size.".into(),
-        fflight,
-    ));
+    for name in ["paper-rule", "literal", "updown"] {
+        let Some(p) = part_out(name) else { continue };
+        let title = match name {
+            "paper-rule" => "The paper's reward rule",
+            "literal" => "Paper-literal reward (normalisation none)",
+            _ => "Scenario 2: the up/down MDP",
+        };
+        let mut s = Section::new(title);
+        s.push(Block::paragraph(p.what));
+        if name == "paper-rule" {
+            s.push(Block::paragraph("The paper's rule pays the link reward on a move to a cell not visited in the episode or closer to B, else -1, and nothing for landing: it depends on the visited set, so the cell-state model is a different problem. Up to 16 cells the exact optimum is the dynamic programme over (cell, visited set); beyond, the report calls no number the optimum: the best return found by any method or by the boustrophedon sweep is a lower bound, and gaps are against it."));
+        }
+        for v in &p.variants {
+            s.push(stats_table(p, v));
+        }
+        rep.push(Block::Section(s));
+    }
+
+    let mut s = Section::new("A scene where the radio decides the path");
+    if let Some(r) = &results.radio {
+        s.push(Block::paragraph(r.description.clone()));
+        for i in &radio_figs {
+            s.push(png_fig(
+                format!(
+                    "{}: the map is the reward's metric; sub-region lines and clusters drawn.",
+                    figs[*i].0
+                ),
+                f(*i),
+            ));
+        }
+        s.push(Block::Table(path_table(&[&r.optimal, &r.shortest])));
+    }
+    rep.push(Block::Section(s));
+
+    let mut s = Section::new("The energy-link trade-off");
+    s.push(Block::paragraph(format!("The same scene with A = (0, 0) and B = (9, 0) along the highrise row: the dynamic programme's trajectory for each energy weight. Range: {}. A lower weight makes a detour through the suburban row pay.", results.pareto_range)));
+    if let Some(i) = pareto_fig {
+        s.push(svg_fig("Flight energy against link reward collected along the DP trajectory; each point is one or more energy weights (table below).".into(), f(i)));
+    }
+    let pts: Vec<&aru_experiment::study::PathOut> =
+        results.pareto.iter().map(|p| &p.path).collect();
+    s.push(Block::Table(path_table(&pts)));
+    rep.push(Block::Section(s));
+
+    let mut s = Section::new("The reward's metric over cells");
     let mut rows = Vec::new();
-    for row in &r.grid_size_study {
-        for m in &row.methods {
+    for p in &results.parts {
+        for v in &p.variants {
+            let m = &v.metric_spread;
             rows.push(vec![
-                format!("{0} x {0}", row.cells_per_side),
-                m.method.to_string(),
-                pm(&m.policy_expected_return),
-                pm(&m.trajectory_return),
-                pm(&m.flight_time_s),
-                pm(&m.episodes_to_converge),
-                pm(&m.steps_to_converge),
-                f3(1e3 * m.wall_time_s.mean),
-                format!("{:.0}%", 100.0 * m.shortest_path_fraction),
+                format!("{} / {}", p.name, v.label),
+                m.metric.to_string(),
+                format!("{} to {} {}", f3(m.metric_min), f3(m.metric_max), m.unit),
+                format!("{} {}", f3(m.metric_span), m.unit),
+                format!("{} to {}", f3(m.reward_min), f3(m.reward_max)),
+                f3(m.reward_span),
             ]);
         }
     }
+    if let Some(r) = &results.radio {
+        let m = &r.metric_spread;
+        rows.push(vec![
+            "radio scene".into(),
+            m.metric.to_string(),
+            format!("{} to {} {}", f3(m.metric_min), f3(m.metric_max), m.unit),
+            format!("{} {}", f3(m.metric_span), m.unit),
+            format!("{} to {}", f3(m.reward_min), f3(m.reward_max)),
+            f3(m.reward_span),
+        ]);
+    }
     s.push(Block::Table(Table {
-        caption: Some("Return: expected return of the greedy policy on the known model, and the empirical return of one greedy flight; convergence: the first episode (and steps) from which the running AR stays within 5% of its range of its final value; wall time per run.".into()),
-        header: ["grid", "method", "expected return", "flight return", "flight time (s)", "episodes to converge", "steps to converge", "wall time (ms)", "shortest path"]
-            .iter()
-            .map(|x| x.to_string())
-            .collect(),
+        caption: Some("Spread over cells of the expected metric (its own unit) and of the expected link reward R (reward units). Min-max scaling stretches any metric span to the full sigmoid range, however small the span: read the metric column to see how much the radio differs across the area.".into()),
+        header: ["study", "metric", "metric range", "metric span", "reward range", "reward span"].iter().map(|x| x.to_string()).collect(),
         rows,
     }));
     rep.push(Block::Section(s));
 
-    let mut s = Section::new("Paper-literal reward (normalisation none)");
-    for l in &r.paper_literal {
-        s.push(Block::paragraph(format!(
-            "{} reward of the path loss in dB: expected reward per cell in [{:.17}, {:.17}], spread {:e}.",
-            l.reward, l.min_expected_reward, l.max_expected_reward, l.spread
-        )));
-        s.push(stats_table(
-            format!("{} reward with normalisation none.", l.reward),
-            &l.methods,
-        ));
-    }
-    rep.push(Block::Section(s));
-
-    let mut s = Section::new("Scenario 2: the up/down MDP");
-    s.push(Block::paragraph("The UAV advances one column per step; up and down move it one row, with the opposite move under wind (p_slip); ending in B's row earns the landing bonus. The known model is exact, so MDP's policy is optimal in expectation."));
-    s.push(stats_table(
-        "Up/down MDP, sigmoid reward.".into(),
-        &r.updown,
-    ));
-    rep.push(Block::Section(s));
-
     let mut s = Section::new("Non-convexity of the objective");
-    let nc = &r.nonconvexity;
+    let nc = &results.nonconvexity;
     s.push(png_fig(
-        "Objective R_access + R_fronthaul over the area; p, q and their midpoint form the witness."
-            .into(),
-        fobj,
+        "The objective over the area; p, q and their midpoint form the witness.".into(),
+        f(fobj),
     ));
     s.push(Block::paragraph(match &nc.witness {
         Some(w) => format!(
@@ -472,7 +610,7 @@ fn build_report(
     s.push(Block::Table(Table {
         caption: Some("Parameters of this run and the configuration key that sets each.".into()),
         header: vec!["parameter".into(), "value".into(), "key".into()],
-        rows: r
+        rows: results
             .table_i
             .iter()
             .map(|t| vec![t.parameter.to_string(), t.value.clone(), t.key.to_string()])
@@ -480,8 +618,207 @@ fn build_report(
     }));
     s.push(Block::paragraph(format!(
         "{} runs in {:.1} s on {} threads.",
-        r.timing.runs, r.timing.total_s, r.timing.threads
+        results.timing.runs, results.timing.total_s, results.timing.threads
     )));
     rep.push(Block::Section(s));
-    aru_report::render_html(&rep)
+
+    write_atomic(
+        &out("report.html"),
+        aru_report::render_html(&rep).as_bytes(),
+    )?;
+    write_json(&out("results.json"), &results)?;
+    eprintln!(
+        "aru reproduce: {} runs in {:.1} s; report: {}",
+        results.timing.runs,
+        results.timing.total_s,
+        out("report.html").display()
+    );
+    Ok(())
+}
+
+fn claim_block(c: &ClaimOut) -> Block {
+    let mut evidence = c.evidence.clone();
+    if !c.confounds.is_empty() {
+        evidence.push_str(" Confounds: ");
+        evidence.push_str(&c.confounds);
+    }
+    Block::Claim(Claim {
+        claim: c.claim.clone(),
+        rule: c.rule.clone(),
+        verdict: verdict(c.verdict),
+        evidence,
+    })
+}
+
+fn path_table(paths: &[&aru_experiment::study::PathOut]) -> Table {
+    Table {
+        caption: Some("Exact expected return, link reward (sum of the expected R over the cells entered) and flight energy of each trajectory.".into()),
+        header: ["trajectory", "steps", "reached B", "expected return", "link reward", "flight energy (kJ)"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        rows: paths
+            .iter()
+            .map(|p| {
+                vec![
+                    p.name.clone(),
+                    p.steps.to_string(),
+                    if p.reached_goal { "yes" } else { "no" }.to_string(),
+                    f3(p.expected_return),
+                    f3(p.link_reward),
+                    f3(p.flight_energy_j / 1e3),
+                ]
+            })
+            .collect(),
+    }
+}
+
+fn stats_table(p: &PartOut, v: &VariantOut) -> Block {
+    let kind = match v.optimum_kind {
+        OptimumKind::Exact => format!(
+            "exact optimum {} ({})",
+            f3(v.best_expected_return),
+            v.optimum_method
+        ),
+        _ => format!(
+            "no exact optimum: lower bound {} ({}); gaps are against this lower bound",
+            f3(v.best_expected_return),
+            v.optimum_method
+        ),
+    };
+    let baseline = v
+        .baseline
+        .as_ref()
+        .map(|(n, x)| format!(" Baseline: {n}, exact return {}.", f3(*x)))
+        .unwrap_or_default();
+    let gap = if v.optimum_kind == OptimumKind::Exact {
+        "gap"
+    } else {
+        "gap to lower bound"
+    };
+    Block::Table(Table {
+        caption: Some(format!(
+            "{} settings, {}, rule {}: {}.{} Medians [quartiles] over seeds; k/n counts seeds.",
+            p.settings.name(),
+            v.label,
+            v.reward_rule,
+            kind,
+            baseline
+        )),
+        header: [
+            "method",
+            "expected return",
+            gap,
+            "relative gap",
+            "within 1%",
+            "reached B",
+            "shortest path",
+            "steps (reached)",
+            "energy kJ (reached)",
+            "converged: episode",
+            "time to policy (ms)",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows: v
+            .methods
+            .iter()
+            .map(|s| {
+                vec![
+                    s.method.to_string(),
+                    mq(&s.policy_expected_return),
+                    mq(&s.optimality_gap),
+                    f3(s.relative_gap.median),
+                    kn(&s.within_1pct),
+                    kn(&s.reached_goal),
+                    kn(&s.shortest_path),
+                    sp(&s.trajectory_steps),
+                    if s.flight_energy_j.when_reached.n > 0 {
+                        f3(s.flight_energy_j.when_reached.median / 1e3)
+                    } else {
+                        "n/a".into()
+                    },
+                    sp(&s.convergence_episode),
+                    f3(1e3 * s.policy_time_s.median),
+                ]
+            })
+            .collect(),
+    })
+}
+
+fn gamma_section(r: &Results) -> Section {
+    let mut s = Section::new("Discount-factor selection (paper eq. 9)");
+    let g = &r.gamma_selection;
+    let mut header = vec!["gamma".to_string()];
+    header.extend(g.methods.iter().map(|m| format!("{m} as printed")));
+    header.extend(g.methods.iter().map(|m| format!("{m} consistent")));
+    let rows = g
+        .rows
+        .iter()
+        .map(|row| {
+            let mut v = vec![format!("{}", row.gamma)];
+            let cell = |x: &f64, q: &bool| format!("{}{}", f3(*x), if *q { " ✓" } else { "" });
+            v.extend(
+                row.final_ratio
+                    .iter()
+                    .zip(&row.qualifies)
+                    .map(|(x, q)| cell(x, q)),
+            );
+            v.extend(
+                row.final_ratio_consistent
+                    .iter()
+                    .zip(&row.qualifies_consistent)
+                    .map(|(x, q)| cell(x, q)),
+            );
+            v
+        })
+        .collect();
+    s.push(Block::Table(Table {
+        caption: Some(format!("Final ratio = mean of |Q0 - AR| / |Q0 + AR| over the last W = {} episodes, averaged over seeds, in both forms (as printed: AR of undiscounted returns; consistent: AR of discounted returns); ✓ marks ratio <= Delta = {}.", g.window, g.delta)),
+        header,
+        rows,
+    }));
+    let sel = |v: &[Option<f64>]| -> Vec<String> {
+        g.methods
+            .iter()
+            .zip(v)
+            .map(|(m, x)| match x {
+                Some(x) => format!("{m}: gamma = {x}"),
+                None => format!("{m}: no candidate qualifies"),
+            })
+            .collect()
+    };
+    let mut items: Vec<String> = sel(&g.selected)
+        .into_iter()
+        .map(|x| format!("as printed, {x}"))
+        .collect();
+    items.extend(
+        sel(&g.selected_consistent)
+            .into_iter()
+            .map(|x| format!("consistent, {x}")),
+    );
+    s.push(Block::List(items));
+    let rows: Vec<Vec<String>> = r
+        .gamma_and_optimum
+        .iter()
+        .map(|x| {
+            vec![
+                format!("{0} x {0}", x.cells_per_side),
+                format!("{}", x.gamma),
+                f3(x.optimum),
+                f3(x.dp_policy_return),
+                f3(x.relative_gap),
+                if x.lands { "yes" } else { "no (hovers)" }.to_string(),
+            ]
+        })
+        .collect();
+    if !rows.is_empty() {
+        s.push(Block::Table(Table {
+            caption: Some("The discount factor and the optimum: the undiscounted expected return of the DP policy solved at each gamma, against the exact undiscounted optimum. Under the markov rule every step costs, so a small gamma makes hovering near A (its discounted cost) look cheaper than the long way to B: the discounted optimum is not the optimum.".into()),
+            header: ["grid", "gamma", "exact optimum", "DP policy's return", "relative gap", "lands"].iter().map(|x| x.to_string()).collect(),
+            rows,
+        }));
+    }
+    s
 }

@@ -33,7 +33,12 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 fn strip_timing(v: &mut Value) {
     match v {
         Value::Object(m) => {
-            m.retain(|k, _| !(k.contains("wall_time") || k == "steps_per_second" || k == "timing"));
+            m.retain(|k, _| {
+                !(k.contains("wall_time")
+                    || k.contains("policy_time")
+                    || k == "steps_per_second"
+                    || k == "timing")
+            });
             for x in m.values_mut() {
                 strip_timing(x);
             }
@@ -392,14 +397,21 @@ fn reproduce_quick_writes_the_report_and_every_number() {
     for f in [
         "fig5_sigmoid",
         "fig5_inverse-sigmoid",
+        "fig5_greedy_sigmoid",
+        "fig5_greedy_inverse-sigmoid",
         "fig6_ratio",
+        "fig6_ratio_consistent",
         "fig6_q0_ar_q-learning",
         "fig6_q0_ar_sarsa",
         "fig6_q0_ar_mdp",
         "fig7_trajectory",
         "objective_map",
-        "grid_size_gap",
-        "grid_size_flight",
+        "size_tuned_gap",
+        "size_tuned_curves",
+        "size_table_i_gap",
+        "radio_optimal",
+        "radio_shortest",
+        "energy_link_front",
     ] {
         for ext in ["png", "svg"] {
             let p = r.join(format!("{f}.{ext}"));
@@ -413,36 +425,81 @@ fn reproduce_quick_writes_the_report_and_every_number() {
     let res = json_file(&r.join("results.json"));
     for k in [
         "table_i",
-        "main",
+        "tuned",
+        "parts",
         "gamma_selection",
-        "grid_size_study",
-        "paper_literal",
-        "updown",
+        "gamma_and_optimum",
+        "targets",
+        "radio",
+        "pareto",
         "nonconvexity",
         "claims",
         "timing",
     ] {
         assert!(!res[k].is_null(), "results.json lacks {k}");
     }
-    let sizes: Vec<u64> = res["grid_size_study"]
+    let part = |name: &str| {
+        res["parts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap_or_else(|| panic!("no part {name}"))
+            .clone()
+    };
+    let labels: Vec<String> = part("size-tuned")["variants"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| r["cells_per_side"].as_u64().unwrap())
+        .map(|v| v["label"].as_str().unwrap().to_string())
         .collect();
-    assert_eq!(sizes, vec![5, 10]);
+    assert_eq!(labels, vec!["5 x 5", "10 x 10"]);
     assert_eq!(res["gamma_selection"]["rows"].as_array().unwrap().len(), 7);
-    let lit = &res["paper_literal"][0];
-    assert_eq!(lit["reward"], "sigmoid");
+    // Every optimum is exact or labelled a lower bound; the paper rule is exact on 4 x 4 and
+    // a lower bound on 5 x 5.
+    for p in res["parts"].as_array().unwrap() {
+        for v in p["variants"].as_array().unwrap() {
+            let k = v["optimum_kind"].as_str().unwrap();
+            assert!(["exact", "lower-bound"].contains(&k), "{}: {k}", v["label"]);
+            if v["reward_rule"] == "markov" {
+                assert_eq!(k, "exact", "{}", v["label"]);
+            }
+        }
+    }
+    let pr = part("paper-rule");
+    assert_eq!(pr["variants"][0]["optimum_kind"], "exact");
+    assert_eq!(pr["variants"][1]["optimum_kind"], "lower-bound");
+    let lit = &part("literal")["variants"][0]["metric_spread"];
     assert_eq!(
-        lit["spread"], 0.0,
+        lit["reward_span"], 0.0,
         "sigmoid of dB path loss is 1.0 everywhere"
     );
     assert_eq!(res["nonconvexity"]["nonconvex"], true);
+    // The radio decides: same length, different cells, higher return.
+    let radio = &res["radio"];
+    assert_eq!(radio["optimal"]["steps"], radio["shortest"]["steps"]);
+    assert!(radio["cells_differing"].as_u64().unwrap() > 0);
+    assert!(
+        radio["optimal"]["expected_return"].as_f64().unwrap()
+            > radio["shortest"]["expected_return"].as_f64().unwrap()
+    );
+    // Every point of the energy-link front lands; a lower weight never flies less.
+    let pareto = res["pareto"].as_array().unwrap();
+    assert!(pareto.iter().all(|p| p["path"]["reached_goal"] == true));
+    for w in pareto.windows(2) {
+        assert!(w[0]["path"]["steps"].as_u64() >= w[1]["path"]["steps"].as_u64());
+    }
     let html = std::fs::read_to_string(r.join("report.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("data:image/png;base64,"));
     for c in res["claims"].as_array().unwrap() {
-        assert!(["held", "did not hold", "mixed"].contains(&c["verdict"].as_str().unwrap()));
+        assert!(
+            ["held", "did not hold", "not testable here"].contains(&c["verdict"].as_str().unwrap())
+        );
+        assert!(
+            !c["rule"].as_str().unwrap().is_empty(),
+            "{} has no rule",
+            c["id"]
+        );
         let text = aru_report::escape_html(c["claim"].as_str().unwrap());
         assert!(html.contains(&text), "report lacks claim {text}");
     }
