@@ -39,7 +39,15 @@ struct EvalOut {
     flight_time_s: f64,
     flight_energy_j: f64,
     mean_return: f64,
+    /// Student-t 95% half-width of `mean_return` (null for one flight).
+    mean_return_ci95: Option<f64>,
     goal_fraction: f64,
+    /// The exact expected return of this policy from A within the step limit.
+    policy_expected_return: f64,
+    /// The optimum of the same environment, and whether it is exact or a lower bound.
+    best_expected_return: f64,
+    optimum_kind: aru_uav::scenario::OptimumKind,
+    optimum_method: String,
 }
 
 /// Runs `aru eval`; `sets` are the global `--set` overrides, applied after the saved config.
@@ -106,10 +114,12 @@ pub fn run(
     let mut world = setup.world.clone();
     let mut first = None;
     let mut sum = 0.0;
+    let mut sum_sq = 0.0;
     let mut goals = 0u64;
     for _ in 0..args.episodes {
         let t = fly(&setup, &mut world, policy.as_ref(), &mut rng);
         sum += t.return_;
+        sum_sq += t.return_ * t.return_;
         goals += u64::from(t.reached_goal);
         if first.is_none() {
             first = Some(t);
@@ -118,6 +128,14 @@ pub fn run(
     let Some(t) = first else {
         return Err(anyhow::anyhow!("no flight"));
     };
+    let n = args.episodes as f64;
+    let mean = sum / n;
+    let ci95 = (args.episodes >= 2).then(|| {
+        let var = ((sum_sq - n * mean * mean) / (n - 1.0)).max(0.0);
+        aru_experiment::stats::student_t_quantile(0.975, args.episodes as usize - 1)
+            * (var / n).sqrt()
+    });
+    let expected = aru_experiment::run::policy_expected_return(&setup, policy.as_ref());
     print_json(&EvalOut {
         scenario: saved.scenario.name(),
         algo: saved.algo.name(),
@@ -130,7 +148,12 @@ pub fn run(
         flight_length_m: t.flight.length_m,
         flight_time_s: t.flight.time_s,
         flight_energy_j: t.flight.energy_j,
-        mean_return: sum / args.episodes as f64,
+        mean_return: mean,
+        mean_return_ci95: ci95,
         goal_fraction: goals as f64 / args.episodes as f64,
+        policy_expected_return: expected,
+        best_expected_return: setup.optimum.value,
+        optimum_kind: setup.optimum.kind,
+        optimum_method: setup.optimum.method.clone(),
     })
 }

@@ -280,6 +280,101 @@ fn eval_flies_the_saved_policy_again() {
     assert_eq!(e["flight_time_s"], s["flight_time_s"]);
 }
 
+/// Writes a Q table that picks `action(ix, iy)` on an n x n grid (one for the chosen action,
+/// zero for the others) over the saved one.
+fn hand_written(dir: &Path, n: usize, action: &dyn Fn(usize, usize) -> usize) {
+    let path = dir.join("t/q_table.json");
+    let mut q = json_file(&path);
+    let (ns, na) = (n * n, 4usize);
+    let mut values = vec![0.0f64; ns * na];
+    for s in 0..ns {
+        values[s * na + action(s % n, s / n)] = 1.0;
+    }
+    q["policy"]["q"]["values"] = serde_json::json!(values);
+    std::fs::write(&path, serde_json::to_string(&q).unwrap()).unwrap();
+}
+
+#[test]
+fn no_hand_written_policy_flown_with_eval_beats_the_reported_optimum() {
+    // Adversarial policies, written by hand and flown by `aru eval` in the environment the
+    // learners train in: the boustrophedon sweep (it beat the old "optimum" by 9 under the
+    // paper's rule), the shortest path east then north, and a scrambled table. None may earn
+    // more than the optimum `aru train` reports, beyond the flights' confidence interval, and
+    // each one's exact expected return is at most the optimum.
+    // Under the markov default (5 x 5) and under the paper's rule on 4 x 4, where the optimum
+    // is the exact programme over (cell, visited set).
+    for (n, kind, extra) in [
+        (5usize, "exact", vec![]),
+        (
+            4,
+            "exact",
+            vec![
+                "--set",
+                "grid.reward_rule=paper",
+                "--set",
+                "grid.cells_x=4",
+                "--set",
+                "grid.cells_y=4",
+            ],
+        ),
+    ] {
+        let d = tmp();
+        let mut args = vec!["train", "--episodes", "50", "--out", "t"];
+        args.extend(extra);
+        ok(d.path(), &args);
+        let best = json_file(&d.path().join("t/summary.json"))["best_expected_return"]
+            .as_f64()
+            .unwrap();
+        let (north, east, west) = (0usize, 2usize, 3usize);
+        let last = n - 1;
+        let policies: Vec<(&str, Box<dyn Fn(usize, usize) -> usize>)> = vec![
+            (
+                "boustrophedon",
+                Box::new(move |x, y| {
+                    if y % 2 == 0 {
+                        if x == last { north } else { east }
+                    } else if x == 0 {
+                        north
+                    } else {
+                        west
+                    }
+                }),
+            ),
+            (
+                "east then north",
+                Box::new(move |x, _| if x < last { east } else { north }),
+            ),
+            ("scrambled", Box::new(|x, y| (x * 7 + y * 3) % 4)),
+        ];
+        for (name, p) in policies {
+            hand_written(d.path(), n, p.as_ref());
+            let e: Value = serde_json::from_str(&ok(
+                d.path(),
+                &["eval", "--q", "t/q_table.json", "--episodes", "2000"],
+            ))
+            .unwrap();
+            assert_eq!(e["optimum_kind"], kind);
+            assert_eq!(e["best_expected_return"].as_f64().unwrap(), best);
+            let mean = e["mean_return"].as_f64().unwrap();
+            let ci = e["mean_return_ci95"].as_f64().unwrap();
+            let exact = e["policy_expected_return"].as_f64().unwrap();
+            assert!(
+                exact <= best + 1e-9,
+                "{n}, {name}: exact {exact} > optimum {best}"
+            );
+            assert!(
+                mean <= best + ci,
+                "{n}, {name}: flown {mean} ± {ci} > optimum {best}"
+            );
+            // The flights agree with the exact return (4 standard errors ~ 2 half-widths).
+            assert!(
+                (mean - exact).abs() <= 2.0 * ci + 1e-9,
+                "{n}, {name}: {mean} ± {ci} vs {exact}"
+            );
+        }
+    }
+}
+
 #[test]
 fn eval_refuses_bad_input() {
     let d = tmp();
