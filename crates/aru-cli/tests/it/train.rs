@@ -280,6 +280,9 @@ fn eval_flies_the_saved_policy_again() {
     assert_eq!(e["flight_time_s"], s["flight_time_s"]);
 }
 
+/// An action per cell `(ix, iy)`.
+type CellPolicy = Box<dyn Fn(usize, usize) -> usize>;
+
 /// Writes a Q table that picks `action(ix, iy)` on an n x n grid (one for the chosen action,
 /// zero for the others) over the saved one.
 fn hand_written(dir: &Path, n: usize, action: &dyn Fn(usize, usize) -> usize) {
@@ -327,7 +330,7 @@ fn no_hand_written_policy_flown_with_eval_beats_the_reported_optimum() {
             .unwrap();
         let (north, east, west) = (0usize, 2usize, 3usize);
         let last = n - 1;
-        let policies: Vec<(&str, Box<dyn Fn(usize, usize) -> usize>)> = vec![
+        let policies: Vec<(&str, CellPolicy)> = vec![
             (
                 "boustrophedon",
                 Box::new(move |x, y| {
