@@ -74,6 +74,16 @@ pub struct RunSummary {
     pub flight_energy_j: f64,
     pub policy_expected_return: f64,
     pub optimality_gap: f64,
+    /// Eq. 9's ratio in the consistent form (AR of discounted returns), last W episodes.
+    pub final_ratio_consistent: f64,
+    /// Time until the policy existed, s (for `mdp`: the value iteration alone).
+    pub policy_time_s: f64,
+    /// The first greedy evaluation from which the greedy policy's expected return stays
+    /// within 1% of the exact optimum (of its own final value if there is none); null if it
+    /// never does or no evaluation ran (`rl.eval_every = 0`).
+    pub convergence_episode: Option<usize>,
+    /// The greedy evaluation at the end of learning (null if none ran).
+    pub final_greedy_mean_return: Option<f64>,
 }
 
 /// `summary.json`.
@@ -136,7 +146,27 @@ pub fn run_summary(setup: &Setup, r: &RunOutput) -> RunSummary {
         flight_energy_j: r.trajectory.flight.energy_j,
         policy_expected_return: r.policy_expected_return,
         optimality_gap: r.optimality_gap,
+        final_ratio_consistent: tail_mean(&r.episodes, w, |e| e.ratio_consistent),
+        policy_time_s: r.policy_time_s,
+        convergence_episode: None,
+        final_greedy_mean_return: r.eval_curve.last().map(|p| p.mean_return),
     }
+}
+
+/// `evaluations.csv`: the greedy evaluations of every run (flown mean return, share reaching
+/// B, exact expected return).
+pub fn evaluations_csv(runs: &[RunOutput]) -> String {
+    let mut s = String::from("seed,episode,mean_return,reached,expected_return\n");
+    for r in runs {
+        for p in &r.eval_curve {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{}",
+                r.seed, p.episode, p.mean_return, p.reached, p.expected_return
+            );
+        }
+    }
+    s
 }
 
 /// `episodes.csv` for every run.
@@ -207,8 +237,15 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
     ensure_dir(out)?;
     let optimum = best_known(setup, &runs.iter().collect::<Vec<_>>());
     let mut per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
-    for r in &mut per_run {
+    let target = (optimum.kind == OptimumKind::Exact).then_some(optimum.value);
+    for (r, o) in per_run.iter_mut().zip(runs) {
         r.optimality_gap = optimum.value - r.policy_expected_return;
+        let curve: Vec<(usize, f64)> = o
+            .eval_curve
+            .iter()
+            .map(|p| (p.episode, p.expected_return))
+            .collect();
+        r.convergence_episode = aru_experiment::stats::convergence(&curve, target);
     }
     let steps_total: u64 = runs.iter().map(|r| r.steps_total).sum();
     let wall: f64 = runs.iter().map(|r| r.wall_s).sum();
@@ -260,6 +297,10 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
         across_runs: across,
     };
     write_atomic(&out.join("episodes.csv"), episodes_csv(runs).as_bytes())?;
+    write_atomic(
+        &out.join("evaluations.csv"),
+        evaluations_csv(runs).as_bytes(),
+    )?;
     write_atomic(
         &out.join("trajectory.csv"),
         trajectory_csv(&first.trajectory).as_bytes(),

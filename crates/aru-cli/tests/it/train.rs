@@ -86,6 +86,7 @@ fn train_writes_every_file_and_field() {
     for f in [
         "summary.json",
         "episodes.csv",
+        "evaluations.csv",
         "trajectory.csv",
         "q_table.json",
         "config.toml",
@@ -376,6 +377,40 @@ fn no_hand_written_policy_flown_with_eval_beats_the_reported_optimum() {
             );
         }
     }
+}
+
+#[test]
+fn the_tuned_configuration_reaches_the_exact_optimum_and_says_when() {
+    // configs/tuned.toml as a user passes it, on a grid size it does not mention.
+    let d = tmp();
+    let tuned = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/tuned.toml");
+    let tuned = tuned.to_str().unwrap();
+    ok(
+        d.path(),
+        &[
+            "--config",
+            tuned,
+            "--set",
+            "grid.cells_x=10",
+            "--set",
+            "grid.cells_y=10",
+            "train",
+            "--out",
+            "t",
+        ],
+    );
+    let s = json_file(&d.path().join("t/summary.json"));
+    assert_eq!(s["episodes"], 10000);
+    assert_eq!(s["optimum_kind"], "exact");
+    let best = s["best_expected_return"].as_f64().unwrap();
+    let run = &s["runs"][0];
+    let gap = run["optimality_gap"].as_f64().unwrap();
+    assert!(gap <= 0.01 * best.abs(), "gap {gap} against {best}");
+    // Converged at a checkpoint, and the evaluations file holds every checkpoint.
+    let conv = run["convergence_episode"].as_u64().unwrap();
+    assert!(conv % 100 == 0 && conv <= 10000, "{conv}");
+    let evals = std::fs::read_to_string(d.path().join("t/evaluations.csv")).unwrap();
+    assert_eq!(evals.lines().count(), 1 + 100);
 }
 
 #[test]
