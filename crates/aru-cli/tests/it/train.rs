@@ -408,7 +408,7 @@ fn the_tuned_configuration_reaches_the_exact_optimum_and_says_when() {
     assert!(gap <= 0.01 * best.abs(), "gap {gap} against {best}");
     // Converged at a checkpoint, and the evaluations file holds every checkpoint.
     let conv = run["convergence_episode"].as_u64().unwrap();
-    assert!(conv % 100 == 0 && conv <= 10000, "{conv}");
+    assert!(conv.is_multiple_of(100) && conv <= 10000, "{conv}");
     let evals = std::fs::read_to_string(d.path().join("t/evaluations.csv")).unwrap();
     assert_eq!(evals.lines().count(), 1 + 100);
 }
