@@ -27,6 +27,7 @@ pub fn metric_label(metric: Metric) -> &'static str {
         Metric::AccessPl => "access path loss (dB)",
         Metric::FronthaulPl => "fronthaul path loss (dB)",
         Metric::Sinr => "access SINR (dB)",
+        Metric::FronthaulRate => "fronthaul rate (bit/s/Hz)",
         Metric::E2eRate => "end-to-end rate (bit/s/Hz)",
         Metric::Objective => "objective R_access + R_fronthaul (bit/s/Hz)",
     }

@@ -482,13 +482,9 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
     c.range("mimo.p_los", m.p_los, 0.0, 1.0, "");
     c.list("mimo.beta", &m.beta, 1, |b| in_range(b, -10.0, 10.0, ""));
     c.range("mimo.rapp_smoothness", m.rapp_smoothness, 0.1, 100.0, "");
-    c.range(
-        "mimo.input_backoff_db",
-        m.input_backoff_db,
-        -30.0,
-        40.0,
-        " dB",
-    );
+    c.list("mimo.input_backoff_db", &m.input_backoff_db, 1, |b| {
+        in_range(b, -30.0, 40.0, " dB")
+    });
     let mut seen = Vec::new();
     c.list("mimo.receivers", &m.receivers, 1, |r| {
         let dup = seen.contains(&r);
@@ -516,6 +512,32 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
         );
     }
     c.count("mimo.fronthaul_trials", m.fronthaul_trials, 1, 10_000_000);
+    c.range(
+        "mimo.fronthaul_spacing_m",
+        m.fronthaul_spacing_m,
+        1.0,
+        1.0e6,
+        " m",
+    );
+    let u = &s.uav;
+    let lv = &m.fronthaul_altitudes_m;
+    c.list("mimo.fronthaul_altitudes_m", lv, 0, |h| {
+        in_range(
+            h,
+            u.min_altitude_m,
+            u.max_altitude_m,
+            " m (uav.min_altitude_m to uav.max_altitude_m)",
+        )
+    });
+    if lv.windows(2).any(|w| w[1] <= w[0]) {
+        c.push(
+            "mimo.fronthaul_altitudes_m",
+            "levels must be strictly increasing".into(),
+        );
+    }
+    if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
+        check_fronthaul_map(c, s);
+    }
     if m.mlp_hidden.len() > 8 {
         c.push(
             "mimo.mlp_hidden",
@@ -559,6 +581,117 @@ fn check_mimo(c: &mut Checker, s: &Spec) {
                 "drop zf from mimo.receivers or use fewer streams".into(),
             );
         }
+    }
+}
+
+/// The rules of the fronthaul rate map (`radio.fronthaul_model = "mimo-ergodic"`): its levels
+/// cover every altitude flown, and its size (nodes x draws) is one aru-mimo accepts and
+/// computes in minutes, not hours. Skipped where a value it needs is itself out of range
+/// (already reported).
+fn check_fronthaul_map(c: &mut Checker, s: &Spec) {
+    use crate::scene::{
+        FRONTHAUL_DRAW_COST_S, MAX_FRONTHAUL_DRAWS, flown_altitudes_m, fronthaul_levels_m,
+        fronthaul_nodes_along,
+    };
+    let m = &s.mimo;
+    let key = "mimo.fronthaul_altitudes_m";
+    let flown = flown_altitudes_m(s);
+    if flown.iter().any(|h| !h.is_finite()) {
+        return;
+    }
+    let levels = fronthaul_levels_m(s);
+    if !m.fronthaul_altitudes_m.is_empty() {
+        let (lo, hi) = (levels[0], levels[levels.len() - 1]);
+        if let Some(h) = flown.iter().find(|h| **h < lo || **h > hi) {
+            c.hint(
+                key,
+                format!(
+                    "[{}, {}] m does not cover the altitude {} m that the configuration flies (uav.altitude_m, grid.altitude_levels_m or updown.altitude_levels_m): the map would clamp to its nearest level there",
+                    num(lo),
+                    num(hi),
+                    num(*h)
+                ),
+                "add the level, or leave mimo.fronthaul_altitudes_m empty (every altitude flown)"
+                    .into(),
+            );
+        }
+    }
+    if levels.len() > aru_uav::cells::MAX_LEVELS {
+        c.hint(
+            key,
+            format!(
+                "{} altitude levels for the fronthaul rate map; allowed at most {}",
+                levels.len(),
+                aru_uav::cells::MAX_LEVELS
+            ),
+            "give the levels explicitly in mimo.fronthaul_altitudes_m".into(),
+        );
+        return;
+    }
+    let a = &s.area;
+    let sp = m.fronthaul_spacing_m;
+    let sides_ok = [a.x_m, a.y_m].iter().all(|v| v.is_finite() && *v >= 1.0);
+    if !(sides_ok && sp.is_finite() && sp >= 1.0) || m.fronthaul_trials == 0 {
+        return;
+    }
+    let (nx, ny) = (
+        fronthaul_nodes_along(a.x_m, sp),
+        fronthaul_nodes_along(a.y_m, sp),
+    );
+    let most = 4096;
+    if nx.max(ny) > most {
+        c.hint(
+            "mimo.fronthaul_spacing_m",
+            format!(
+                "{} m over the {} x {} m area gives {nx} x {ny} fronthaul map nodes; allowed at most {most} along a side",
+                num(sp),
+                num(a.x_m),
+                num(a.y_m)
+            ),
+            format!(
+                "use a spacing of at least {} m",
+                num((a.x_m.max(a.y_m) / (most - 1) as f64 * 1000.0).ceil() / 1000.0)
+            ),
+        );
+        return;
+    }
+    let nodes = nx * ny * levels.len();
+    let draws = nodes as f64 * m.fronthaul_trials as f64;
+    if nodes > aru_mimo::fronthaul::MAX_NODES || draws > MAX_FRONTHAUL_DRAWS {
+        c.hint(
+            "mimo.fronthaul_spacing_m",
+            format!(
+                "the fronthaul rate map (radio.fronthaul_model = \"mimo-ergodic\") would take {nx} x {ny} nodes (spacing at most {} m over {} x {} m) x {} altitude level{} x {} draws each (mimo.fronthaul_trials) = {} channel draws, about {} of one core at ~{} us per draw; allowed at most {} draws (about {})",
+                num(sp),
+                num(a.x_m),
+                num(a.y_m),
+                levels.len(),
+                if levels.len() == 1 { "" } else { "s" },
+                m.fronthaul_trials,
+                sci(draws),
+                duration(draws * FRONTHAUL_DRAW_COST_S),
+                num(FRONTHAUL_DRAW_COST_S * 1e6),
+                sci(MAX_FRONTHAUL_DRAWS),
+                duration(MAX_FRONTHAUL_DRAWS * FRONTHAUL_DRAW_COST_S)
+            ),
+            "raise mimo.fronthaul_spacing_m, lower mimo.fronthaul_trials, or give fewer levels in mimo.fronthaul_altitudes_m".into(),
+        );
+    }
+}
+
+/// `1.2e7`-style, two significant digits.
+fn sci(v: f64) -> String {
+    format!("{v:.1e}")
+}
+
+/// A duration in s, min or h, rounded.
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
     }
 }
 

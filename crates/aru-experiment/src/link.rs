@@ -1,7 +1,13 @@
 //! The MIMO relay link studies of `aru link` (docs/model.md §5): ergodic and outage capacity
-//! by Monte Carlo, and the receivers' error rates against SNR and the nonlinearity. The
+//! by Monte Carlo, and the receivers' error rates against SNR and the amplifier's drive (the
+//! input back-off of the Rapp amplifier, beta of the third-order and paper-literal forms). The
 //! parameters come from `[mimo]` (checked with the rest of the configuration) and from a few
 //! per-call antenna counts checked here.
+//!
+//! Every receiver is scored on the same frames. The MLP is judged against LMMSE by the paired
+//! SER difference over frames (channel draws, [`paired_ser_difference`]), not by the Wilson
+//! intervals over symbols, which hold the channels fixed: [`MlpFinding`], one per point, and
+//! [`mlp_findings`] for a configuration.
 
 use crate::check::Valid;
 use crate::error::ExperimentError;
@@ -9,8 +15,8 @@ use crate::spec::ChannelKind;
 use aru_mimo::capacity::{CapacitySpec, monte_carlo_capacity};
 use aru_mimo::special::{qam16_ser_awgn, qpsk_ser_awgn, siso_rayleigh_ergodic_bps_hz};
 use aru_mimo::{
-    Array, ChannelModel, Mlp, MlpSpec, Modulation, ReceiverKind, ReceiverMetrics, RelaySpec,
-    SimSpec, simulate_point,
+    Array, ChannelModel, Mlp, MlpSpec, Modulation, Nonlinearity, OrderException, ReceiverKind,
+    ReceiverMetrics, RelaySpec, SerComparison, SimSpec, paired_ser_difference, simulate_point,
 };
 use serde::Serialize;
 
@@ -176,34 +182,191 @@ pub struct BerParams {
     pub ncu: Option<i64>,
     /// An MLP to use for every frame instead of training one.
     pub mlp: Option<Mlp>,
+    /// Receivers to score instead of `mimo.receivers`.
+    pub receivers: Option<Vec<ReceiverKind>>,
 }
 
-/// One (SNR, beta) point.
+/// Which amplifier parameter the points of a receiver study sweep: the one
+/// `mimo.nonlinearity` uses (Rapp ignores beta; the third-order and paper-literal forms ignore
+/// the back-off; a linear front end has neither).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Drive {
+    /// `mimo.input_backoff_db` (Rapp).
+    InputBackoff,
+    /// `mimo.beta` (third-order, paper-literal).
+    Beta,
+    /// Nothing (`none`): one point per SNR.
+    Linear,
+}
+
+impl Drive {
+    /// The parameter `nonlinearity` uses.
+    pub fn of(nonlinearity: Nonlinearity) -> Self {
+        match nonlinearity {
+            Nonlinearity::Rapp => Self::InputBackoff,
+            Nonlinearity::ThirdOrder | Nonlinearity::PaperLiteral => Self::Beta,
+            Nonlinearity::None => Self::Linear,
+        }
+    }
+
+    /// The configuration key swept, if any.
+    pub fn key(self) -> Option<&'static str> {
+        match self {
+            Self::InputBackoff => Some("mimo.input_backoff_db"),
+            Self::Beta => Some("mimo.beta"),
+            Self::Linear => None,
+        }
+    }
+}
+
+/// One (SNR, drive) point.
 #[derive(Debug, Clone, Serialize)]
 pub struct PointOut {
     /// SNR, dB.
     pub snr_db: f64,
-    /// Nonlinearity coefficient.
-    pub beta: f64,
-    /// Closed-form AWGN SER for the end-to-end SNR (SISO awgn channel, beta = 0 only).
+    /// Nonlinearity coefficient beta (third-order and paper-literal; `null` otherwise).
+    pub beta: Option<f64>,
+    /// Input back-off of the Rapp amplifier, dB (`null` for the other forms).
+    pub input_backoff_db: Option<f64>,
+    /// Closed-form AWGN SER for the end-to-end SNR (SISO awgn channel with a linear chain:
+    /// a linear front end, or a memoryless amplifier on QPSK without UAV noise, whose
+    /// constant-modulus input it only scales).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub awgn_closed_form_ser: Option<f64>,
     /// Every receiver's metrics.
     pub receivers: Vec<ReceiverMetrics>,
-    /// MLP SER minus LMMSE SER where both ran, and the verdict from their 95% intervals.
+    /// Pairs of receivers whose unbiased SINRs order them against their SERs, each with the
+    /// reason and its explanation; empty when every SINR order agrees with the SER order.
+    pub order_exceptions: Vec<OrderException>,
+    /// The amplifier form's caveat (paper-literal: a constant offset; third-order: held at
+    /// its peak), to read with the results.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub mlp_vs_lmmse: Option<Comparison>,
+    pub amplifier_note: Option<&'static str>,
+    /// The MLP against LMMSE (else LMMSE-pilot), paired over frames, where both ran.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mlp_vs_lmmse: Option<MlpFinding>,
 }
 
-/// The MLP against a linear receiver on the same symbols.
-#[derive(Debug, Clone, Serialize)]
-pub struct Comparison {
-    /// The linear receiver compared with.
+/// What a paired comparison over frames establishes about the MLP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MlpVerdict {
+    /// Lower SER: the 95% interval of the paired difference is below 0.
+    Better,
+    /// Higher SER: the interval is above 0.
+    Worse,
+    /// The interval contains 0, or fewer than 2 frames.
+    NotResolved,
+}
+
+impl MlpVerdict {
+    /// `better than`, `worse than`, `not resolved vs`.
+    fn phrase(self) -> &'static str {
+        match self {
+            Self::Better => "better than",
+            Self::Worse => "worse than",
+            Self::NotResolved => "not resolved vs",
+        }
+    }
+}
+
+/// The MLP against a linear receiver at one point, paired frame by frame on the same symbols.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MlpFinding {
+    /// SNR, dB.
+    pub snr_db: f64,
+    /// beta of the point (third-order, paper-literal), else `null`.
+    pub beta: Option<f64>,
+    /// Input back-off of the point (Rapp), dB, else `null`.
+    pub input_backoff_db: Option<f64>,
+    /// The receiver compared with: `lmmse` (known channel), else `lmmse-pilot`.
     pub against: &'static str,
-    /// MLP SER minus its SER.
+    /// What the paired interval establishes.
+    pub verdict: MlpVerdict,
+    /// Mean over frames of `SER_mlp - SER_against` (the difference of the pooled SERs).
     pub ser_difference: f64,
-    /// `mlp better`, `mlp worse` or `no significant difference` (95% intervals).
-    pub verdict: &'static str,
+    /// Student-t 95% interval of that mean over frames (`null` with fewer than 2 frames).
+    pub ci95: Option<[f64; 2]>,
+    /// Frames (channel draws) paired.
+    pub frames: usize,
+    /// The finding in plain words, e.g. `20 dB, rapp back-off 3 dB: MLP better than LMMSE,
+    /// paired over 32 frames: SER difference -9.9e-3, 95% interval [-2.0e-2, -1.4e-4]`.
+    pub finding: String,
+}
+
+/// A point's drive in words: `rapp back-off 3 dB`, `third-order beta -0.1`, `linear front end`.
+fn drive_words(nl: Nonlinearity, beta: Option<f64>, backoff_db: Option<f64>) -> String {
+    match (nl, beta, backoff_db) {
+        (Nonlinearity::Rapp, _, Some(b)) => format!("rapp back-off {b} dB"),
+        (Nonlinearity::ThirdOrder | Nonlinearity::PaperLiteral, Some(b), _) => {
+            format!("{} beta {b}", nl.name())
+        }
+        _ => "linear front end".into(),
+    }
+}
+
+/// The MLP's finding at a point from its receivers' metrics: against `lmmse` if it ran, else
+/// `lmmse-pilot`; `None` without the MLP or either linear receiver.
+pub fn mlp_finding(
+    receivers: &[ReceiverMetrics],
+    nonlinearity: Nonlinearity,
+    snr_db: f64,
+    beta: Option<f64>,
+    input_backoff_db: Option<f64>,
+) -> Option<MlpFinding> {
+    let find = |k: ReceiverKind| receivers.iter().find(|x| x.receiver == k);
+    let ml = find(ReceiverKind::Mlp)?;
+    let (lin, against, name) = match find(ReceiverKind::Lmmse) {
+        Some(l) => (l, "lmmse", "LMMSE"),
+        None => (
+            find(ReceiverKind::LmmsePilot)?,
+            "lmmse-pilot",
+            "LMMSE-pilot",
+        ),
+    };
+    let at = format!(
+        "{snr_db} dB, {}",
+        drive_words(nonlinearity, beta, input_backoff_db)
+    );
+    let frames = ml.frame_ser.len();
+    let (verdict, ser_difference, ci95, finding) = match paired_ser_difference(ml, lin) {
+        Some(d) => {
+            let verdict = match d.verdict {
+                SerComparison::Lower => MlpVerdict::Better,
+                SerComparison::Higher => MlpVerdict::Worse,
+                SerComparison::NotResolved => MlpVerdict::NotResolved,
+            };
+            let finding = format!(
+                "{at}: MLP {} {name}, paired over {} frames: SER difference {:+.1e}, 95% interval [{:+.1e}, {:+.1e}]",
+                verdict.phrase(),
+                d.frames,
+                d.mean,
+                d.ci95[0],
+                d.ci95[1]
+            );
+            (verdict, d.mean, Some(d.ci95), finding)
+        }
+        None => (
+            MlpVerdict::NotResolved,
+            ml.ser - lin.ser,
+            None,
+            format!(
+                "{at}: MLP not resolved vs {name}: {frames} frame, and a paired comparison needs at least 2 (mimo.frames)"
+            ),
+        ),
+    };
+    Some(MlpFinding {
+        snr_db,
+        beta,
+        input_backoff_db,
+        against,
+        verdict,
+        ser_difference,
+        ci95,
+        frames,
+        finding,
+    })
 }
 
 /// `summary.json` of a receiver study.
@@ -213,14 +376,25 @@ pub struct BerSummary {
     pub modulation: &'static str,
     /// Channel.
     pub channel: String,
-    /// Nonlinearity.
+    /// Nonlinearity (amplifier form).
     pub nonlinearity: String,
+    /// Rapp smoothness p (Rapp only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rapp_smoothness: Option<f64>,
+    /// The configuration key the points sweep besides the SNR (`null` for a linear front end).
+    pub swept: Option<&'static str>,
+    /// The amplifier form's caveat, once for the study (also on every point).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub amplifier_note: Option<&'static str>,
     /// UE antennas.
     pub nt: usize,
     /// UAV antennas.
     pub nu: usize,
     /// CU antennas.
     pub ncu: usize,
+    /// What the constellation carries at most: `N_t log2 M`, bit/s/Hz (the ceiling of every
+    /// constellation-limited rate).
+    pub rate_ceiling_bps_hz: f64,
     /// UAV receiver noise on.
     pub uav_noise: bool,
     /// CU SNR minus UAV SNR, dB.
@@ -239,9 +413,13 @@ pub struct BerSummary {
     pub mlp_loaded_from: Option<String>,
     /// What the SNR means.
     pub snr_definition: &'static str,
-    /// What the intervals are.
+    /// What the SER/BER intervals are.
     pub interval: &'static str,
-    /// The points, beta-major.
+    /// What the MLP-vs-LMMSE intervals are.
+    pub paired_interval: &'static str,
+    /// The MLP against LMMSE at every point, in words (point order).
+    pub mlp_findings: Vec<String>,
+    /// The points, drive-major (all SNRs of the first back-off or beta, then the next).
     pub points: Vec<PointOut>,
 }
 
@@ -256,11 +434,18 @@ pub struct BerOut {
     pub trained_mlp: Option<Mlp>,
 }
 
-/// Error rates of `mimo.receivers` at every `mimo.snr_db` and `mimo.beta`.
+/// Error rates of the receivers (`mimo.receivers`, or `p.receivers`) at every `mimo.snr_db`
+/// and every value of the amplifier parameter `mimo.nonlinearity` uses ([`Drive`]).
 pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
     let s = valid.spec();
     let m = &s.mimo;
-    let receivers = m.receivers.clone();
+    let receivers = p.receivers.clone().unwrap_or_else(|| m.receivers.clone());
+    if receivers.is_empty() {
+        return Err(ExperimentError::param(
+            "receivers",
+            "[]: at least one receiver",
+        ));
+    }
     let nt = count("--nt", p.nt, s.nodes.antennas)?;
     let nu = count("--nu", p.nu, s.uav.rx_antennas)?;
     let ncu = count("--ncu", p.ncu, tower_antennas(valid))?;
@@ -288,9 +473,19 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
         learning_rate: m.mlp_learning_rate,
     };
     let data = m.symbols.div_ceil(m.frames);
+    let drive = Drive::of(m.nonlinearity);
+    let drives: Vec<(Option<f64>, Option<f64>)> = match drive {
+        Drive::InputBackoff => m
+            .input_backoff_db
+            .iter()
+            .map(|b| (None, Some(*b)))
+            .collect(),
+        Drive::Beta => m.beta.iter().map(|b| (Some(*b), None)).collect(),
+        Drive::Linear => vec![(None, None)],
+    };
     let mut points = Vec::new();
     let mut trained_mlp: Option<Mlp> = None;
-    for &beta in &m.beta {
+    for &(beta, backoff_db) in &drives {
         for &snr_db in &m.snr_db {
             let spec = SimSpec {
                 relay: RelaySpec {
@@ -300,9 +495,10 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
                     uplink: uplink.clone(),
                     fronthaul: fronthaul.clone(),
                     nonlinearity: m.nonlinearity,
-                    beta,
+                    // The parameter a form does not use is inert; any checked value will do.
+                    beta: beta.unwrap_or(0.0),
                     rapp_smoothness: m.rapp_smoothness,
-                    input_backoff_db: m.input_backoff_db,
+                    input_backoff_db: backoff_db.unwrap_or(m.input_backoff_db[0]),
                     snr_db,
                     cu_snr_offset_db: m.cu_snr_offset_db,
                     uav_noise: m.uav_noise,
@@ -315,12 +511,22 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
                 mlp: mlp.clone(),
             };
             // Common random numbers: every point draws the same channels, symbols and unit
-            // noise (scaled by its SNR), so curves differ by SNR and beta only.
+            // noise (scaled by its SNR), so curves differ by SNR and drive only.
             let r = simulate_point(&spec, m.seed, p.mlp.as_ref()).map_err(ExperimentError::Mimo)?;
             if trained_mlp.is_none() {
                 trained_mlp = r.mlp.clone();
             }
-            let awgn_closed_form_ser = (m.channel == ChannelKind::Awgn && nt == 1 && beta == 0.0)
+            // A linear chain, or a memoryless amplifier that only scales a constant-modulus
+            // input (QPSK without UAV noise; the relay gain removes the scale).
+            let scaled_only = !m.uav_noise
+                && m.modulation == Modulation::Qpsk
+                && matches!(
+                    m.nonlinearity,
+                    Nonlinearity::Rapp | Nonlinearity::ThirdOrder
+                );
+            let awgn_closed_form_ser = (m.channel == ChannelKind::Awgn
+                && nt == 1
+                && (spec.relay.is_linear() || scaled_only))
                 .then(|| {
                     let su2 = spec.relay.uav_noise_var();
                     let sc2 = spec.relay.cu_noise_var();
@@ -331,30 +537,15 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
                         Modulation::Qam16 => qam16_ser_awgn(snr),
                     }
                 });
-            let find = |k: ReceiverKind| r.receivers.iter().find(|x| x.receiver == k);
-            let mlp_vs_lmmse = find(ReceiverKind::Mlp).and_then(|ml| {
-                let (lin, against) = match find(ReceiverKind::Lmmse) {
-                    Some(l) => (l, "lmmse"),
-                    None => (find(ReceiverKind::LmmsePilot)?, "lmmse-pilot"),
-                };
-                let verdict = if ml.ser_ci95[1] < lin.ser_ci95[0] {
-                    "mlp better"
-                } else if ml.ser_ci95[0] > lin.ser_ci95[1] {
-                    "mlp worse"
-                } else {
-                    "no significant difference"
-                };
-                Some(Comparison {
-                    against,
-                    ser_difference: ml.ser - lin.ser,
-                    verdict,
-                })
-            });
+            let mlp_vs_lmmse = mlp_finding(&r.receivers, m.nonlinearity, snr_db, beta, backoff_db);
             points.push(PointOut {
                 snr_db,
                 beta,
+                input_backoff_db: backoff_db,
                 awgn_closed_form_ser,
                 receivers: r.receivers,
+                order_exceptions: r.order_exceptions,
+                amplifier_note: r.note,
                 mlp_vs_lmmse,
             });
         }
@@ -362,10 +553,14 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
     let summary = BerSummary {
         modulation: m.modulation.name(),
         channel: m.channel.name().to_string(),
-        nonlinearity: serde_name(&m.nonlinearity),
+        nonlinearity: m.nonlinearity.name().to_string(),
+        rapp_smoothness: (m.nonlinearity == Nonlinearity::Rapp).then_some(m.rapp_smoothness),
+        swept: drive.key(),
+        amplifier_note: m.nonlinearity.note(),
         nt,
         nu,
         ncu,
+        rate_ceiling_bps_hz: (nt as u32 * m.modulation.bits()) as f64,
         uav_noise: m.uav_noise,
         cu_snr_offset_db: m.cu_snr_offset_db,
         frames: m.frames,
@@ -375,7 +570,12 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
         mlp,
         mlp_loaded_from: None,
         snr_definition: "per receive antenna: signal power N_t over UAV noise (unit-energy symbols, unit-power channel entries); CU: N_u over CU noise, at SNR + cu_snr_offset_db",
-        interval: "95% Wilson score interval over all symbol decisions (given the drawn channels)",
+        interval: "ser_ci95, ber_ci95: 95% Wilson score intervals over all symbol decisions, given the drawn channels (they leave out the uncertainty over channel draws)",
+        paired_interval: "mlp_vs_lmmse: mean over frames of the per-frame SER difference (MLP minus the other) with its Student-t 95% interval over the frames (channel draws), the MLP better or worse only when the interval excludes 0",
+        mlp_findings: points
+            .iter()
+            .filter_map(|p| p.mlp_vs_lmmse.as_ref().map(|f| f.finding.clone()))
+            .collect(),
         points,
     };
     Ok(BerOut {
@@ -383,6 +583,27 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
         receivers,
         trained_mlp,
     })
+}
+
+/// The MLP against the known-channel LMMSE at every (SNR, drive) point of a configuration's
+/// receiver study, paired over its `mimo.frames` frames: runs the study with the receivers
+/// `lmmse` and `mlp` only (the MLP's decisions do not depend on which other receivers run:
+/// same frames, same training stream) and gives each point's [`MlpFinding`], whose `finding`
+/// is the plain-language verdict.
+pub fn mlp_findings(valid: &Valid) -> Result<Vec<MlpFinding>, ExperimentError> {
+    let out = ber(
+        valid,
+        BerParams {
+            receivers: Some(vec![ReceiverKind::Lmmse, ReceiverKind::Mlp]),
+            ..BerParams::default()
+        },
+    )?;
+    Ok(out
+        .summary
+        .points
+        .into_iter()
+        .filter_map(|p| p.mlp_vs_lmmse)
+        .collect())
 }
 
 /// The name a value serialises to (an enum's configuration name).

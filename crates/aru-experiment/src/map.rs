@@ -83,6 +83,33 @@ pub struct MapSummary {
     pub witness: Option<Witness>,
     /// By how much the witness violates concavity.
     pub witness_violation: Option<f64>,
+    /// The fronthaul rate map behind the metric (`radio.fronthaul_model = "mimo-ergodic"`
+    /// and a metric with the fronthaul rate in it), with its accuracy at these points.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fronthaul_map: Option<FronthaulMapSummary>,
+}
+
+/// A fronthaul rate map as a map's summary reports it.
+#[derive(Debug, Clone, Serialize)]
+pub struct FronthaulMapSummary {
+    /// Nodes `[along x, along y, altitude levels]`.
+    pub nodes: [usize; 3],
+    /// Node spacing `[x, y]`, m.
+    pub spacing_m: [f64; 2],
+    /// The altitude levels, m.
+    pub altitudes_m: Vec<f64>,
+    /// Channel draws per node (`mimo.fronthaul_trials`).
+    pub trials_per_node: usize,
+    /// Seed (`mimo.seed`).
+    pub seed: u64,
+    /// The largest Monte Carlo standard error of the interpolated rate at this map's points,
+    /// bit/s/Hz.
+    pub max_std_error_bps_hz: f64,
+    /// The largest interpolation error bound at this map's points, bit/s/Hz (infinite strictly
+    /// between the two levels of a two-level map).
+    pub max_interpolation_bound_bps_hz: f64,
+    /// What the two figures mean.
+    pub accuracy: &'static str,
 }
 
 /// A map: the scene, the samples and their summary.
@@ -107,6 +134,34 @@ pub fn compute_map(valid: &Valid) -> Result<MapResult, ExperimentError> {
     let (altitude_m, resolution_m) = (s.uav.altitude_m, s.map.resolution_m);
     let scene = build_scene(valid)?;
     let sampled = sample(&scene, metric, altitude_m, resolution_m);
+    let uses_fronthaul_rate = matches!(
+        metric,
+        Metric::FronthaulRate | Metric::E2eRate | Metric::Objective
+    );
+    let fronthaul_map = scene
+        .fronthaul_map()
+        .filter(|_| uses_fronthaul_rate)
+        .map(|fm| {
+            let (nx, ny, nh) = fm.shape();
+            let at = |i: usize| fm.node(i).map(|n| n.position_m).unwrap_or([0.0; 3]);
+            let (mut se, mut bound) = (0.0f64, 0.0f64);
+            for i in 0..sampled.values.len() {
+                let [x, y] = sampled.at(i);
+                let (a, b) = fm.accuracy([x, y, altitude_m]);
+                se = se.max(a);
+                bound = bound.max(b);
+            }
+            FronthaulMapSummary {
+                nodes: [nx, ny, nh],
+                spacing_m: [at(1)[0] - at(0)[0], at(nx)[1] - at(0)[1]],
+                altitudes_m: fm.altitudes_m().to_vec(),
+                trials_per_node: s.mimo.fronthaul_trials,
+                seed: s.mimo.seed,
+                max_std_error_bps_hz: se,
+                max_interpolation_bound_bps_hz: bound,
+                accuracy: "the map's rate is the trilinear interpolation of its nodes' Monte Carlo means: max_std_error_bps_hz is the largest standard error of that interpolation (the nodes are independent), max_interpolation_bound_bps_hz the largest estimated interpolation error (from the second differences of the node values; zero along an axis on a node plane, so at an altitude level only x and y count); docs/model.md §5 states the accuracy against direct Monte Carlo",
+            }
+        });
     let mut min: Option<(f64, usize)> = None;
     let mut max: Option<(f64, usize)> = None;
     let mut infeasible = 0;
@@ -151,6 +206,7 @@ pub fn compute_map(valid: &Valid) -> Result<MapResult, ExperimentError> {
         nonconvex: witness.is_some(),
         witness_violation: witness.as_ref().map(Witness::violation),
         witness,
+        fronthaul_map,
     };
     Ok(MapResult {
         metric,

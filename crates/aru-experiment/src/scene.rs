@@ -1,14 +1,33 @@
 //! The one scene builder every command uses: the layout drawn from its own random stream
 //! (`nodes.layout_seed`), the radio of `[radio]`, and, with `radio.fronthaul_model =
-//! "mimo-ergodic"`, the MIMO fronthaul rates precomputed from `mimo.seed`.
+//! "mimo-ergodic"`, the MIMO fronthaul rate map precomputed from `mimo.seed`.
+//!
+//! The map ([`aru_mimo::FronthaulRateMap`]) holds the ergodic rate of the geometric channel at
+//! the nodes of a grid over the whole area (spacing at most `mimo.fronthaul_spacing_m`) at each
+//! altitude level ([`fronthaul_levels_m`]); the scene reads it at the UAV's position, bilinear
+//! in `x, y` and exact at a level. By default the levels are every altitude the configuration
+//! flies, so the map never interpolates in altitude for a configured flight; its accuracy
+//! against direct Monte Carlo is stated in docs/model.md §5 and tested in
+//! `tests/fronthaul.rs`.
 
 use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::rng::{Stream, stream_rng};
-use crate::spec::FronthaulModel;
-use aru_mimo::capacity::{FronthaulSpec, chunk_rng, fronthaul_ergodic_bps_hz};
+use crate::spec::{FronthaulModel, Spec};
+use aru_mimo::capacity::FronthaulSpec;
+use aru_mimo::{FronthaulMapSpec, FronthaulRateMap};
 use aru_uav::scene::Scene;
-use rayon::prelude::*;
+use aru_uav::updown::Axis;
+use std::sync::Arc;
+
+/// Most channel draws (nodes x `mimo.fronthaul_trials`) a fronthaul rate map may take: about
+/// five minutes of one core at [`FRONTHAUL_DRAW_COST_S`].
+pub const MAX_FRONTHAUL_DRAWS: f64 = 2e7;
+
+/// What one geometric 2 x 100 fronthaul draw and its log-det cost on one core, s: the
+/// `fronthaul_map/one_node_2000_trials` benchmark of aru-mimo (BENCHMARKS.md), rounded up. Used
+/// only to estimate, in a refusal, how long a map would take.
+pub const FRONTHAUL_DRAW_COST_S: f64 = 15e-6;
 
 /// The scene of a checked configuration.
 pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
@@ -18,50 +37,72 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
         &mut stream_rng(s.nodes.layout_seed, Stream::Layout),
     );
     if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
-        let rates = fronthaul_rate_table(valid, &scene, s.mimo.seed)?;
-        // One rate per sub-region by construction.
-        scene.set_fronthaul_rates(rates);
+        let map = FronthaulRateMap::build(&fronthaul_map_spec(valid, &scene), s.mimo.seed)
+            .map_err(ExperimentError::Fronthaul)?;
+        scene.set_fronthaul_map(Arc::new(map));
     }
     Ok(scene)
 }
 
-/// One ergodic MIMO fronthaul rate per sub-region (bit/s/Hz, row-major): the UAV at each
-/// sub-region centre at `uav.altitude_m`, associated with the tower of lowest path loss, a
-/// `uav.tx_antennas` ULA to the tower's `array_rows x array_cols` URA over the geometric
-/// channel of `[mimo]` (`paths`, `rician_k_db`, `large_scale`), `mimo.fronthaul_trials` draws,
-/// LoS drawn with the fronthaul A2G `P_LoS`. Sub-region `i` draws from the RNG `(seed, i)`, so
-/// the table does not depend on the thread count.
-pub fn fronthaul_rate_table(
-    valid: &Valid,
-    scene: &Scene,
-    seed: u64,
-) -> Result<Vec<f64>, ExperimentError> {
+/// The altitude levels of the fronthaul rate map, m, strictly increasing:
+/// `mimo.fronthaul_altitudes_m` if given, else every altitude the configuration flies:
+/// `uav.altitude_m` (the 2-D gridworld, the lateral up/down MDP, `aru map`), the gridworld's
+/// `grid.altitude_levels_m`, and `updown.altitude_levels_m` when `updown.axis = "altitude"`.
+pub fn fronthaul_levels_m(spec: &Spec) -> Vec<f64> {
+    if !spec.mimo.fronthaul_altitudes_m.is_empty() {
+        return spec.mimo.fronthaul_altitudes_m.clone();
+    }
+    let mut v = flown_altitudes_m(spec);
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// Every altitude the configuration flies (unsorted, with repeats).
+pub(crate) fn flown_altitudes_m(spec: &Spec) -> Vec<f64> {
+    let mut v = vec![spec.uav.altitude_m];
+    v.extend_from_slice(&spec.grid.altitude_levels_m);
+    if spec.updown.axis == Axis::Altitude {
+        v.extend_from_slice(&spec.updown.altitude_levels_m);
+    }
+    v
+}
+
+/// Nodes of the fronthaul rate map along a side of `len_m` metres: the fewest (at least 2)
+/// whose spacing is at most `spacing_m`. Both must be finite and positive.
+pub(crate) fn fronthaul_nodes_along(len_m: f64, spacing_m: f64) -> usize {
+    // The small slack keeps an exact divisor (400 m / 40 m) from gaining a node by rounding.
+    let cells = (len_m / spacing_m * (1.0 - 1e-12)).ceil();
+    (cells.clamp(1.0, 1e9) as usize) + 1
+}
+
+/// The fronthaul rate map of a checked configuration over `scene`: nodes over
+/// `[0, area.x_m] x [0, area.y_m]`, spacing at most `mimo.fronthaul_spacing_m`, at
+/// [`fronthaul_levels_m`], each node on the tower of lowest mean path loss; a `uav.tx_antennas`
+/// ULA to the tower's `array_rows x array_cols` URA over the geometric channel of `[mimo]`
+/// (`paths`, `rician_k_db`, `large_scale`), LoS drawn with the fronthaul A2G `P_LoS`,
+/// `mimo.fronthaul_trials` draws per node.
+pub fn fronthaul_map_spec(valid: &Valid, scene: &Scene) -> FronthaulMapSpec {
     let s = valid.spec();
     let m = &s.mimo;
-    let spec = FronthaulSpec {
-        model: *scene.fronthaul_model(),
-        tx_power_dbm: s.uav.tx_power_dbm,
-        noise_dbm: scene.noise_dbm(),
-        uav_antennas: s.uav.tx_antennas,
-        tower_rows: s.towers.array_rows,
-        tower_cols: s.towers.array_cols,
-        paths: m.paths,
-        k_factor_db: m.rician_k_db,
-        trials: m.fronthaul_trials,
-        large_scale: m.large_scale,
-    };
-    let layout = &scene.layout;
-    let h = s.uav.altitude_m;
-    (0..layout.subregions())
-        .into_par_iter()
-        .map(|i| {
-            let c = layout.subregion_centre(i);
-            let uav = [c[0], c[1], h];
-            let (tower, _) = scene.fronthaul(uav);
-            let mut rng = chunk_rng(seed, i as u64);
-            fronthaul_ergodic_bps_hz(&spec, uav, layout.towers_m[tower], &mut rng)
-                .map(|e| e.mean)
-                .map_err(ExperimentError::Fronthaul)
-        })
-        .collect()
+    FronthaulMapSpec {
+        link: FronthaulSpec {
+            model: *scene.fronthaul_model(),
+            tx_power_dbm: s.uav.tx_power_dbm,
+            noise_dbm: scene.noise_dbm(),
+            uav_antennas: s.uav.tx_antennas,
+            tower_rows: s.towers.array_rows,
+            tower_cols: s.towers.array_cols,
+            paths: m.paths,
+            k_factor_db: m.rician_k_db,
+            trials: m.fronthaul_trials,
+            large_scale: m.large_scale,
+        },
+        towers_m: scene.layout.towers_m.clone(),
+        x_m: [0.0, s.area.x_m],
+        y_m: [0.0, s.area.y_m],
+        nx: fronthaul_nodes_along(s.area.x_m, m.fronthaul_spacing_m),
+        ny: fronthaul_nodes_along(s.area.y_m, m.fronthaul_spacing_m),
+        altitudes_m: fronthaul_levels_m(s),
+    }
 }

@@ -119,7 +119,8 @@ pub struct TowersSpec {
 pub enum FronthaulModel {
     /// Shannon rate of the scalar SNR plus the array gain `10 log10(N_r)`.
     Scalar,
-    /// The ergodic MIMO capacity over the geometric channel, precomputed per sub-region.
+    /// The ergodic MIMO capacity over the geometric channel at the UAV's position and
+    /// altitude, from a [`aru_mimo::FronthaulRateMap`] precomputed once per scene.
     MimoErgodic,
 }
 
@@ -360,8 +361,9 @@ pub struct MimoSpec {
     pub nonlinearity: Nonlinearity,
     /// Rapp smoothness p.
     pub rapp_smoothness: f64,
-    /// Input back-off of the Rapp amplifier over the mean input power, dB.
-    pub input_backoff_db: f64,
+    /// Input back-offs of the Rapp amplifier over the mean input power swept by `aru link
+    /// ber`, dB.
+    pub input_backoff_db: Vec<f64>,
     /// Nonlinearity coefficients swept by `aru link ber`.
     pub beta: Vec<f64>,
     /// Channel of `aru link`.
@@ -386,8 +388,13 @@ pub struct MimoSpec {
     pub trials: usize,
     /// Outage probability of `aru link capacity`.
     pub outage: f64,
-    /// Channel draws per sub-region of the fronthaul rate table.
+    /// Channel draws per node of the fronthaul rate map.
     pub fronthaul_trials: usize,
+    /// Largest horizontal spacing of the fronthaul rate map's nodes, m.
+    pub fronthaul_spacing_m: f64,
+    /// Altitude levels of the fronthaul rate map, m; empty: every altitude the configuration
+    /// flies (see [`crate::scene::fronthaul_levels_m`]).
+    pub fronthaul_altitudes_m: Vec<f64>,
     /// MLP hidden layer widths.
     pub mlp_hidden: Vec<usize>,
     /// MLP passes over the pilots.
@@ -396,6 +403,6 @@ pub struct MimoSpec {
     pub mlp_batch: usize,
     /// Adam learning rate.
     pub mlp_learning_rate: f64,
-    /// Seed of `aru link` and of the fronthaul rate table.
+    /// Seed of `aru link` and of the fronthaul rate map.
     pub seed: u64,
 }

@@ -3,14 +3,18 @@
 //! * access: the served cluster is the one of the sub-region under the UAV; its SINR counts
 //!   every other cluster as interference (they transmit at the same time, paper §IV);
 //! * fronthaul: the UAV associates with the tower of lowest path loss (exactly one,
-//!   `V_j in {0, 1}`); the scalar model adds the tower array's `10 log10(N_r)` gain;
+//!   `V_j in {0, 1}`); the scalar model adds the tower array's `10 log10(N_r)` gain; with a
+//!   [`FronthaulRateMap`] (aru-mimo's ergodic MIMO rate on a grid of positions times altitude
+//!   levels) the rate follows the UAV's position and altitude instead;
 //! * the objective of the paper's eq. 7, read as a well-posed problem: `R_access + R_fronthaul`,
 //!   feasible only where `R_fronthaul >= R_access`.
 
 use crate::layout::{Layout, LayoutSpec};
+use aru_mimo::FronthaulRateMap;
 use aru_radio::{A2gModel, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A per-position link metric.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -22,6 +26,9 @@ pub enum Metric {
     FronthaulPl,
     /// Access SINR at the UAV, dB.
     Sinr,
+    /// Fronthaul rate to the associated tower, bit/s/Hz: the scalar Shannon rate, or the
+    /// ergodic MIMO rate of the scene's [`FronthaulRateMap`] at the UAV's position.
+    FronthaulRate,
     /// End-to-end rate `min(access, fronthaul)`, bit/s/Hz.
     E2eRate,
     /// The problem's objective `R_access + R_fronthaul` where feasible (NaN where not), bit/s/Hz.
@@ -35,6 +42,7 @@ impl Metric {
             Self::AccessPl => "access-pl",
             Self::FronthaulPl => "fronthaul-pl",
             Self::Sinr => "sinr",
+            Self::FronthaulRate => "fronthaul-rate",
             Self::E2eRate => "e2e-rate",
             Self::Objective => "objective",
         }
@@ -45,7 +53,7 @@ impl Metric {
         match self {
             Self::AccessPl | Self::FronthaulPl => "dB",
             Self::Sinr => "dB",
-            Self::E2eRate | Self::Objective => "bit/s/Hz",
+            Self::FronthaulRate | Self::E2eRate | Self::Objective => "bit/s/Hz",
         }
     }
 
@@ -142,13 +150,9 @@ pub struct Scene {
     uav_tx_power_dbm: f64,
     noise_dbm: f64,
     array_gain_db: f64,
-    fronthaul_rate_by_cell: Option<FronthaulTable>,
-}
-
-/// A precomputed fronthaul rate per sub-region (e.g. the MIMO ergodic capacity).
-#[derive(Debug, Clone)]
-struct FronthaulTable {
-    rates_bps_hz: Vec<f64>,
+    /// The ergodic MIMO fronthaul rate over positions and altitude levels, when set; shared
+    /// by the clones of a scene (every world built from it).
+    fronthaul_map: Option<Arc<FronthaulRateMap>>,
 }
 
 impl Scene {
@@ -171,19 +175,22 @@ impl Scene {
             uav_tx_power_dbm: spec.uav_tx_power_dbm,
             noise_dbm,
             array_gain_db: linear_to_db(spec.tower_antennas.max(1) as f64),
-            fronthaul_rate_by_cell: None,
+            fronthaul_map: None,
         }
     }
 
-    /// Replaces the scalar fronthaul rate by a per-sub-region table (one rate per sub-region,
-    /// row-major), e.g. the MIMO ergodic capacity precomputed once per layout. A table of the
-    /// wrong length is ignored and `false` is returned.
-    pub fn set_fronthaul_rates(&mut self, rates_bps_hz: Vec<f64>) -> bool {
-        if rates_bps_hz.len() != self.layout.subregions() {
-            return false;
-        }
-        self.fronthaul_rate_by_cell = Some(FronthaulTable { rates_bps_hz });
-        true
+    /// Replaces the scalar fronthaul rate by `map`: the rate at a UAV position `[x, y, h]` is
+    /// then `map.rate_bps_hz([x, y, h])` (trilinear between its nodes, clamped outside its
+    /// box; allocation-free). The map should cover the area and every altitude flown, and
+    /// associate each node with the tower of lowest mean path loss under this scene's
+    /// fronthaul model, as [`Scene::fronthaul`] does; the caller builds it so.
+    pub fn set_fronthaul_map(&mut self, map: Arc<FronthaulRateMap>) {
+        self.fronthaul_map = Some(map);
+    }
+
+    /// The fronthaul rate map, if one replaces the scalar fronthaul rate.
+    pub fn fronthaul_map(&self) -> Option<&FronthaulRateMap> {
+        self.fronthaul_map.as_deref()
     }
 
     /// Thermal noise power, dBm.
@@ -243,14 +250,25 @@ impl Scene {
         best
     }
 
+    /// The scalar fronthaul SNR (with the array gain) for the path loss `pl_db`, and the
+    /// fronthaul rate at `uav`: the map's where there is one, else the SNR's Shannon rate.
     #[inline]
     fn fronthaul_rate(&self, uav: [f64; 3], pl_db: f64) -> (f64, f64) {
         let snr_db = self.uav_tx_power_dbm - pl_db - self.noise_dbm + self.array_gain_db;
-        let rate = match &self.fronthaul_rate_by_cell {
-            Some(t) => t.rates_bps_hz[self.layout.subregion_at(uav[0], uav[1])],
+        let rate = match &self.fronthaul_map {
+            Some(m) => m.rate_bps_hz(uav),
             None => shannon_rate_bps_hz(10f64.powf(snr_db / 10.0)),
         };
         (snr_db, rate)
+    }
+
+    /// The fronthaul rate at `uav = [x_m, y_m, h_m]`, bit/s/Hz (see [`Metric::FronthaulRate`]).
+    #[inline]
+    pub fn fronthaul_rate_bps_hz(&self, uav: [f64; 3]) -> f64 {
+        match &self.fronthaul_map {
+            Some(m) => m.rate_bps_hz(uav),
+            None => self.fronthaul_rate(uav, self.fronthaul(uav).1).1,
+        }
     }
 
     /// Every link quantity at `uav = [x_m, y_m, h_m]`.
@@ -288,6 +306,7 @@ impl Scene {
             Metric::AccessPl => self.access_pl_db(uav),
             Metric::FronthaulPl => self.fronthaul(uav).1,
             Metric::Sinr => self.sinr_db(uav),
+            Metric::FronthaulRate => self.fronthaul_rate_bps_hz(uav),
             Metric::E2eRate => self.metrics(uav).e2e_rate_bps_hz,
             Metric::Objective => self.metrics(uav).objective_bps_hz,
         }
@@ -388,10 +407,89 @@ mod tests {
         );
     }
 
+    /// A small map over the test scene: 5 x 5 nodes (100 m) at two levels, 200 draws each.
+    fn map_over(scene: &Scene, altitudes_m: Vec<f64>) -> FronthaulRateMap {
+        use aru_mimo::capacity::{FronthaulSpec, LargeScale};
+        let spec = aru_mimo::FronthaulMapSpec {
+            link: FronthaulSpec {
+                model: *scene.fronthaul_model(),
+                tx_power_dbm: 30.0,
+                noise_dbm: scene.noise_dbm(),
+                uav_antennas: 2,
+                tower_rows: 25,
+                tower_cols: 4,
+                paths: 3,
+                k_factor_db: 10.0,
+                trials: 200,
+                large_scale: LargeScale::Conditional,
+            },
+            towers_m: scene.layout.towers_m.clone(),
+            x_m: [0.0, 400.0],
+            y_m: [0.0, 400.0],
+            nx: 5,
+            ny: 5,
+            altitudes_m,
+        };
+        FronthaulRateMap::build(&spec, 7).unwrap()
+    }
+
+    #[test]
+    fn fronthaul_rate_is_the_scalar_shannon_rate_or_the_map() {
+        let mut s = Scene::new(&spec(), &mut rng());
+        let p = [130.0, 270.0, 150.0];
+        // Scalar: log2(1 + SNR) of the metrics' SNR, the same through every accessor.
+        let m = s.metrics(p);
+        let want = (1.0 + 10f64.powf(m.fronthaul_snr_db / 10.0)).log2();
+        assert!((s.fronthaul_rate_bps_hz(p) - want).abs() < 1e-12);
+        assert_eq!(s.metric(Metric::FronthaulRate, p), m.fronthaul_rate_bps_hz);
+        // With a map: the map's value at the UAV's position, everywhere the rate enters.
+        let map = Arc::new(map_over(&s, vec![100.0, 200.0]));
+        s.set_fronthaul_map(map.clone());
+        assert!(s.fronthaul_map().is_some());
+        for p in [
+            [130.0, 270.0, 150.0],
+            [10.0, 390.0, 100.0],
+            [399.0, 3.0, 200.0],
+        ] {
+            let r = map.rate_bps_hz(p);
+            let m = s.metrics(p);
+            assert_eq!(s.metric(Metric::FronthaulRate, p), r);
+            assert_eq!(m.fronthaul_rate_bps_hz, r);
+            assert_eq!(m.e2e_rate_bps_hz, m.access_rate_bps_hz.min(r));
+            assert_eq!(s.metric(Metric::E2eRate, p), m.e2e_rate_bps_hz);
+            if m.feasible {
+                assert_eq!(m.objective_bps_hz, m.access_rate_bps_hz + r);
+            }
+        }
+        // It follows the UAV inside one sub-region (x, y in [80, 160)) and in altitude, where
+        // a rate per sub-region could not.
+        let a = s.fronthaul_rate_bps_hz([90.0, 250.0, 150.0]);
+        let b = s.fronthaul_rate_bps_hz([150.0, 310.0, 150.0]);
+        let c = s.fronthaul_rate_bps_hz([90.0, 250.0, 100.0]);
+        assert_eq!(
+            s.layout.subregion_at(90.0, 250.0),
+            s.layout.subregion_at(150.0, 310.0)
+        );
+        assert!(a != b && a != c, "{a} {b} {c}");
+        // Clones share the map.
+        let t = s.clone();
+        assert!(std::ptr::eq(
+            t.fronthaul_map().unwrap(),
+            s.fronthaul_map().unwrap()
+        ));
+    }
+
     #[test]
     fn metric_names_round_trip() {
         use Metric::*;
-        for m in [AccessPl, FronthaulPl, Sinr, E2eRate, Objective] {
+        for m in [
+            AccessPl,
+            FronthaulPl,
+            Sinr,
+            FronthaulRate,
+            E2eRate,
+            Objective,
+        ] {
             assert_eq!(serde_json::to_value(m).unwrap(), m.name());
             assert_eq!(
                 serde_json::from_value::<Metric>(m.name().into()).unwrap(),

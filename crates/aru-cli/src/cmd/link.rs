@@ -1,16 +1,19 @@
 //! `aru link`: the MIMO relay link (docs/model.md §5).
 //!
 //! * `aru link capacity`: ergodic and outage capacity by Monte Carlo (JSON on stdout);
-//! * `aru link ber`: SER/BER/EVM/rate of each receiver against SNR and beta, written to
-//!   `DIR/ber.csv`, `DIR/ber.png|svg` and `DIR/summary.json`.
+//! * `aru link ber`: SER/BER/EVM, unbiased SINR and rates of each receiver against SNR and the
+//!   amplifier's drive (Rapp back-off, or beta), written to `DIR/ber.csv` (per receiver),
+//!   `DIR/streams.csv` (per stream), `DIR/ber.png|svg` (SER), `DIR/rates.png|svg` (rates with
+//!   the `N_t log2 M` ceiling) and `DIR/summary.json` (everything, with the SINR/SER order
+//!   exceptions, the amplifier's note and the MLP-vs-LMMSE findings paired over frames).
 
 use crate::config::{flag, flag_list, flag_names};
 use crate::error::user_error;
 use crate::output::{ensure_dir, print_json, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_experiment::Builder;
-use aru_experiment::link::{BerParams, CapacityParams, ber, capacity};
-use aru_mimo::Mlp;
+use aru_experiment::link::{BerParams, BerSummary, CapacityParams, Drive, PointOut, ber, capacity};
+use aru_mimo::{Mlp, ReceiverKind, ReceiverMetrics};
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -26,7 +29,8 @@ pub struct LinkArgs {
 pub enum LinkCommand {
     /// Ergodic and outage MIMO capacity by Monte Carlo; prints JSON rows.
     Capacity(CapacityArgs),
-    /// Error rates of the ZF, LMMSE and MLP receivers against SNR and beta.
+    /// Error rates, SINR and rates of the ZF, LMMSE and MLP receivers against SNR and the
+    /// amplifier's back-off (rapp) or beta (third-order, paper-literal).
     Ber(BerArgs),
 }
 
@@ -71,9 +75,17 @@ pub struct BerArgs {
     /// sets mimo.snr_db.
     #[arg(long = "snr-db", value_name = "LIST", allow_hyphen_values = true)]
     pub snr_db: Option<String>,
-    /// Nonlinearity coefficients, comma-separated; sets mimo.beta.
+    /// Nonlinearity coefficients, comma-separated, for --nonlinearity third-order or
+    /// paper-literal; sets mimo.beta.
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub beta: Option<String>,
+    /// Input back-offs of the Rapp amplifier in dB, comma-separated, each in [-30, 40]
+    /// (A_sat^2 = mean input power x 10^(back-off/10)); sets mimo.input_backoff_db.
+    #[arg(long = "backoff-db", value_name = "LIST", allow_hyphen_values = true)]
+    pub backoff_db: Option<String>,
+    /// Smoothness p of the Rapp amplifier, in [0.1, 100]; sets mimo.rapp_smoothness.
+    #[arg(long = "rapp-smoothness", value_name = "P", allow_hyphen_values = true)]
+    pub rapp_smoothness: Option<f64>,
     /// Receivers, comma-separated: zf, lmmse, lmmse-pilot, mlp; sets mimo.receivers.
     #[arg(long, value_name = "LIST")]
     pub receiver: Option<String>,
@@ -154,6 +166,18 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     );
     flag_list(&mut b, "--snr-db", "mimo.snr_db", a.snr_db.as_deref())?;
     flag_list(&mut b, "--beta", "mimo.beta", a.beta.as_deref())?;
+    flag_list(
+        &mut b,
+        "--backoff-db",
+        "mimo.input_backoff_db",
+        a.backoff_db.as_deref(),
+    )?;
+    flag(
+        &mut b,
+        "--rapp-smoothness",
+        "mimo.rapp_smoothness",
+        a.rapp_smoothness,
+    );
     flag_names(
         &mut b,
         "--receiver",
@@ -175,6 +199,35 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     }
     flag(&mut b, "--seed", "mimo.seed", a.seed);
     let valid = b.build()?;
+    // A flag the amplifier form does not use would change nothing: refuse it.
+    let nl = valid.spec().mimo.nonlinearity;
+    let drive = Drive::of(nl);
+    for (given, name, wanted, use_instead) in [
+        (a.beta.is_some(), "--beta", Drive::Beta, "--backoff-db"),
+        (
+            a.backoff_db.is_some() || a.rapp_smoothness.is_some(),
+            if a.backoff_db.is_some() {
+                "--backoff-db"
+            } else {
+                "--rapp-smoothness"
+            },
+            Drive::InputBackoff,
+            "--beta",
+        ),
+    ] {
+        if given && drive != wanted {
+            return Err(user_error(
+                format!(
+                    "{name}: mimo.nonlinearity = \"{}\" does not use it (rapp uses --backoff-db and --rapp-smoothness; third-order and paper-literal use --beta; none uses neither)",
+                    nl.name()
+                ),
+                Some(match drive {
+                    Drive::Linear => format!("drop {name}, or choose --nonlinearity"),
+                    _ => format!("use {use_instead}, or choose --nonlinearity"),
+                }),
+            ));
+        }
+    }
     let mlp = match &a.load_mlp {
         Some(p) => {
             let bytes = std::fs::read(p).map_err(|e| {
@@ -200,84 +253,36 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
             nu: a.nu,
             ncu: a.ncu,
             mlp,
+            receivers: None,
         },
     )?;
     r.summary.mlp_loaded_from = a.load_mlp.as_ref().map(|p| p.display().to_string());
     let s = &r.summary;
-    // CSV.
-    let mut csv = String::from(
-        "modulation,snr_db,beta,receiver,symbols,symbol_errors,ser,ser_lo95,ser_hi95,bits,bit_errors,ber,ber_lo95,ber_hi95,evm_percent,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz\n",
-    );
-    for p in &s.points {
-        for x in &p.receivers {
-            csv.push_str(&format!(
-                "{},{},{},{},{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:.4},{:.4},{:.4},{:.4}\n",
-                s.modulation,
-                p.snr_db,
-                p.beta,
-                x.receiver.name(),
-                x.symbols,
-                x.symbol_errors,
-                x.ser,
-                x.ser_ci95[0],
-                x.ser_ci95[1],
-                x.bits,
-                x.bit_errors,
-                x.ber,
-                x.ber_ci95[0],
-                x.ber_ci95[1],
-                x.evm_percent,
-                x.sinr_unbiased_db,
-                x.rate_gaussian_bps_hz,
-                x.rate_constellation_bps_hz
-            ));
+    write_atomic(&a.out.join("ber.csv"), ber_csv(s).as_bytes())?;
+    write_atomic(&a.out.join("streams.csv"), streams_csv(s).as_bytes())?;
+    let mut drawn = Vec::new();
+    for (name, chart) in [
+        ("ber", ser_chart(s, &r.receivers)),
+        ("rates", rate_chart(s, &r.receivers)),
+    ] {
+        let (title, series, hlines, log_y, y_label) = chart;
+        let chart = aru_report::LineChart {
+            title: &title,
+            x_label: "SNR per receive antenna (dB)",
+            y_label,
+            series,
+            hlines,
+            log_y,
+        };
+        match aru_report::line_chart(&chart, 900, 600) {
+            Ok(fig) => {
+                write_atomic(&a.out.join(format!("{name}.png")), &fig.png)?;
+                write_atomic(&a.out.join(format!("{name}.svg")), fig.svg.as_bytes())?;
+                drawn.push(format!("{name}.png, {name}.svg"));
+            }
+            // E.g. no positive SER to draw on a log axis (no errors at all).
+            Err(e) => eprintln!("warning: {name}.png/{name}.svg not drawn: {e}"),
         }
-    }
-    write_atomic(&a.out.join("ber.csv"), csv.as_bytes())?;
-    // Figure: SER against SNR, one curve per receiver and beta.
-    let betas = &valid.spec().mimo.beta;
-    let mut series = Vec::new();
-    for (bi, beta) in betas.iter().enumerate() {
-        for k in &r.receivers {
-            let pts: Vec<_> = s.points.iter().filter(|p| p.beta == *beta).collect();
-            let get = |f: &dyn Fn(&aru_mimo::ReceiverMetrics) -> f64| -> Vec<f64> {
-                pts.iter()
-                    .map(|p| {
-                        p.receivers
-                            .iter()
-                            .find(|x| x.receiver == *k)
-                            .map(f)
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect()
-            };
-            series.push(aru_report::Series {
-                name: format!("{}, beta = {beta}", k.name()),
-                xs: pts.iter().map(|p| p.snr_db).collect(),
-                ys: get(&|x| x.ser),
-                band: Some((get(&|x| x.ser_ci95[0]), get(&|x| x.ser_ci95[1]))),
-                dashed: bi % 2 == 1,
-            });
-        }
-    }
-    let title = format!(
-        "SER of the {} x {} x {} relay, {}, {}, {}",
-        s.nt, s.nu, s.ncu, s.modulation, s.channel, s.nonlinearity
-    );
-    let chart = aru_report::LineChart {
-        title: &title,
-        x_label: "SNR per receive antenna (dB)",
-        y_label: "symbol error rate",
-        series,
-        hlines: Vec::new(),
-        log_y: true,
-    };
-    match aru_report::line_chart(&chart, 900, 600) {
-        Ok(fig) => {
-            write_atomic(&a.out.join("ber.png"), &fig.png)?;
-            write_atomic(&a.out.join("ber.svg"), fig.svg.as_bytes())?;
-        }
-        Err(e) => eprintln!("warning: ber.png/ber.svg not drawn: {e}"),
     }
     if let Some(p) = &a.save_mlp {
         match &r.trained_mlp {
@@ -295,9 +300,231 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         }
     }
     write_json(&a.out.join("summary.json"), &r.summary)?;
-    eprintln!(
-        "wrote {}/ber.csv, ber.png, ber.svg, summary.json",
-        a.out.display()
-    );
+    let s = &r.summary;
+    if let Some(note) = s.amplifier_note {
+        eprintln!("note: {note}");
+    }
+    let exceptions: usize = s.points.iter().map(|p| p.order_exceptions.len()).sum();
+    if exceptions > 0 {
+        eprintln!(
+            "note: {exceptions} pair(s) of receivers whose unbiased SINR orders them against their SER, each with its reason: summary.json, points[].order_exceptions"
+        );
+    }
+    for f in &s.mlp_findings {
+        eprintln!("{f}");
+    }
+    drawn.insert(0, "ber.csv, streams.csv".into());
+    drawn.push("summary.json".into());
+    eprintln!("wrote {}/{}", a.out.display(), drawn.join(", "));
     Ok(())
+}
+
+/// An optional number as a CSV field (empty when absent).
+fn opt(v: Option<f64>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// `ber.csv`: one row per point and receiver. The first 18 columns are those of earlier
+/// versions (beta empty where the amplifier form does not use it); new columns come last.
+fn ber_csv(s: &BerSummary) -> String {
+    let mut csv = String::from(
+        "modulation,snr_db,beta,receiver,symbols,symbol_errors,ser,ser_lo95,ser_hi95,bits,bit_errors,ber,ber_lo95,ber_hi95,evm_percent,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz,nonlinearity,input_backoff_db,ser_equivalent_snr_db,frames\n",
+    );
+    for p in &s.points {
+        for x in &p.receivers {
+            csv.push_str(&format!(
+                "{},{},{},{},{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:.4},{:.4},{:.4},{:.4},{},{},{},{}\n",
+                s.modulation,
+                p.snr_db,
+                opt(p.beta),
+                x.receiver.name(),
+                x.symbols,
+                x.symbol_errors,
+                x.ser,
+                x.ser_ci95[0],
+                x.ser_ci95[1],
+                x.bits,
+                x.bit_errors,
+                x.ber,
+                x.ber_ci95[0],
+                x.ber_ci95[1],
+                x.evm_percent,
+                x.sinr_unbiased_db,
+                x.rate_gaussian_bps_hz,
+                x.rate_constellation_bps_hz,
+                s.nonlinearity,
+                opt(p.input_backoff_db),
+                x.ser_equivalent_snr_db
+                    .map(|v| format!("{v:.4}"))
+                    .unwrap_or_default(),
+                x.frame_ser.len()
+            ));
+        }
+    }
+    csv
+}
+
+/// `streams.csv`: one row per point, receiver and stream (the unbiased gain shows the
+/// compression and the phase error each stream's decisions see).
+fn streams_csv(s: &BerSummary) -> String {
+    let mut csv = String::from(
+        "modulation,nonlinearity,snr_db,beta,input_backoff_db,receiver,stream,symbols,symbol_errors,ser,gain_re,gain_im,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz\n",
+    );
+    for p in &s.points {
+        for x in &p.receivers {
+            for st in &x.streams {
+                csv.push_str(&format!(
+                    "{},{},{},{},{},{},{},{},{},{:e},{:.6},{:.6},{:.4},{:.4},{:.4}\n",
+                    s.modulation,
+                    s.nonlinearity,
+                    p.snr_db,
+                    opt(p.beta),
+                    opt(p.input_backoff_db),
+                    x.receiver.name(),
+                    st.stream,
+                    st.symbols,
+                    st.symbol_errors,
+                    st.ser,
+                    st.gain[0],
+                    st.gain[1],
+                    st.sinr_unbiased_db,
+                    st.rate_gaussian_bps_hz,
+                    st.rate_constellation_bps_hz
+                ));
+            }
+        }
+    }
+    csv
+}
+
+/// A point's drive as a legend suffix: `, back-off 3 dB`, `, beta = -0.1` or nothing.
+fn drive_label(p: &PointOut) -> String {
+    match (p.beta, p.input_backoff_db) {
+        (_, Some(b)) => format!(", back-off {b} dB"),
+        (Some(b), _) => format!(", beta = {b}"),
+        _ => String::new(),
+    }
+}
+
+/// The points of each drive value, in order (all SNRs of one back-off or beta together).
+fn by_drive(s: &BerSummary) -> Vec<Vec<&PointOut>> {
+    let mut groups: Vec<Vec<&PointOut>> = Vec::new();
+    for p in &s.points {
+        match groups.last_mut() {
+            Some(g) if g[0].beta == p.beta && g[0].input_backoff_db == p.input_backoff_db => {
+                g.push(p)
+            }
+            _ => groups.push(vec![p]),
+        }
+    }
+    groups
+}
+
+/// One receiver's value at each point of a group (NaN where it did not run).
+fn values(pts: &[&PointOut], k: ReceiverKind, f: &dyn Fn(&ReceiverMetrics) -> f64) -> Vec<f64> {
+    pts.iter()
+        .map(|p| {
+            p.receivers
+                .iter()
+                .find(|x| x.receiver == k)
+                .map(f)
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// The amplifier in a figure title: `rapp p = 2`, `third-order (held at its peak)`,
+/// `paper-literal (constant offset, see summary.json)`, `linear`.
+fn amplifier_title(s: &BerSummary) -> String {
+    match (s.nonlinearity.as_str(), s.rapp_smoothness) {
+        ("rapp", Some(p)) => format!("rapp p = {p}"),
+        ("third-order", _) => "third-order (held at its peak)".into(),
+        ("paper-literal", _) => "paper-literal (a constant offset: see the note)".into(),
+        (other, _) => other.to_string(),
+    }
+}
+
+type Chart = (
+    String,
+    Vec<aru_report::Series>,
+    Vec<(f64, String)>,
+    bool,
+    &'static str,
+);
+
+/// SER against SNR, one curve per receiver and drive value, with the Wilson bands.
+fn ser_chart(s: &BerSummary, receivers: &[ReceiverKind]) -> Chart {
+    let mut series = Vec::new();
+    for (gi, pts) in by_drive(s).iter().enumerate() {
+        for k in receivers {
+            series.push(aru_report::Series {
+                name: format!("{}{}", k.name(), drive_label(pts[0])),
+                xs: pts.iter().map(|p| p.snr_db).collect(),
+                ys: values(pts, *k, &|x| x.ser),
+                band: Some((
+                    values(pts, *k, &|x| x.ser_ci95[0]),
+                    values(pts, *k, &|x| x.ser_ci95[1]),
+                )),
+                dashed: gi % 2 == 1,
+            });
+        }
+    }
+    let title = format!(
+        "SER of the {} x {} x {} relay, {}, {}, {}",
+        s.nt,
+        s.nu,
+        s.ncu,
+        s.modulation,
+        s.channel,
+        amplifier_title(s)
+    );
+    (title, series, Vec::new(), true, "symbol error rate")
+}
+
+/// The constellation-limited rate (solid) and the Gaussian-input rate log2(1 + SINR) (dashed)
+/// against SNR, summed over streams, with the ceiling `N_t log2 M` drawn.
+fn rate_chart(s: &BerSummary, receivers: &[ReceiverKind]) -> Chart {
+    let mut series = Vec::new();
+    for pts in by_drive(s) {
+        for k in receivers {
+            let xs: Vec<f64> = pts.iter().map(|p| p.snr_db).collect();
+            let d = drive_label(pts[0]);
+            series.push(aru_report::Series {
+                name: format!("{}{d}, constellation", k.name()),
+                xs: xs.clone(),
+                ys: values(&pts, *k, &|x| x.rate_constellation_bps_hz),
+                band: None,
+                dashed: false,
+            });
+            series.push(aru_report::Series {
+                name: format!("{}{d}, Gaussian input", k.name()),
+                xs,
+                ys: values(&pts, *k, &|x| x.rate_gaussian_bps_hz),
+                band: None,
+                dashed: true,
+            });
+        }
+    }
+    let title = format!(
+        "Rates of the {} x {} x {} relay, {}, {}",
+        s.nt,
+        s.nu,
+        s.ncu,
+        s.modulation,
+        amplifier_title(s)
+    );
+    let ceiling = vec![(
+        s.rate_ceiling_bps_hz,
+        format!(
+            "N_t log2 M = {} bit/s/Hz ({} carries no more)",
+            s.rate_ceiling_bps_hz, s.modulation
+        ),
+    )];
+    (
+        title,
+        series,
+        ceiling,
+        false,
+        "rate, sum over streams (bit/s/Hz)",
+    )
 }

@@ -16,8 +16,9 @@ use std::path::PathBuf;
 /// Arguments of `aru map`.
 #[derive(Debug, clap::Args)]
 pub struct MapArgs {
-    /// Metric: access-pl, fronthaul-pl (dB), sinr (dB), e2e-rate, objective (bit/s/Hz);
-    /// sets map.metric.
+    /// Metric: access-pl, fronthaul-pl (dB), sinr (dB), fronthaul-rate, e2e-rate, objective
+    /// (bit/s/Hz); sets map.metric. With --set radio.fronthaul_model=mimo-ergodic the
+    /// fronthaul rate is the ergodic MIMO rate at the UAV's position and altitude.
     #[arg(long, value_name = "METRIC")]
     pub metric: Option<String>,
     /// UAV altitude in metres; sets uav.altitude_m.

@@ -303,8 +303,8 @@ fn ber_saves_and_loads_the_mlp() {
         "ber",
         "--snr-db",
         "25",
-        "--beta",
-        "-0.1",
+        "--backoff-db",
+        "0",
         "--receiver",
         "mlp",
         "--symbols",
@@ -356,6 +356,22 @@ fn ber_refuses_bad_arguments() {
             "N_t = N_u",
         ),
         (vec!["--nonlinearity", "fifth"], "--nonlinearity"),
+        (vec!["--backoff-db", "50"], "--backoff-db 50"),
+        (vec!["--backoff-db", "50"], "[-30, 40] dB"),
+        (vec!["--rapp-smoothness", "0"], "--rapp-smoothness 0"),
+        // A flag the amplifier form does not use is refused, not ignored.
+        (
+            vec!["--beta", "-0.1"],
+            "--beta: mimo.nonlinearity = \"rapp\" does not use it",
+        ),
+        (
+            vec!["--nonlinearity", "third-order", "--backoff-db", "3"],
+            "--backoff-db: mimo.nonlinearity = \"third-order\" does not use it",
+        ),
+        (
+            vec!["--nonlinearity", "none", "--rapp-smoothness", "3"],
+            "--rapp-smoothness: mimo.nonlinearity = \"none\"",
+        ),
         (
             vec!["--channel", "awgn", "--nu", "3", "--receiver", "lmmse"],
             "identity",
@@ -371,4 +387,197 @@ fn ber_refuses_bad_arguments() {
     }
     let err = fails(d.path(), &["--set", "mimo.outage=2", "link", "capacity"]);
     assert!(err.contains("mimo.outage"), "{err}");
+}
+
+fn summary(dir: &std::path::Path) -> Value {
+    serde_json::from_str(&read(dir, "summary.json")).expect("summary.json")
+}
+
+/// The figures of merit a radio engineer reads, per receiver, stream and point; the back-off
+/// sweep; the MLP against LMMSE paired over frames, with its interval and its words.
+#[test]
+fn ber_sweeps_backoffs_and_reports_rates_order_exceptions_and_paired_verdicts() {
+    let d = tmp();
+    let out = aru_in(
+        d.path(),
+        &[
+            "link",
+            "ber",
+            "--snr-db",
+            "10,25",
+            "--backoff-db",
+            "0,6",
+            "--receiver",
+            "lmmse,lmmse-pilot,mlp",
+            "--frames",
+            "4",
+            "--symbols",
+            "4000",
+            "--pilots",
+            "256",
+            "--out",
+            "o",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let o = d.path().join("o");
+    let s = summary(&o);
+    assert_eq!(s["nonlinearity"], "rapp");
+    assert_eq!(s["rapp_smoothness"], 2.0);
+    assert_eq!(s["swept"], "mimo.input_backoff_db");
+    assert_eq!(s["rate_ceiling_bps_hz"], 4.0);
+    assert!(s.get("amplifier_note").is_none(), "rapp has no caveat");
+    let pts = s["points"].as_array().unwrap();
+    // Back-off major: 0 dB at 10 and 25 dB, then 6 dB.
+    let drive: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|p| (num(p, "input_backoff_db"), num(p, "snr_db")))
+        .collect();
+    assert_eq!(drive, [(0.0, 10.0), (0.0, 25.0), (6.0, 10.0), (6.0, 25.0)]);
+    let findings = s["mlp_findings"].as_array().unwrap();
+    assert_eq!(findings.len(), 4);
+    for (p, f) in pts.iter().zip(findings) {
+        assert!(p["beta"].is_null(), "rapp does not use beta");
+        assert!(p["order_exceptions"].is_array());
+        for e in p["order_exceptions"].as_array().unwrap() {
+            assert!(e["explanation"].as_str().unwrap().len() > 40, "{e}");
+        }
+        for r in p["receivers"].as_array().unwrap() {
+            let (g, c) = (
+                num(r, "rate_gaussian_bps_hz"),
+                num(r, "rate_constellation_bps_hz"),
+            );
+            assert!(c <= 4.0 && c <= g + 1e-12, "{r}");
+            assert!(num(r, "sinr_unbiased_db").is_finite());
+            let streams = r["streams"].as_array().unwrap();
+            assert_eq!(streams.len(), 2);
+            let sum: f64 = streams
+                .iter()
+                .map(|x| num(x, "rate_constellation_bps_hz"))
+                .sum();
+            assert!((sum - c).abs() < 1e-9);
+            assert_eq!(r["frame_ser"].as_array().unwrap().len(), 4);
+        }
+        // The verdict is what the paired interval over the 4 frames says.
+        let m = &p["mlp_vs_lmmse"];
+        assert_eq!(m["against"], "lmmse");
+        assert_eq!(m["frames"], 4);
+        let ci = m["ci95"].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        let mean = num(m, "ser_difference");
+        assert!(lo <= mean && mean <= hi);
+        let want = if hi < 0.0 {
+            "better"
+        } else if lo > 0.0 {
+            "worse"
+        } else {
+            "not-resolved"
+        };
+        assert_eq!(m["verdict"], want, "{m}");
+        let words = f.as_str().unwrap();
+        assert_eq!(m["finding"].as_str().unwrap(), words);
+        assert!(
+            words.contains("paired over 4 frames") && words.contains("MLP"),
+            "{words}"
+        );
+        // ... and the MLP-minus-LMMSE mean is the difference of their pooled SERs.
+        let ser = |k: &str| {
+            let r = p["receivers"].as_array().unwrap();
+            num(r.iter().find(|r| r["receiver"] == k).unwrap(), "ser")
+        };
+        assert!((mean - (ser("mlp") - ser("lmmse"))).abs() < 1e-12);
+        // Printed on stderr too.
+        assert!(stderr.contains(words), "{stderr}");
+    }
+    // The back-off matters (same channels and symbols at every point): compressing harder
+    // costs the known-channel LMMSE at 25 dB.
+    let lmmse_ser = |p: &Value| {
+        let r = p["receivers"].as_array().unwrap();
+        num(r.iter().find(|r| r["receiver"] == "lmmse").unwrap(), "ser")
+    };
+    assert!(
+        lmmse_ser(&pts[1]) > lmmse_ser(&pts[3]),
+        "{} {}",
+        lmmse_ser(&pts[1]),
+        lmmse_ser(&pts[3])
+    );
+    // The files: per receiver (old columns first), per stream, both figures.
+    let csv = read(&o, "ber.csv");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[..4], ["modulation", "snr_db", "beta", "receiver"]);
+    assert!(header.ends_with(&[
+        "nonlinearity",
+        "input_backoff_db",
+        "ser_equivalent_snr_db",
+        "frames"
+    ]));
+    assert_eq!(csv.lines().count(), 1 + 4 * 3);
+    let streams = read(&o, "streams.csv");
+    assert!(
+        streams
+            .starts_with("modulation,nonlinearity,snr_db,beta,input_backoff_db,receiver,stream,")
+    );
+    assert_eq!(streams.lines().count(), 1 + 4 * 3 * 2);
+    for f in ["ber.png", "rates.png"] {
+        let png = std::fs::read(o.join(f)).unwrap();
+        assert_eq!(&png[1..4], b"PNG", "{f}");
+    }
+    let svg = read(&o, "rates.svg");
+    assert!(
+        svg.contains("N_t log2 M = 4"),
+        "the ceiling is drawn and labelled"
+    );
+}
+
+/// The paper-literal form's caveat goes with its results: in summary.json (once and on every
+/// point), in the figure's title, and once on stderr.
+#[test]
+fn ber_prints_the_paper_literal_note_where_results_are_shown() {
+    let d = tmp();
+    let out = aru_in(
+        d.path(),
+        &[
+            "link",
+            "ber",
+            "--nonlinearity",
+            "paper-literal",
+            "--beta",
+            "0,-0.1",
+            "--snr-db",
+            "20",
+            "--receiver",
+            "zf,lmmse",
+            "--frames",
+            "2",
+            "--symbols",
+            "2000",
+            "--out",
+            "o",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(
+        stderr.matches("note: paper-literal nonlinearity").count(),
+        1,
+        "{stderr}"
+    );
+    let o = d.path().join("o");
+    let s = summary(&o);
+    assert_eq!(s["swept"], "mimo.beta");
+    let note = s["amplifier_note"].as_str().unwrap();
+    assert!(
+        note.contains("constant") && note.contains("intercept"),
+        "{note}"
+    );
+    for p in s["points"].as_array().unwrap() {
+        assert_eq!(p["amplifier_note"].as_str(), Some(note));
+        assert!(p["input_backoff_db"].is_null());
+        assert!(p.get("mlp_vs_lmmse").is_none(), "no MLP ran");
+    }
+    assert!(read(&o, "ber.svg").contains("paper-literal (a constant offset"));
+    // The offset biases every decision of the linear receivers: beta = -0.1 errs more.
+    let ser = |i: usize| num(&s["points"][i]["receivers"][1], "ser");
+    assert!(ser(1) > ser(0), "{} {}", ser(1), ser(0));
 }

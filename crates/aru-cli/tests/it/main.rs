@@ -7,4 +7,5 @@ mod link;
 mod map;
 mod mdp;
 mod pathloss;
+mod readme;
 mod train;

@@ -138,3 +138,122 @@ fn outputs_are_readable_files_and_no_temporaries_remain() {
         );
     }
 }
+
+/// `map.csv` as `(x, y, value)` rows.
+fn rows(dir: &std::path::Path) -> Vec<[f64; 3]> {
+    std::fs::read_to_string(dir.join("map.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|t| t.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// With the MIMO fronthaul, the rate follows the UAV: it changes inside one sub-region (a rate
+/// per sub-region could not) and with the altitude, and the summary states the map behind it.
+#[test]
+fn mimo_fronthaul_rate_changes_inside_a_sub_region_and_with_altitude() {
+    let d = tmp();
+    let run = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "map",
+            "--metric",
+            "fronthaul-rate",
+            "--set",
+            "radio.fronthaul_model=mimo-ergodic",
+            "--set",
+            "mimo.fronthaul_trials=300",
+            "--resolution-m",
+            "20",
+            "--out",
+            out,
+        ];
+        args.extend(extra);
+        ok(d.path(), &args);
+        (rows(&d.path().join(out)), summary(&d.path().join(out)))
+    };
+    let (at150, s150) = run("a", &[]);
+    let (at120, s120) = run("b", &["--altitude-m", "120"]);
+    assert_eq!(s150["metric"], "fronthaul-rate");
+    assert_eq!(s150["unit"], "bit/s/Hz");
+    // Inside the sub-region x in [80, 160), y in [240, 320): 16 pixels, 16 different rates.
+    let inside: Vec<f64> = at150
+        .iter()
+        .filter(|r| (80.0..160.0).contains(&r[0]) && (240.0..320.0).contains(&r[1]))
+        .map(|r| r[2])
+        .collect();
+    assert_eq!(inside.len(), 16);
+    let mut distinct = inside.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    assert_eq!(distinct.len(), 16, "{inside:?}");
+    // With the altitude: every pixel changes.
+    assert_eq!(at150.len(), at120.len());
+    assert!(at150.iter().zip(&at120).all(|(a, b)| a[2] != b[2]));
+    // The map behind it: 11 x 11 nodes (40 m) at the one level flown, its accuracy stated.
+    for (s, h) in [(&s150, 150.0), (&s120, 120.0)] {
+        let f = &s["fronthaul_map"];
+        assert_eq!(f["nodes"], serde_json::json!([11, 11, 1]));
+        assert_eq!(f["spacing_m"], serde_json::json!([40.0, 40.0]));
+        assert_eq!(f["altitudes_m"], serde_json::json!([h]));
+        assert_eq!(f["trials_per_node"], 300);
+        let se = f["max_std_error_bps_hz"].as_f64().unwrap();
+        let bound = f["max_interpolation_bound_bps_hz"].as_f64().unwrap();
+        assert!(
+            se > 0.0 && se < 0.5 && bound.is_finite() && bound > 0.0,
+            "{f}"
+        );
+    }
+    // The scalar model has no map, and a different rate.
+    ok(
+        d.path(),
+        &[
+            "map",
+            "--metric",
+            "fronthaul-rate",
+            "--resolution-m",
+            "20",
+            "--out",
+            "c",
+        ],
+    );
+    let s = summary(&d.path().join("c"));
+    assert!(s.get("fronthaul_map").is_none());
+    assert!(
+        rows(&d.path().join("c"))
+            .iter()
+            .zip(&at150)
+            .any(|(a, b)| a[2] != b[2])
+    );
+}
+
+#[test]
+fn an_oversized_fronthaul_map_is_refused_with_its_estimate() {
+    let d = tmp();
+    let e = fails(
+        d.path(),
+        &[
+            "map",
+            "--metric",
+            "fronthaul-rate",
+            "--set",
+            "radio.fronthaul_model=mimo-ergodic",
+            "--set",
+            "mimo.fronthaul_spacing_m=2",
+            "--out",
+            "x",
+        ],
+    );
+    assert!(
+        e.contains("mimo.fronthaul_spacing_m")
+            && e.contains("mimo.fronthaul_trials")
+            && e.contains("201 x 201 nodes")
+            && e.contains("8.1e7 channel draws")
+            && e.contains("allowed at most 2.0e7 draws"),
+        "{e}"
+    );
+    assert!(!d.path().join("x").exists(), "no output on refusal");
+}
