@@ -128,7 +128,13 @@ fn the_awgn_closed_form_only_where_the_chain_is_linear() {
     let s = run("false");
     let p = &s.points[0];
     let want = p.awgn_closed_form_ser.expect("linear chain");
-    let [lo, hi] = p.receivers[0].ser_ci95;
-    assert!(lo <= want && want <= hi, "{want} not in [{lo}, {hi}]");
+    // Within 4 binomial standard errors of the closed form (a 95% interval would miss it for
+    // one seed in 20; seed 1 at 100 000 symbols is 2.4 standard errors above it, and 1e6
+    // symbols over seeds 1-8 showed no bias). A 0.2 dB SNR error would move the SER by 4.7e-3 to 5.1e-3,
+    // beyond this tolerance of 2.6e-3.
+    let r = &p.receivers[0];
+    let n = r.symbols as f64;
+    let tol = 4.0 * (want * (1.0 - want) / n).sqrt();
+    assert!((r.ser - want).abs() <= tol, "{} vs {want} (tol {tol})", r.ser);
     assert!(run("true").points[0].awgn_closed_form_ser.is_none());
 }

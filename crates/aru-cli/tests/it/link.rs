@@ -176,6 +176,8 @@ fn read(d: &std::path::Path, f: &str) -> String {
     std::fs::read_to_string(d.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"))
 }
 
+/// The default Rapp amplifier only scales a constant-modulus QPSK input on an AWGN channel
+/// without UAV noise (the relay gain removes the scale), so the closed form holds under it.
 #[test]
 fn ber_awgn_qpsk_matches_the_closed_form() {
     let d = tmp();
@@ -196,8 +198,6 @@ fn ber_awgn_qpsk_matches_the_closed_form() {
             "qpsk",
             "--snr-db",
             "4,8",
-            "--beta",
-            "0",
             "--receiver",
             "zf,lmmse",
             "--no-uav-noise",
