@@ -7,7 +7,7 @@ use aru_experiment::map::sample;
 use aru_experiment::stats::mean_band;
 use aru_report::{Figure, Heatmap, LineChart, Marker, Overlays, Series};
 use aru_rl::EpisodeRecord;
-use aru_uav::scene::{Metric, Scene};
+use aru_uav::scene::{Metric, ObjectiveForm, Scene};
 
 /// The heat-map overlays of a scene: sub-region grid, clusters, towers.
 pub fn scene_overlays(scene: &Scene) -> Overlays {
@@ -29,7 +29,19 @@ pub fn metric_label(metric: Metric) -> &'static str {
         Metric::Sinr => "access SINR (dB)",
         Metric::FronthaulRate => "fronthaul rate (bit/s/Hz)",
         Metric::E2eRate => "end-to-end rate (bit/s/Hz)",
-        Metric::Objective => "objective R_access + R_fronthaul (bit/s/Hz)",
+        Metric::Objective => "objective (bit/s/Hz)",
+    }
+}
+
+/// Colour-bar label of a metric under a configuration: the objective names its form
+/// (`radio.objective`), the others as [`metric_label`].
+pub fn metric_label_for(metric: Metric, objective: ObjectiveForm) -> &'static str {
+    match (metric, objective) {
+        (Metric::Objective, ObjectiveForm::Min) => "objective min(R_access, R_fronthaul) (bit/s/Hz)",
+        (Metric::Objective, ObjectiveForm::PaperSum) => {
+            "objective R_access + R_fronthaul, paper-sum (bit/s/Hz)"
+        }
+        _ => metric_label(metric),
     }
 }
 

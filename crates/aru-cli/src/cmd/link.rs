@@ -101,7 +101,8 @@ pub struct BerArgs {
     /// rayleigh | geometric | awgn; sets mimo.channel (awgn needs --nt = --nu = --ncu).
     #[arg(long)]
     pub channel: Option<String>,
-    /// rapp | third-order | paper-literal | none; sets mimo.nonlinearity.
+    /// UAV amplifier: rapp (the default: saturating, never folds over), third-order (held at
+    /// its peak), paper-literal (the paper's constant offset) or none; sets mimo.nonlinearity.
     #[arg(long)]
     pub nonlinearity: Option<String>,
     /// UE antennas = streams [default: nodes.antennas].
@@ -308,6 +309,17 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     if exceptions > 0 {
         eprintln!(
             "note: {exceptions} pair(s) of receivers whose unbiased SINR orders them against their SER, each with its reason: summary.json, points[].order_exceptions"
+        );
+    }
+    let error_free = s
+        .points
+        .iter()
+        .flat_map(|p| &p.receivers)
+        .filter(|x| x.symbol_errors == 0)
+        .count();
+    if error_free > 0 {
+        eprintln!(
+            "note: {error_free} receiver point(s) had no symbol error: a zero SER has no place on the log axis of ber.png, so those curves stop short; their 95% upper bounds are in ber.csv (ser_hi95)"
         );
     }
     for f in &s.mlp_findings {

@@ -3,12 +3,14 @@
 //! `summary.json`.
 
 use crate::config::flag;
-use crate::figures::{metric_label, scene_overlays};
+use crate::figures::{metric_label_for, scene_overlays};
 use crate::output::{ensure_dir, write_atomic, write_json};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_experiment::Builder;
 use aru_experiment::map::compute_map;
+use aru_experiment::spec::FronthaulModel;
+use aru_uav::scene::Metric;
 use aru_report::{Heatmap, Marker};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -72,13 +74,23 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
             label: "q".into(),
         });
     }
-    let title = format!("{} at h = {} m", m.metric.name(), m.summary.altitude_m);
+    // The fronthaul model behind a rate that has the fronthaul in it.
+    let fronthaul = match (m.metric, valid.spec().radio.fronthaul_model) {
+        (Metric::AccessPl | Metric::FronthaulPl | Metric::Sinr, _) => "",
+        (_, FronthaulModel::Scalar) => ", scalar fronthaul",
+        (_, FronthaulModel::MimoErgodic) => ", mimo-ergodic fronthaul",
+    };
+    let title = format!(
+        "{} at h = {} m{fronthaul}",
+        m.metric.name(),
+        m.summary.altitude_m
+    );
     let fig = aru_report::heatmap(
         &Heatmap {
             title: &title,
             x_label: "x (m)",
             y_label: "y (m)",
-            colorbar_label: metric_label(m.metric),
+            colorbar_label: metric_label_for(m.metric, valid.spec().radio.objective),
             xs: &s.xs,
             ys: &s.ys,
             values: &s.values,
