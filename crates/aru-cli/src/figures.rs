@@ -37,7 +37,9 @@ pub fn metric_label(metric: Metric) -> &'static str {
 /// (`radio.objective`), the others as [`metric_label`].
 pub fn metric_label_for(metric: Metric, objective: ObjectiveForm) -> &'static str {
     match (metric, objective) {
-        (Metric::Objective, ObjectiveForm::Min) => "objective min(R_access, R_fronthaul) (bit/s/Hz)",
+        (Metric::Objective, ObjectiveForm::Min) => {
+            "objective min(R_access, R_fronthaul) (bit/s/Hz)"
+        }
         (Metric::Objective, ObjectiveForm::PaperSum) => {
             "objective R_access + R_fronthaul, paper-sum (bit/s/Hz)"
         }

@@ -135,6 +135,10 @@ fn the_awgn_closed_form_only_where_the_chain_is_linear() {
     let r = &p.receivers[0];
     let n = r.symbols as f64;
     let tol = 4.0 * (want * (1.0 - want) / n).sqrt();
-    assert!((r.ser - want).abs() <= tol, "{} vs {want} (tol {tol})", r.ser);
+    assert!(
+        (r.ser - want).abs() <= tol,
+        "{} vs {want} (tol {tol})",
+        r.ser
+    );
     assert!(run("true").points[0].awgn_closed_form_ser.is_none());
 }

@@ -31,7 +31,7 @@ pub enum LinkCommand {
     Capacity(CapacityArgs),
     /// Error rates, SINR and rates of the ZF, LMMSE and MLP receivers against SNR and the
     /// amplifier's back-off (rapp) or beta (third-order, paper-literal).
-    Ber(BerArgs),
+    Ber(Box<BerArgs>),
 }
 
 /// `aru link capacity`.

@@ -10,8 +10,8 @@ use anyhow::{Context, Result};
 use aru_experiment::Builder;
 use aru_experiment::map::compute_map;
 use aru_experiment::spec::FronthaulModel;
-use aru_uav::scene::Metric;
 use aru_report::{Heatmap, Marker};
+use aru_uav::scene::Metric;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
