@@ -581,3 +581,49 @@ fn ber_prints_the_paper_literal_note_where_results_are_shown() {
     let ser = |i: usize| num(&s["points"][i]["receivers"][1], "ser");
     assert!(ser(1) > ser(0), "{} {}", ser(1), ser(0));
 }
+
+/// Points without a symbol error cannot sit on the log SER axis: the run says how many, and
+/// says nothing when every point has errors.
+#[test]
+fn ber_says_which_zero_ser_points_the_figure_cannot_draw() {
+    let d = tmp();
+    let run = |snr: &str| {
+        let out = aru_in(
+            d.path(),
+            &[
+                "link",
+                "ber",
+                "--snr-db",
+                snr,
+                "--frames",
+                "2",
+                "--symbols",
+                "2000",
+                "--receiver",
+                "zf,lmmse",
+                "--out",
+                "o",
+            ],
+        );
+        assert!(out.status.success());
+        let csv = read(&d.path().join("o"), "ber.csv");
+        let zero = csv
+            .lines()
+            .skip(1)
+            .filter(|l| l.split(',').nth(5) == Some("0"))
+            .count();
+        (String::from_utf8_lossy(&out.stderr).into_owned(), zero)
+    };
+    let (e, zero) = run("30");
+    assert_eq!(
+        zero, 2,
+        "both receivers error-free at 30 dB with 2000 symbols"
+    );
+    assert!(
+        e.contains("note: 2 receiver point(s) had no symbol error"),
+        "{e}"
+    );
+    let (e, zero) = run("0");
+    assert_eq!(zero, 0);
+    assert!(!e.contains("no symbol error"), "{e}");
+}
