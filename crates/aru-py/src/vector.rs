@@ -1,0 +1,479 @@
+//! `aru._aru.VecEnv`: N copies of one scenario stepped in one call, each with its own random
+//! stream, numpy arrays in and out. The engine behind `aru.UavVectorEnv` (Gymnasium) and
+//! `aru.sb3.AruVecEnv` (Stable-Baselines3).
+//!
+//! Copy `i` is exactly a single [`crate::env::Env`] seeded with the same seed: the same world,
+//! the same stream, the same draws in the same order. The autoreset mode decides what happens
+//! after a copy's episode ends:
+//!
+//! * `"next-step"` (Gymnasium's default): the step that ends it returns its last observation;
+//!   on the next call the copy's action is ignored and it is reset instead (reward 0, not
+//!   terminated, not truncated, metric NaN, flight 0).
+//! * `"same-step"` (Stable-Baselines3's `VecEnv`): the copy is reset within the step that ended
+//!   it; the observation returned is the new episode's first, the last one is in `final_obs`.
+//!
+//! The step loop writes into buffers allocated once; each call then copies them into fresh
+//! numpy arrays (so a caller may keep what it was given).
+
+use crate::config;
+use crate::env::stream;
+use crate::errors::arg_error;
+use crate::model::{FEATURE_NAMES, Model, N_FEATURES, Observation, step_world};
+use aru_experiment::World;
+use aru_experiment::rng::{ExpRng, stream_rng};
+use aru_rl::Env as _;
+use aru_uav::scenario::Scenario;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Largest number of copies.
+pub const MAX_ENVS: usize = 1 << 20;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Autoreset {
+    NextStep,
+    SameStep,
+}
+
+/// Per-copy episode state.
+#[derive(Clone)]
+struct Copy {
+    world: World,
+    rng: Option<ExpRng>,
+    state: usize,
+    length_m: f64,
+    /// The previous step ended the episode (next-step mode: reset on this call).
+    pending_reset: bool,
+    /// Reset at least once.
+    started: bool,
+}
+
+/// What one call returns, per copy.
+struct Buffers {
+    obs_index: Vec<i64>,
+    obs_features: Vec<f32>,
+    reward: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    state: Vec<i64>,
+    metric: Vec<f64>,
+    position_m: Vec<f64>,
+    length_m: Vec<f64>,
+    time_s: Vec<f64>,
+    energy_j: Vec<f64>,
+    /// Same-step mode: the copy's episode ended in this step.
+    done: Vec<bool>,
+    final_index: Vec<i64>,
+    final_features: Vec<f32>,
+}
+
+impl Buffers {
+    fn new(n: usize, observation: Observation) -> Self {
+        let f = if observation == Observation::Features {
+            n * N_FEATURES
+        } else {
+            0
+        };
+        Buffers {
+            obs_index: vec![0; n],
+            obs_features: vec![0.0; f],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            state: vec![0; n],
+            metric: vec![f64::NAN; n],
+            position_m: vec![0.0; 3 * n],
+            length_m: vec![0.0; n],
+            time_s: vec![0.0; n],
+            energy_j: vec![0.0; n],
+            done: vec![false; n],
+            final_index: vec![0; n],
+            final_features: vec![0.0; f],
+        }
+    }
+}
+
+/// N environments.
+#[pyclass(module = "aru._aru", name = "VecEnv")]
+pub struct VecEnv {
+    model: Model,
+    copies: Vec<Copy>,
+    mode: Autoreset,
+    actions: Vec<i64>,
+    out: Buffers,
+}
+
+/// Writes state `s`'s observation into slot `i`.
+#[inline]
+fn write_obs(model: &Model, index: &mut [i64], features: &mut [f32], i: usize, s: usize) {
+    match model.observation {
+        Observation::Index => index[i] = s as i64,
+        Observation::Features => features[i * N_FEATURES..(i + 1) * N_FEATURES]
+            .copy_from_slice(&model.features[s * N_FEATURES..(s + 1) * N_FEATURES]),
+    }
+}
+
+impl VecEnv {
+    /// Starts copy `i`'s episode and records its first observation and info.
+    #[inline]
+    fn reset_copy(model: &Model, c: &mut Copy, out: &mut Buffers, i: usize) {
+        // Guarded by the callers: every copy is seeded before its first reset.
+        if let Some(rng) = c.rng.as_mut() {
+            c.state = c.world.reset(rng);
+        } else {
+            c.state = c.world.start_state();
+        }
+        c.length_m = 0.0;
+        c.pending_reset = false;
+        c.started = true;
+        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
+        out.reward[i] = 0.0;
+        out.terminated[i] = false;
+        out.truncated[i] = false;
+        out.state[i] = c.state as i64;
+        out.metric[i] = f64::NAN;
+        out.position_m[3 * i..3 * i + 3].copy_from_slice(&c.world.position_m());
+        out.length_m[i] = 0.0;
+        out.time_s[i] = 0.0;
+        out.energy_j[i] = 0.0;
+    }
+
+    /// The step loop over every copy: no allocation, no Python.
+    fn step_loop(&mut self) {
+        let VecEnv {
+            model,
+            copies,
+            mode,
+            actions,
+            out,
+        } = self;
+        for (i, c) in copies.iter_mut().enumerate() {
+            out.done[i] = false;
+            if *mode == Autoreset::NextStep && c.pending_reset {
+                Self::reset_copy(model, c, out, i);
+                continue;
+            }
+            // Every started copy has a stream (checked by `step`).
+            let Some(rng) = c.rng.as_mut() else {
+                continue;
+            };
+            let o = step_world(
+                model,
+                &mut c.world,
+                c.state,
+                actions[i] as usize,
+                &mut c.length_m,
+                rng,
+            );
+            let st = o.step;
+            c.state = st.next_state;
+            write_obs(model, &mut out.obs_index, &mut out.obs_features, i, st.next_state);
+            out.reward[i] = st.reward;
+            out.terminated[i] = st.terminated;
+            out.truncated[i] = st.truncated;
+            out.state[i] = st.next_state as i64;
+            out.metric[i] = o.metric;
+            out.position_m[3 * i..3 * i + 3].copy_from_slice(&o.position_m);
+            out.length_m[i] = c.length_m;
+            let (t, e) = model.time_energy(c.length_m);
+            out.time_s[i] = t;
+            out.energy_j[i] = e;
+            let ended = st.terminated || st.truncated;
+            match *mode {
+                Autoreset::NextStep => c.pending_reset = ended,
+                Autoreset::SameStep => {
+                    if ended {
+                        out.done[i] = true;
+                        write_obs(
+                            model,
+                            &mut out.final_index,
+                            &mut out.final_features,
+                            i,
+                            st.next_state,
+                        );
+                        if let Some(rng) = c.rng.as_mut() {
+                            c.state = c.world.reset(rng);
+                        }
+                        c.length_m = 0.0;
+                        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
+                    }
+                }
+            }
+        }
+    }
+
+    fn obs_array<'py>(&self, py: Python<'py>, index: &[i64], features: &[f32]) -> PyResult<Bound<'py, PyAny>> {
+        let n = self.copies.len();
+        Ok(match self.model.observation {
+            Observation::Index => PyArray1::from_slice(py, index).into_any(),
+            Observation::Features => {
+                let a = PyArray2::<f32>::zeros(py, [n, N_FEATURES], false);
+                // SAFETY: `a` was just created here, is C-contiguous and no other reference to
+                // its data exists yet.
+                unsafe { a.as_slice_mut() }
+                    .map_err(|e| PyRuntimeError::new_err(format!("{e}")))?
+                    .copy_from_slice(features);
+                a.into_any()
+            }
+        })
+    }
+
+    /// `(obs, rewards, terminations, truncations, info)` of the buffers.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let n = self.copies.len();
+        let o = &self.out;
+        let obs = self.obs_array(py, &o.obs_index, &o.obs_features)?;
+        let info = PyDict::new(py);
+        info.set_item("state", PyArray1::from_slice(py, &o.state))?;
+        info.set_item("link_metric", PyArray1::from_slice(py, &o.metric))?;
+        info.set_item(
+            "position_m",
+            PyArray1::from_slice(py, &o.position_m).reshape([n, 3])?,
+        )?;
+        info.set_item("flight_length_m", PyArray1::from_slice(py, &o.length_m))?;
+        info.set_item("flight_time_s", PyArray1::from_slice(py, &o.time_s))?;
+        info.set_item("energy_j", PyArray1::from_slice(py, &o.energy_j))?;
+        if self.mode == Autoreset::SameStep {
+            info.set_item("done", PyArray1::from_slice(py, &o.done))?;
+            info.set_item(
+                "final_obs",
+                self.obs_array(py, &o.final_index, &o.final_features)?,
+            )?;
+        }
+        pyo3::types::PyTuple::new(
+            py,
+            [
+                obs,
+                PyArray1::from_slice(py, &o.reward).into_any(),
+                PyArray1::from_slice(py, &o.terminated).into_any(),
+                PyArray1::from_slice(py, &o.truncated).into_any(),
+                info.into_any(),
+            ],
+        )
+    }
+}
+
+#[pymethods]
+impl VecEnv {
+    /// `VecEnv(num_envs, scenario, config=None, observation="index", autoreset="next-step",
+    /// origin=None)`.
+    #[new]
+    #[pyo3(signature = (num_envs, scenario, config=None, observation="index", autoreset="next-step", origin=None))]
+    fn new(
+        num_envs: i64,
+        scenario: &str,
+        config: Option<&Bound<'_, PyAny>>,
+        observation: &str,
+        autoreset: &str,
+        origin: Option<&str>,
+    ) -> PyResult<Self> {
+        if !(1..=MAX_ENVS as i64).contains(&num_envs) {
+            return Err(arg_error(
+                "num_envs",
+                format!("= {num_envs} is out of range; allowed 1 to {MAX_ENVS}"),
+            ));
+        }
+        let mode = match autoreset {
+            "next-step" => Autoreset::NextStep,
+            "same-step" => Autoreset::SameStep,
+            other => {
+                return Err(arg_error(
+                    "autoreset",
+                    format!("= {other:?} is not one of: \"next-step\", \"same-step\""),
+                ));
+            }
+        };
+        let origin = origin
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("scenario={scenario:?}"));
+        let model = Model::new(config, scenario, &origin, observation)?;
+        let n = num_envs as usize;
+        let start = model.world.start_state();
+        let copies = (0..n)
+            .map(|_| Copy {
+                world: model.world.clone(),
+                rng: None,
+                state: start,
+                length_m: 0.0,
+                pending_reset: false,
+                started: false,
+            })
+            .collect();
+        let out = Buffers::new(n, model.observation);
+        Ok(VecEnv {
+            model,
+            copies,
+            mode,
+            actions: vec![0; n],
+            out,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.copies.len()
+    }
+
+    /// Seeds copy `i`'s stream with `stream_rng(seed, stream)`.
+    #[pyo3(signature = (i, seed, stream="learning"))]
+    fn seed(&mut self, i: usize, seed: &Bound<'_, PyAny>, stream: &str) -> PyResult<()> {
+        let n = self.copies.len();
+        let seed = config::seed_arg(&format!("seed[{i}]"), seed)?;
+        let stream = self::stream(stream)?;
+        let c = self
+            .copies
+            .get_mut(i)
+            .ok_or_else(|| arg_error("i", format!("= {i} is out of range; allowed 0 to {}", n - 1)))?;
+        c.rng = Some(stream_rng(seed, stream));
+        Ok(())
+    }
+
+    /// Whether copy `i` has a seeded stream.
+    fn seeded(&self, i: usize) -> bool {
+        self.copies.get(i).is_some_and(|c| c.rng.is_some())
+    }
+
+    /// Resets every copy (or those where `mask` is true): `(obs, info)` of every copy (the
+    /// others keep their last observation and info).
+    #[pyo3(signature = (mask=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        mask: Option<PyReadonlyArray1<'py, bool>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let n = self.copies.len();
+        let mask: Option<Vec<bool>> = match &mask {
+            Some(m) => {
+                let m = m.as_slice().map_err(|e| arg_error("reset_mask", format!("must be contiguous: {e}")))?;
+                if m.len() != n {
+                    return Err(arg_error(
+                        "reset_mask",
+                        format!("has {} entries; expected num_envs = {n}", m.len()),
+                    ));
+                }
+                Some(m.to_vec())
+            }
+            None => None,
+        };
+        for (i, c) in self.copies.iter().enumerate() {
+            if mask.as_ref().is_none_or(|m| m[i]) && c.rng.is_none() {
+                return Err(PyRuntimeError::new_err(format!(
+                    "copy {i} has no seed yet: call seed() first"
+                )));
+            }
+        }
+        let VecEnv {
+            model, copies, out, ..
+        } = self;
+        for (i, c) in copies.iter_mut().enumerate() {
+            if mask.as_ref().is_none_or(|m| m[i]) {
+                Self::reset_copy(model, c, out, i);
+                out.done[i] = false;
+            }
+        }
+        let t = self.outputs(py)?;
+        Ok((t.get_item(0)?, t.get_item(4)?))
+    }
+
+    /// Steps every copy with `actions` (int64, one per copy): `(obs, rewards, terminations,
+    /// truncations, info)`, info holding arrays `state`, `link_metric`, `position_m`,
+    /// `flight_length_m`, `flight_time_s`, `energy_j` (and in same-step mode `done` and
+    /// `final_obs`).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, i64>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let n = self.copies.len();
+        if actions.len() != n {
+            return Err(arg_error(
+                "actions",
+                format!("has {} entries; expected num_envs = {n}", actions.len()),
+            ));
+        }
+        let a = actions
+            .as_slice()
+            .map_err(|e| arg_error("actions", format!("must be contiguous: {e}")))?;
+        let na = self.model.num_actions() as u64;
+        for (i, (&x, c)) in a.iter().zip(&self.copies).enumerate() {
+            let ignored = self.mode == Autoreset::NextStep && c.pending_reset;
+            if !ignored && (x < 0 || x as u64 >= na) {
+                return Err(arg_error(
+                    &format!("actions[{i}]"),
+                    format!("= {x} is out of range; allowed 0 to {}", na - 1),
+                ));
+            }
+            if !c.started {
+                return Err(PyRuntimeError::new_err(format!(
+                    "copy {i} was never reset: call reset() first"
+                )));
+            }
+        }
+        self.actions.copy_from_slice(a);
+        py.detach(|| self.step_loop());
+        self.outputs(py)
+    }
+
+    // ---- the scenario -------------------------------------------------------------------
+
+    #[getter]
+    fn scenario(&self) -> &'static str {
+        self.model.kind.name()
+    }
+
+    #[getter]
+    fn observation(&self) -> &'static str {
+        self.model.observation.name()
+    }
+
+    #[getter]
+    fn autoreset(&self) -> &'static str {
+        match self.mode {
+            Autoreset::NextStep => "next-step",
+            Autoreset::SameStep => "same-step",
+        }
+    }
+
+    #[getter]
+    fn num_states(&self) -> usize {
+        self.model.num_states()
+    }
+
+    #[getter]
+    fn num_actions(&self) -> usize {
+        self.model.num_actions()
+    }
+
+    #[getter]
+    fn max_steps(&self) -> usize {
+        self.model.max_steps
+    }
+
+    #[getter]
+    fn feature_names(&self) -> Vec<&'static str> {
+        FEATURE_NAMES.to_vec()
+    }
+
+    #[getter]
+    fn action_names(&self) -> Vec<&'static str> {
+        self.model.world.action_names().to_vec()
+    }
+
+    #[getter]
+    fn config_toml(&self) -> String {
+        self.model.valid.to_toml()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "aru._aru.VecEnv(num_envs={}, scenario={:?}, states={}, observation={:?}, autoreset={:?})",
+            self.copies.len(),
+            self.model.kind.name(),
+            self.model.num_states(),
+            self.model.observation.name(),
+            self.autoreset()
+        )
+    }
+}

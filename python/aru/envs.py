@@ -1,0 +1,325 @@
+"""The Gymnasium environment :class:`UavEnv` (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``).
+
+Seeding
+-------
+Every random number of an episode (the UAV's position in its cell after each move, the wind
+slip of the up/down MDP) comes from one of aru's seeded streams, Xoshiro256++ seeded by
+``aru_experiment::rng::stream_rng(seed, stream)``:
+
+* ``reset(seed=S)`` seeds Gymnasium's ``np_random`` with ``S`` (``super().reset(seed=S)``) and
+  aru's stream with ``stream_rng(S, learning)``: the stream ``aru train --seed S`` learns on.
+  ``reset(seed=S, options={"stream": "evaluation"})`` takes the stream of ``aru train``'s
+  greedy flight (``aru eval --seed S``) instead.
+* ``reset()`` without a seed does not reseed: the next episode continues the stream, as
+  ``aru train``'s next episode does (the scenarios draw nothing on reset). So the episodes after
+  ``reset(seed=S)`` are, for the same actions, the episodes ``aru train`` runs on seed ``S``.
+* The very first ``reset()`` without a seed seeds aru's stream from ``np_random`` (itself seeded
+  from entropy by Gymnasium): random, as Gymnasium users expect, and reproducible from
+  ``np_random_seed``.
+
+``env.unwrapped.aru_rng`` draws from the same stream, for an agent that wants to reproduce aru's
+Rust learners draw for draw (see ``python/examples/q_learning_numpy.py``).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _aru
+
+__all__ = ["UavEnv", "StreamDraws", "observation_space", "RESET_OPTIONS"]
+
+#: The keys ``reset(options=...)`` reads.
+RESET_OPTIONS = ("stream",)
+
+_STREAMS = ("learning", "evaluation")
+
+
+def observation_space(observation: str, num_states: int) -> spaces.Space:
+    """The observation space of one environment: ``Discrete(num_states)`` for
+    ``"index"``, the 7 features as a float32 ``Box`` for ``"features"``."""
+    if observation == "features":
+        return spaces.Box(
+            low=np.asarray(_aru.FEATURE_LOW, dtype=np.float32),
+            high=np.asarray(_aru.FEATURE_HIGH, dtype=np.float32),
+            dtype=np.float32,
+        )
+    return spaces.Discrete(num_states)
+
+
+class StreamDraws:
+    """Draws from an environment's aru stream, in the forms aru's learners use."""
+
+    __slots__ = ("_core",)
+
+    def __init__(self, core: _aru.Env) -> None:
+        self._core = core
+
+    def random(self) -> float:
+        """A uniform float in [0, 1) (rand's ``random::<f64>()``)."""
+        return self._core.draw_random()
+
+    def below(self, n: int) -> int:
+        """A uniform integer in ``0..n`` (rand's ``random_range(0..n)``)."""
+        return self._core.draw_below(n)
+
+
+class UavEnv(gym.Env):
+    """One aru scenario as a Gymnasium environment.
+
+    Args:
+        scenario: ``"grid"`` (scenario 1, 4 actions north/south/east/west, 6 in 3-D) or
+            ``"updown"`` (scenario 2, actions up/down). The registered ids set it.
+        config: aru's configuration, read as the command line reads it: ``None`` (the
+            embedded defaults), a TOML file path, a dict of dotted keys (``{"grid.cells_x":
+            20}``; nested dicts are flattened), or ``(path, dict)``. Refused with
+            :class:`aru.ConfigError` (a ``ValueError``) naming the key, where it was set and
+            the allowed range.
+        observation: ``"index"`` (the state, ``Discrete(num_states)``) or ``"features"`` (a
+            float32 vector for function approximation: the cell centre's normalised x and y,
+            its normalised altitude, the distance to B over the area's diagonal, the cell's
+            expected link metric min-max normalised, the unit vector to the associated tower;
+            names in ``feature_names``). Features are a function of the state.
+        render_mode: ``None``, ``"rgb_array"`` (the heat map of the metric, sub-regions,
+            clusters, towers, A, B and the path so far) or ``"ansi"`` (the grid as text).
+
+    ``step`` returns ``(obs, reward, terminated, truncated, info)``; ``info`` carries
+    ``state``, ``link_metric`` (measured at the drawn position, in ``metric_unit``; NaN after a
+    reset), ``position_m``, and the episode's ``flight_length_m``, ``flight_time_s`` and
+    ``energy_j`` along the cell centres (as ``aru train`` reports its flight). Episodes are
+    truncated at aru's own step limit ``max_steps`` (``grid.max_steps``).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+
+    def __init__(
+        self,
+        scenario: str = "grid",
+        config: Any = None,
+        observation: str = "index",
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode = {render_mode!r} is not one of: None, "
+                + ", ".join(repr(m) for m in self.metadata["render_modes"])
+            )
+        self._init_kwargs = {
+            "scenario": scenario,
+            "config": copy.deepcopy(config),
+            "observation": observation,
+            "render_mode": render_mode,
+        }
+        self._core = _aru.Env(
+            scenario, config, observation, origin=f"UavEnv(scenario={scenario!r})"
+        )
+        self.render_mode = render_mode
+        self.observation_space = observation_space(observation, self._core.num_states)
+        self.action_space = spaces.Discrete(self._core.num_actions)
+        self._closed = False
+        self._warned_ended = False
+
+    # ---- Gymnasium's API -----------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Starts an episode at A. See the module docs for how ``seed`` maps onto aru's
+        streams; ``options`` may hold ``"stream"``: ``"learning"`` (default) or
+        ``"evaluation"``, read with a seed."""
+        super().reset(seed=seed)
+        self._check_open()
+        stream = "learning"
+        if options:
+            unknown = sorted(set(options) - set(RESET_OPTIONS))
+            if unknown:
+                raise ValueError(
+                    f"reset options {unknown} are not known; allowed keys: {list(RESET_OPTIONS)}"
+                )
+            stream = options.get("stream", "learning")
+            if stream not in _STREAMS:
+                raise ValueError(
+                    f"options['stream'] = {stream!r} is not one of: {', '.join(map(repr, _STREAMS))}"
+                )
+            if "stream" in options and seed is None:
+                raise ValueError(
+                    "options['stream'] selects the stream of a seed: pass seed= with it"
+                )
+        if seed is not None:
+            self._core.seed(seed, stream)
+        elif not self._core.seeded:
+            self._core.seed(_entropy_seed(self.np_random), stream)
+        self._warned_ended = False
+        return self._core.reset()
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One move; ``action`` an int in ``action_space``."""
+        core = self._core
+        if core.ended and not self._warned_ended:
+            self._warned_ended = True
+            gym.logger.warn(
+                "step() called after the episode ended (terminated or truncated); "
+                "call reset() to start a new one"
+            )
+        return core.step(action)
+
+    def render(self) -> np.ndarray | str | None:
+        """The current frame: an ``(H, W, 3)`` uint8 array (``"rgb_array"``) or text
+        (``"ansi"``)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; create the environment with "
+                'render_mode="rgb_array" or "ansi"'
+            )
+            return None
+        self._check_open()
+        if self.render_mode == "ansi":
+            return self._core.render_ansi()
+        return self._core.render_rgb()
+
+    def close(self) -> None:
+        """Releases nothing that needs releasing; calling it again is harmless."""
+        self._closed = True
+
+    # ---- aru's additions -----------------------------------------------------------------
+
+    @property
+    def aru_rng(self) -> StreamDraws:
+        """Draws from this environment's aru stream (for agents that reproduce aru's
+        learners)."""
+        return StreamDraws(self._core)
+
+    @property
+    def scenario(self) -> str:
+        return self._core.scenario
+
+    @property
+    def observation(self) -> str:
+        return self._core.observation
+
+    @property
+    def num_states(self) -> int:
+        return self._core.num_states
+
+    @property
+    def num_actions(self) -> int:
+        return self._core.num_actions
+
+    @property
+    def max_steps(self) -> int:
+        """aru's step limit of an episode (truncation)."""
+        return self._core.max_steps
+
+    @property
+    def start_state(self) -> int:
+        return self._core.start_state
+
+    @property
+    def shortest_steps(self) -> int:
+        return self._core.shortest_steps
+
+    @property
+    def state(self) -> int:
+        return self._core.state
+
+    @property
+    def action_names(self) -> list[str]:
+        return self._core.action_names
+
+    @property
+    def feature_names(self) -> list[str]:
+        return self._core.feature_names
+
+    @property
+    def metric_name(self) -> str:
+        return self._core.metric_name
+
+    @property
+    def metric_unit(self) -> str:
+        return self._core.metric_unit
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The checked configuration, a dict of sections (every key)."""
+        return self._core.config
+
+    @property
+    def config_toml(self) -> str:
+        """The checked configuration as TOML (loads back as ``config=``)."""
+        return self._core.config_toml
+
+    def is_goal(self, state: int) -> bool:
+        return self._core.is_goal(state)
+
+    def centres_m(self) -> np.ndarray:
+        """Cell centre ``[x_m, y_m, h_m]`` of every state, ``(num_states, 3)``."""
+        return self._core.centres_m()
+
+    def state_features(self) -> np.ndarray:
+        """The feature vector of every state, ``(num_states, 7)`` float32."""
+        return self._core.state_features()
+
+    def expected_metric(self) -> np.ndarray:
+        return self._core.expected_metric()
+
+    def expected_reward(self) -> np.ndarray:
+        return self._core.expected_reward()
+
+    def grid_parameters(self) -> dict[str, Any]:
+        """The parameters of a 2-D ``access-pl`` gridworld, for reimplementing it elsewhere
+        (the pure-Python baseline of the benchmarks)."""
+        return self._core.grid_parameters()
+
+    def known_model(self) -> dict[str, Any]:
+        """The scenario's known model (what aru's DP solves), as arrays."""
+        return self._core.known_model()
+
+    def best_expected_return(self) -> float:
+        """The best expected undiscounted return from A within ``max_steps`` on the known
+        model (finite-horizon DP, exact; computed once): ``aru train``'s
+        ``best_expected_return``."""
+        return self._core.best_expected_return()
+
+    def policy_expected_return(self, actions: Any) -> float:
+        """The expected undiscounted return from A within ``max_steps`` of the deterministic
+        policy ``actions[state]`` on the known model."""
+        return self._core.policy_expected_return(np.ascontiguousarray(actions, dtype=np.int64))
+
+    # ---- Python conventions --------------------------------------------------------------
+
+    def __repr__(self) -> str:
+        return (
+            f"UavEnv(scenario={self.scenario!r}, states={self.num_states}, "
+            f"actions={self.num_actions}, observation={self.observation!r}, "
+            f"render_mode={self.render_mode!r})"
+        )
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A pickled environment comes back freshly built from the same arguments: reset it.
+        return {"init_kwargs": self._init_kwargs, "spec": self.spec}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_kwargs"])
+        self.spec = state["spec"]
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> UavEnv:
+        # A deep copy keeps the episode and the stream (the Rust state is cloned).
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            setattr(new, k, copy.deepcopy(v, memo))
+        return new
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("the environment is closed")
+
+
+def _entropy_seed(rng: np.random.Generator) -> int:
+    """A 64-bit seed for aru's stream drawn from Gymnasium's ``np_random``."""
+    return int(rng.integers(0, 2**64, dtype=np.uint64))

@@ -1,0 +1,174 @@
+"""Stable-Baselines3's ``VecEnv`` over aru's native vector env (SB3 does not accept Gymnasium
+vector envs).
+
+SB3's contract differs from Gymnasium's: ``reset()`` returns observations only, seeds come from
+``seed()`` before it, ``step`` returns ``(obs, rewards, dones, infos)`` with a list of per-copy
+info dicts, and a copy whose episode ends is reset within the same step, its last observation in
+``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]`` telling truncation
+from termination. :class:`AruVecEnv` does exactly what ``DummyVecEnv`` over N
+:class:`aru.UavEnv` does with the same seeds (a test checks it), stepping the copies natively.
+
+Requires ``stable-baselines3`` (``pip install "./python[sb3]"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from . import ENV_IDS, _aru
+from .envs import _entropy_seed, observation_space
+
+__all__ = ["AruVecEnv", "make_vec_env"]
+
+
+class AruVecEnv(VecEnv):
+    """N copies of an aru scenario as a Stable-Baselines3 ``VecEnv``.
+
+    Args:
+        num_envs: the number of copies.
+        scenario, config, observation: as for :class:`aru.UavEnv`.
+        seed: if given, copy ``i`` is seeded with ``seed + i`` at the first ``reset()`` (as
+            ``VecEnv.seed(seed)`` does).
+    """
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str = "grid",
+        config: Any = None,
+        observation: str = "index",
+        seed: int | None = None,
+    ) -> None:
+        self._core = _aru.VecEnv(
+            num_envs,
+            scenario,
+            config,
+            observation,
+            "same-step",
+            origin=f"AruVecEnv(scenario={scenario!r})",
+        )
+        self.render_mode = None
+        self._entropy = np.random.default_rng()
+        self._actions = np.zeros(num_envs, dtype=np.int64)
+        obs_space = observation_space(observation, self._core.num_states)
+        super().__init__(num_envs, obs_space, spaces.Discrete(self._core.num_actions))
+        if seed is not None:
+            self.seed(seed)
+
+    # ---- SB3's VecEnv --------------------------------------------------------------------
+
+    def reset(self) -> VecEnvObs:
+        core = self._core
+        for i, s in enumerate(self._seeds):
+            opts = self._options[i] if self._options else {}
+            stream = opts.get("stream", "learning") if opts else "learning"
+            if s is not None:
+                core.seed(i, s, stream)
+            elif not core.seeded(i):
+                core.seed(i, _entropy_seed(self._entropy), stream)
+        obs, info = core.reset(None)
+        self.reset_infos = [_info_at(info, i) for i in range(self.num_envs)]
+        self._start_info = dict(self.reset_infos[0])
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        a = np.asarray(actions, dtype=np.int64).reshape(-1)
+        if a.shape != (self.num_envs,):
+            raise ValueError(f"actions has {a.size} entries; expected num_envs = {self.num_envs}")
+        self._actions = a
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, terminated, truncated, info = self._core.step(self._actions)
+        dones = info["done"]
+        final = info["final_obs"]
+        time_limit = truncated & ~terminated
+        infos: list[dict[str, Any]] = [_info_at(info, i) for i in range(self.num_envs)]
+        for i in range(self.num_envs):
+            infos[i]["TimeLimit.truncated"] = bool(time_limit[i])
+        for i in np.flatnonzero(dones):
+            infos[i]["terminal_observation"] = final[i]
+            self.reset_infos[i] = dict(self._start_info)
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        pass
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attributes every copy shares: ``render_mode``, ``num_states``, ``num_actions``,
+        ``max_steps``, ``scenario``, ``observation``, ``observation_space``, ``action_space``."""
+        shared = {
+            "render_mode": None,
+            "num_states": self._core.num_states,
+            "num_actions": self._core.num_actions,
+            "max_steps": self._core.max_steps,
+            "scenario": self._core.scenario,
+            "observation": self._core.observation,
+            "observation_space": self.observation_space,
+            "action_space": self.action_space,
+        }
+        if attr_name not in shared:
+            raise AttributeError(
+                f"AruVecEnv copies have no attribute {attr_name!r}; known: {sorted(shared)}"
+            )
+        return [shared[attr_name] for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(
+            f"cannot set {attr_name!r}: AruVecEnv copies are configured through config="
+        )
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        raise AttributeError(
+            f"AruVecEnv copies have no Python methods to call ({method_name!r}); use aru.UavEnv"
+        )
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        if indices is None:
+            return list(range(self.num_envs))
+        if isinstance(indices, int):
+            return [indices]
+        assert isinstance(indices, Iterable)
+        return list(indices)
+
+    def __repr__(self) -> str:
+        return (
+            f"AruVecEnv(num_envs={self.num_envs}, scenario={self._core.scenario!r}, "
+            f"observation={self._core.observation!r})"
+        )
+
+
+def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, **kwargs: Any) -> AruVecEnv:
+    """:class:`AruVecEnv` of a registered id (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``), like
+    SB3's ``make_vec_env``; ``kwargs`` are ``config=`` and ``observation=``."""
+    if env_id not in ENV_IDS:
+        raise ValueError(f"env_id = {env_id!r} is not one of: {', '.join(ENV_IDS)}")
+    return AruVecEnv(n_envs, ENV_IDS[env_id], seed=seed, **kwargs)
+
+
+_KEYS = ("state", "link_metric", "flight_length_m", "flight_time_s", "energy_j")
+
+
+def _info_at(info: dict[str, Any], i: int) -> dict[str, Any]:
+    d = {k: info[k][i].item() for k in _KEYS}
+    d["position_m"] = info["position_m"][i].copy()
+    return d

@@ -1,0 +1,178 @@
+"""The native vector environment :class:`UavVectorEnv`: N copies of one scenario stepped in one
+call from Rust, numpy arrays in and out, with Gymnasium's default next-step autoreset.
+
+``gymnasium.make_vec("aru/UavGrid-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+returns it. Copy ``i`` is exactly a :class:`aru.UavEnv` reset with the same seed (``reset(seed=S)``
+gives copy ``i`` the seed ``S + i``, as Gymnasium's ``SyncVectorEnv`` does), so it is equal, step
+for step, to ``SyncVectorEnv`` over N single environments with the same seeds.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from . import _aru
+from .envs import _STREAMS, _entropy_seed, observation_space
+
+__all__ = ["UavVectorEnv", "INFO_KEYS"]
+
+#: The keys of ``info`` (each with its ``_key`` mask, all true).
+INFO_KEYS = (
+    "state",
+    "link_metric",
+    "position_m",
+    "flight_length_m",
+    "flight_time_s",
+    "energy_j",
+)
+
+_RESET_OPTIONS = ("reset_mask", "stream")
+
+
+class UavVectorEnv(gym.vector.VectorEnv):
+    """N copies of an aru scenario, stepped natively.
+
+    Args:
+        num_envs: the number of copies N (1 to 2**20).
+        scenario, config, observation: as for :class:`aru.UavEnv`.
+        render_mode: must be ``None`` (render a single :class:`aru.UavEnv` to see a flight).
+
+    ``reset(seed=..., options=...)``: ``seed`` an int (copy ``i`` gets ``seed + i``), a list of
+    N ints or ``None`` entries, or ``None``; ``options`` may hold ``"reset_mask"`` (a bool array
+    of N: reset only those copies) and ``"stream"`` (``"learning"`` or ``"evaluation"``, for the
+    seeded copies). ``step(actions)`` takes N ints and returns ``(obs, rewards, terminations,
+    truncations, info)``; ``info`` holds one array per key of :data:`INFO_KEYS` with its
+    ``_key`` mask.
+    """
+
+    metadata: dict[str, Any] = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": [],
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str = "grid",
+        config: Any = None,
+        observation: str = "index",
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode = {render_mode!r}: the vector env does not render; "
+                "render a single aru.UavEnv (gymnasium.make) instead"
+            )
+        self._core = _aru.VecEnv(
+            num_envs,
+            scenario,
+            config,
+            observation,
+            "next-step",
+            origin=f"UavVectorEnv(scenario={scenario!r})",
+        )
+        self.num_envs = int(num_envs)
+        self.render_mode = None
+        self.single_observation_space = observation_space(observation, self._core.num_states)
+        self.single_action_space = spaces.Discrete(self._core.num_actions)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if isinstance(seed, (list, tuple)):
+            if len(seed) != n:
+                raise ValueError(
+                    f"seed has {len(seed)} entries; expected num_envs = {n} (or one int)"
+                )
+            seeds = list(seed)
+            super().reset(seed=None)
+        else:
+            super().reset(seed=seed)
+            seeds = [None] * n if seed is None else [seed + i for i in range(n)]
+        stream = "learning"
+        mask = None
+        if options:
+            unknown = sorted(set(options) - set(_RESET_OPTIONS))
+            if unknown:
+                raise ValueError(
+                    f"reset options {unknown} are not known; allowed keys: {list(_RESET_OPTIONS)}"
+                )
+            stream = options.get("stream", "learning")
+            if stream not in _STREAMS:
+                raise ValueError(
+                    f"options['stream'] = {stream!r} is not one of: {', '.join(map(repr, _STREAMS))}"
+                )
+            if "reset_mask" in options:
+                mask = options["reset_mask"]
+                if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+                    raise ValueError(
+                        f"options['reset_mask'] must be a numpy bool array of shape ({n},)"
+                    )
+                if not mask.any():
+                    raise ValueError("options['reset_mask'] must hold at least one True")
+        core = self._core
+        for i, s in enumerate(seeds):
+            if mask is not None and not mask[i]:
+                continue
+            if s is not None:
+                core.seed(i, s, stream)
+            elif not core.seeded(i):
+                core.seed(i, _entropy_seed(self.np_random), stream)
+        obs, info = core.reset(mask)
+        return obs, _with_masks(info, n)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = actions if type(actions) is np.ndarray and actions.dtype == np.int64 else np.asarray(actions, dtype=np.int64)
+        obs, rewards, terminations, truncations, info = self._core.step(a.reshape(-1))
+        return obs, rewards, terminations, truncations, _with_masks(info, self.num_envs)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        pass
+
+    # ---- aru's additions -----------------------------------------------------------------
+
+    @property
+    def scenario(self) -> str:
+        return self._core.scenario
+
+    @property
+    def observation(self) -> str:
+        return self._core.observation
+
+    @property
+    def num_states(self) -> int:
+        return self._core.num_states
+
+    @property
+    def max_steps(self) -> int:
+        return self._core.max_steps
+
+    @property
+    def config_toml(self) -> str:
+        return self._core.config_toml
+
+    def __repr__(self) -> str:
+        name = self.spec.id if self.spec is not None else f"scenario={self.scenario!r}"
+        return f"UavVectorEnv({name}, num_envs={self.num_envs}, observation={self.observation!r})"
+
+
+def _with_masks(info: dict[str, Any], n: int) -> dict[str, Any]:
+    """Gymnasium's vector info: every key with its ``_key`` mask (every copy has every key)."""
+    mask = np.ones(n, dtype=np.bool_)
+    for k in INFO_KEYS:
+        info["_" + k] = mask
+    return info
