@@ -10,6 +10,8 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$PWD
+# Cargo's target directory (the aru binary the CLI-equality tests run, the wheel's build).
+target_dir=${CARGO_TARGET_DIR:-$root/target}
 venv=$root/target/py-test
 python=${ARU_PYTHON:-python3}
 export PIP_CACHE_DIR=$root/target/pip-cache PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_PROGRESS_BAR=off
@@ -41,7 +43,7 @@ echo "== pip install ./python"
 
 echo "== pytest python/tests"
 set +e
-ARU_BIN=$root/target/release/aru "$venv/bin/python" -m pytest python/tests -p no:cacheprovider -q
+ARU_BIN=$target_dir/release/aru "$venv/bin/python" -m pytest python/tests -p no:cacheprovider -q
 status=$?
 set -e
 if [ "$status" -eq 5 ]; then

@@ -279,15 +279,21 @@ class UavEnv(gym.Env):
         """The scenario's known model (what aru's DP solves), as arrays."""
         return self._core.known_model()
 
+    def optimum(self) -> dict[str, Any]:
+        """The best expected undiscounted return from A within ``max_steps``, as ``aru train``
+        reports it: ``{"value": float, "kind": "exact" | "lower-bound" | "unknown", "method":
+        str}``. ``"exact"`` under the default ``grid.reward_rule = "markov"`` (and for the
+        up/down MDP); the ``"paper"`` rule's optimum is exact only up to 16 cells. Computed once.
+        """
+        return self._core.optimum()
+
     def best_expected_return(self) -> float:
-        """The best expected undiscounted return from A within ``max_steps`` on the known
-        model (finite-horizon DP, exact; computed once): ``aru train``'s
-        ``best_expected_return``."""
-        return self._core.best_expected_return()
+        """``optimum()["value"]``: ``aru train``'s ``best_expected_return``."""
+        return self._core.optimum()["value"]
 
     def policy_expected_return(self, actions: Any) -> float:
         """The expected undiscounted return from A within ``max_steps`` of the deterministic
-        policy ``actions[state]`` on the known model."""
+        policy ``actions[state]``, as ``aru train`` computes ``policy_expected_return``."""
         return self._core.policy_expected_return(np.ascontiguousarray(actions, dtype=np.int64))
 
     # ---- Python conventions --------------------------------------------------------------

@@ -3,7 +3,9 @@ baseline of the single-environment benchmark: what a Python user would write wit
 native core. It takes its parameters (layout, A2G models, fitted reward) from
 ``UavEnv.grid_parameters()`` and implements the step as ``crates/aru-uav/src/grid.rs`` does:
 move, uniform position in the new cell, the exact A2G path loss to the sub-region's cluster,
-min-max normalisation, sigmoid, the penalty rule, termination at B, truncation at the limit.
+min-max normalisation, sigmoid, the reward rule (``markov``: the link reward minus the step's
+energy cost, plus the landing bonus at B; ``paper``: the paper's revisit penalty), termination
+at B, truncation at the limit.
 
 With ``grid.path_loss_table = false`` and the same uniforms (``draw=`` a function returning the
 next uniform, e.g. ``UavEnv.aru_rng.random`` of a second environment seeded alike) its
@@ -39,7 +41,10 @@ class PureGridEnv(gym.Env):
         self.clusters = params["clusters_m"]
         self.models = params["access_models"]
         self.gx, self.gy = params["goal"]
-        self.penalty = params["penalty"]
+        self.rule = params["reward_rule"]
+        self.move_costs = params["move_costs"]
+        self.bump_cost = params["bump_cost"]
+        self.landing_bonus = params["landing_bonus"]
         self.max_steps = params["max_steps"]
         self.offset = params["normaliser_offset"]
         self.scale = params["normaliser_scale"]
@@ -104,15 +109,18 @@ class PureGridEnv(gym.Env):
         metric = self.path_loss_db(x, y)
         d_old = abs(self.ix - self.gx) + abs(self.iy - self.gy)
         d_new = abs(ix - self.gx) + abs(iy - self.gy)
-        fresh = self.visited[s] != self.epoch
-        self.visited[s] = self.epoch
-        if not self.penalty or fresh or d_new < d_old:
-            t = min(max((metric - self.offset) * self.scale, self.floor), 1.0)
-            reward = 1.0 / (1.0 + math.exp(-t))
+        terminated = d_new == 0
+        t = min(max((metric - self.offset) * self.scale, self.floor), 1.0)
+        link = 1.0 / (1.0 + math.exp(-t))
+        if self.rule == "markov":
+            moved = (ix, iy) != (self.ix, self.iy)
+            cost = self.move_costs[action] if moved else self.bump_cost
+            reward = link - cost + (self.landing_bonus if terminated else 0.0)
         else:
-            reward = -1.0
+            fresh = self.visited[s] != self.epoch
+            self.visited[s] = self.epoch
+            reward = link if fresh or d_new < d_old else -1.0
         self.ix, self.iy = ix, iy
         self.steps += 1
-        terminated = d_new == 0
         truncated = not terminated and self.steps >= self.max_steps
         return s, reward, terminated, truncated, {"link_metric": metric}

@@ -150,7 +150,7 @@ def main() -> None:
     ]
     print(f"{u.num_states} states, {st['episodes']} episodes, alpha {st['alpha']}, "
           f"gamma {st['gamma']}, epsilon {st['epsilon']}, seed {st['seed']}")
-    print(f"best expected return (exact DP on the known model): {best:.6f}")
+    print(f"best expected return ({u.optimum()['kind']}, {u.optimum()['method']}): {best:.6f}")
     print(f"{'run':<24} {'mean return, last ' + str(w):>24} {'greedy policy: expected return':>32} {'gap':>10}")
     for name, ret, q in rows:
         pol = u.policy_expected_return(q.argmax(axis=1))

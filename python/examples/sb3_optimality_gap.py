@@ -4,7 +4,7 @@ Run from the repository root after ``pip install "./python[sb3]"``::
 
     python python/examples/sb3_optimality_gap.py                     # DQN, 200k steps
     python python/examples/sb3_optimality_gap.py --algo ppo --steps 400000
-    python python/examples/sb3_optimality_gap.py --set grid.reward_rule=markov   # once it exists
+    python python/examples/sb3_optimality_gap.py --set grid.landing_bonus=2
 
 A 40 x 40 grid has 1,600 cells and episodes of up to ``grid.max_steps`` moves: tabular
 Q-learning with the same budget of environment steps visits most cells a handful of times. The
@@ -16,10 +16,12 @@ the scenario's known model (finite-horizon DP, undiscounted, within the step lim
 optimality gap ``best expected return - policy's expected return`` is exact, not an estimate.
 Flown greedy returns (mean of ``--eval-episodes`` flights) are reported beside it.
 
-The default configuration turns the penalty rule off (``grid.penalty = false``): with it on,
-the known model reads the history-dependent penalty pessimistically and its optimum is not the
-environment's; without it the known model is exact in expectation. Configuration keys pass
-through ``--set`` to aru's loader unchanged.
+It uses aru's default reward rule, ``grid.reward_rule = "markov"`` (the link reward minus the
+step's energy cost): the reward is Markov in the cell, so the known model is the environment in
+expectation and its optimum is exact (``env.optimum()["kind"] == "exact"``). Under the
+``"paper"`` rule (the revisit penalty depends on the path) a 40 x 40 grid has no exact optimum,
+only a lower bound, and the script says so. Configuration keys pass through ``--set`` to aru's
+loader unchanged.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import numpy as np
 import aru
 from aru.sb3 import AruVecEnv
 
-DEFAULTS = {"grid.cells_x": 40, "grid.cells_y": 40, "grid.penalty": False, "grid.max_steps": 200}
+DEFAULTS = {"grid.cells_x": 40, "grid.cells_y": 40, "grid.max_steps": 200}
 
 
 def fly_greedy(
@@ -71,10 +73,12 @@ def main() -> None:
 
     config = {**DEFAULTS, **dict(aru.parse_set(s) for s in args.set)}
     env = aru.UavEnv(config=config, observation="features")
-    best = env.best_expected_return()
+    optimum = env.optimum()
+    best = optimum["value"]
     features = env.state_features()
     print(f"{env.num_states} states, step limit {env.max_steps}, shortest flight "
-          f"{env.shortest_steps} moves; best expected return (exact DP) {best:.4f}")
+          f"{env.shortest_steps} moves; best expected return {best:.4f} "
+          f"({optimum['kind']}: {optimum['method']})")
 
     venv = VecMonitor(AruVecEnv(args.envs, config=config, observation="features", seed=args.seed))
     if args.algo == "dqn":
@@ -102,7 +106,7 @@ def main() -> None:
     half = 1.96 * flown.std(ddof=1) / np.sqrt(len(flown)) if len(flown) > 1 else float("nan")
     print(f"\n| policy | training env-steps | expected return (exact) | gap to the optimum | flown greedy return (mean, 95%) |")
     print("|---|---|---|---|---|")
-    print(f"| exact DP optimum | - | {best:.4f} | 0 | - |")
+    print(f"| DP optimum ({optimum['kind']}) | - | {best:.4f} | 0 | - |")
     print(f"| {args.algo.upper()} (SB3, features) | {args.steps} | {deep:.4f} | {best - deep:.4f} "
           f"({100 * (best - deep) / abs(best):.1f}%) | {flown.mean():.4f} +- {half:.4f} |")
     print(f"| tabular Q-learning (aru, {episodes} episodes) | {tab['steps_total']} | "

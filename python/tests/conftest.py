@@ -16,7 +16,6 @@ sys.path.insert(0, str(ROOT / "python" / "examples"))
 
 # Small scenarios keep the suite fast; the keys are aru's own.
 SMALL_GRID = {"grid.cells_x": 6, "grid.cells_y": 5}
-NO_PENALTY = {"grid.penalty": False}
 
 
 @pytest.fixture(scope="session")
@@ -26,7 +25,7 @@ def aru_bin() -> Path:
     env = os.environ.get("ARU_BIN")
     if env:
         return Path(env)
-    path = ROOT / "target" / "release" / "aru"
+    path = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "aru"
     if not path.exists():
         cargo = shutil.which("cargo")
         if cargo is None:

@@ -34,7 +34,7 @@ def test_toml_path_then_dict_overrides(tmp_path):
 
 def test_the_same_text_as_the_cli_config_file(tmp_path):
     # The checked configuration printed as TOML loads back to the same configuration.
-    env = aru.UavEnv(config={"grid.cells_x": 8, "grid.penalty": False})
+    env = aru.UavEnv(config={"grid.cells_x": 8, "grid.reward_rule": "paper"})
     path = tmp_path / "saved.toml"
     path.write_text(env.config_toml)
     again = aru.UavEnv(config=path)
@@ -65,8 +65,8 @@ def test_every_problem_at_once_with_file_and_line(tmp_path):
 
 
 def test_wrong_type_names_the_expected_type():
-    with pytest.raises(aru.ConfigError, match=r"grid.penalty.*true or false"):
-        aru.UavEnv(config={"grid.penalty": "yes please"})
+    with pytest.raises(aru.ConfigError, match=r"grid.path_loss_table.*true or false"):
+        aru.UavEnv(config={"grid.path_loss_table": "yes please"})
 
 
 def test_unreadable_file_and_bad_argument_types():
@@ -100,6 +100,6 @@ def test_gymnasium_make_passes_config_through():
 
 def test_a_key_arriving_later_passes_through_unchanged():
     # Keys are aru's: an unknown one is refused by aru's loader with the nearest known key,
-    # and a key added to default.toml later (e.g. grid.reward_rule) needs no change here.
-    with pytest.raises(aru.ConfigError, match="did you mean `grid.penalty`"):
-        aru.UavEnv(config={"grid.penalti": False})
+    # and a key added to default.toml later (as grid.landing_bonus was) needs no change here.
+    with pytest.raises(aru.ConfigError, match="did you mean `grid.landing_bonus`"):
+        aru.UavEnv(config={"grid.landing_bonu": 1.0})

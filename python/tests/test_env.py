@@ -62,7 +62,13 @@ def test_spaces_and_types():
     obs, r, term, trunc, info = env.step(2)
     assert type(obs) is int and obs == 1
     assert type(r) is float and type(term) is bool and type(trunc) is bool
-    assert np.isfinite(info["link_metric"]) and 100 < info["link_metric"] < 200
+    # The metric is the access path loss at the drawn position (aru's exact formula, written
+    # out in python/bench/pure_env.py; the default path-loss table is within 1e-7 dB of it).
+    from pure_env import PureGridEnv
+
+    pure = PureGridEnv(u.grid_parameters())
+    x, y, _ = info["position_m"]
+    assert info["link_metric"] == pytest.approx(pure.path_loss_db(x, y), abs=1e-6)
     assert info["flight_length_m"] == pytest.approx(400 / 6)
     assert info["flight_time_s"] == pytest.approx(info["flight_length_m"] / u.config["uav"]["speed_mps"])
     assert info["energy_j"] == pytest.approx(info["flight_time_s"] * u._core.power_w)
@@ -77,7 +83,9 @@ def test_spaces_and_types():
     assert f.unwrapped.feature_names == ["x", "y", "altitude", "distance_to_goal", "link_metric", "tower_dx", "tower_dy"]
     # A at (0, 0) is the far corner from B; B's own distance is 0.
     goal = [s for s in range(30) if f.unwrapped.is_goal(s)]
-    assert table[goal[0], 3] == 0.0 and table[0, 3] > 0.9
+    c = f.unwrapped.centres_m()
+    far = np.hypot(*(c[goal[0], :2] - c[0, :2])) / np.hypot(400.0, 400.0)
+    assert table[goal[0], 3] == 0.0 and table[0, 3] == pytest.approx(far, rel=1e-6)
     assert table[:, 0].min() > 0 and table[:, 0].max() < 1
 
 
@@ -86,12 +94,17 @@ def test_episode_ends_at_b_or_at_the_step_limit():
     env.reset(seed=0)
     ended = [env.step(1)[3] for _ in range(7)]  # south into the wall: never reaches B
     assert ended == [False] * 6 + [True]
+    # B = (5, 4) is 9 moves from A: with a limit of 9 the ninth move lands (terminated, not
+    # truncated, although it is also the last step allowed).
+    env = gym.make("aru/UavGrid-v0", config={**SMALL_GRID, "grid.max_steps": 9})
     env.reset(seed=0)
-    moves = [2] * 5 + [0] * 3
-    out = [env.step(a) for a in moves]
-    assert [o[2] for o in out] == [False] * 7 + [False]
+    out = [env.step(a) for a in [2] * 5 + [0] * 3]
+    assert [(o[2], o[3]) for o in out] == [(False, False)] * 8
     out = env.step(0)
     assert out[2] is True and out[3] is False and env.unwrapped.is_goal(out[0])
+    # Stepping on after the end warns once (Gymnasium's convention).
+    with pytest.warns(UserWarning, match="after the episode ended"):
+        env.unwrapped.step(0)
 
 
 def test_step_before_reset_and_bad_actions_raise():
@@ -105,8 +118,8 @@ def test_step_before_reset_and_bad_actions_raise():
         env.step(-1)
     with pytest.raises(TypeError):
         env.step(1.5)
-    with pytest.raises(ValueError, match="seed"):
-        env.reset(seed=-3)
+    with pytest.raises(gym.error.Error, match="Seed must be greater or equal to zero"):
+        env.reset(seed=-3)  # Gymnasium's own check, in super().reset(seed=seed)
     with pytest.raises(ValueError, match="reset options"):
         env.reset(options={"start": 3})
     with pytest.raises(ValueError, match="pass seed"):
@@ -159,7 +172,7 @@ def test_deepcopy_keeps_the_episode_and_pickle_rebuilds():
 def test_repr_metadata_spec_close():
     env = gym.make("aru/UavUpDown-v0")
     u = env.unwrapped
-    assert repr(u) == "UavEnv(scenario='updown', states=25, actions=2, observation='index', render_mode=None)"
+    assert repr(u) == "UavEnv(scenario='updown', states=45, actions=2, observation='index', render_mode=None)"
     assert u.metadata["render_fps"] > 0 and set(u.metadata["render_modes"]) == {"ansi", "rgb_array"}
     assert env.spec.id == "aru/UavUpDown-v0" and env.spec.kwargs["scenario"] == "updown"
     assert u.action_names == ["up", "down"]
@@ -192,21 +205,21 @@ def test_render_rgb_and_ansi():
     assert lines[5].startswith("step 3  return")
     ud = gym.make("aru/UavUpDown-v0", render_mode="ansi")
     ud.reset(seed=0)
-    assert ud.render().splitlines()[0] == "....B"
+    assert ud.render().splitlines()[0] == "........B"
 
 
 def test_known_model_and_optimum_helpers():
     env = aru.UavEnv(scenario="updown")
     k = env.known_model()
-    assert k["num_states"] == 25 and k["num_actions"] == 2
+    assert k["num_states"] == 45 and k["num_actions"] == 2
     # Probabilities of each (s, a) sum to 1.
     sums = {}
     for s, a, p in zip(k["state"], k["action"], k["prob"]):
         sums[(s, a)] = sums.get((s, a), 0.0) + p
     assert all(abs(v - 1.0) < 1e-12 for v in sums.values())
     best = env.best_expected_return()
-    assert env.policy_expected_return(np.zeros(25, dtype=np.int64)) <= best + 1e-12
+    assert env.policy_expected_return(np.zeros(45, dtype=np.int64)) <= best + 1e-12
     with pytest.raises(ValueError, match=r"actions\[3\] = 7 is out of range"):
-        env.policy_expected_return(np.array([0, 0, 0, 7] + [0] * 21))
+        env.policy_expected_return(np.array([0, 0, 0, 7] + [0] * 41))
     with pytest.raises(ValueError, match="one per state"):
         env.policy_expected_return(np.zeros(3, dtype=np.int64))

@@ -19,8 +19,7 @@ from q_learning_numpy import NumpyDraws, q_learning, settings
     "env_id, config",
     [
         ("aru/UavGrid-v0", {"rl.episodes": 300, "rl.seed": 4}),
-        ("aru/UavGrid-v0", {"grid.cells_x": 7, "grid.cells_y": 4, "grid.penalty": False,
-                            "rl.episodes": 200, "rl.seed": 11, "rl.epsilon": 0.2, "rl.q_init": 0.5}),
+        ("aru/UavGrid-v0", {"grid.cells_x": 7, "grid.cells_y": 4, "rl.episodes": 200, "rl.seed": 11, "rl.epsilon": 0.2, "rl.q_init": 0.5}),
         ("aru/UavUpDown-v0", {"rl.episodes": 400, "rl.seed": 2}),
     ],
 )
@@ -39,19 +38,25 @@ def test_numpy_q_learning_on_arus_stream_is_the_rust_learner_bit_for_bit(env_id,
 
 
 def test_numpy_q_learning_with_its_own_generator_learns_the_same_policy_value():
-    # The 5 x 5 gridworld with the penalty off: over 8 seeds each, the greedy policies of the
-    # numpy runs and of aru's Rust runs have the same mean exact expected return (within 2%).
-    config = {"grid.penalty": False, "grid.max_steps": 40, "rl.episodes": 1500}
+    # The 5 x 5 gridworld (the default markov rule, a landing bonus of 2): over 8 seeds each,
+    # the greedy policies of the numpy runs and of aru's Rust runs are near the exact optimum
+    # alike. A run either finds B or learns a loop that never lands (return about -14), so the
+    # runs are compared by their medians, not their means (which count the loops).
+    config = {"grid.max_steps": 40, "rl.episodes": 1500, "grid.landing_bonus": 2.0}
     env = gym.make("aru/UavGrid-v0", config=config)
     st = settings(env)
     u = env.unwrapped
+    best = u.optimum()
+    assert best["kind"] == "exact"
     ours, theirs = [], []
     for seed in range(8):
         q, _ = q_learning(env, st["episodes"], st["alpha"], st["gamma"], st["epsilon"],
                           seed=seed, draws=NumpyDraws(seed))
         ours.append(u.policy_expected_return(q.argmax(axis=1)))
         theirs.append(aru.train(config, algo="q-learning", seed=seed)["policy_expected_return"])
-    assert np.mean(ours) == pytest.approx(np.mean(theirs), rel=0.02)
+    assert max(ours + theirs) <= best["value"] + 1e-9
+    assert np.median(ours) == pytest.approx(np.median(theirs), rel=0.05)
+    assert np.median(ours) == pytest.approx(best["value"], rel=0.1)
 
 
 def test_the_q_learning_example_runs_and_reports_equality():

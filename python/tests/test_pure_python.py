@@ -10,11 +10,11 @@ import aru
 from pure_env import PureGridEnv
 
 
-@pytest.mark.parametrize("penalty", [True, False])
+@pytest.mark.parametrize("rule", ["markov", "paper"])
 @pytest.mark.parametrize("cells", [5, 8])
-def test_pure_python_grid_equals_the_native_grid(penalty, cells):
+def test_pure_python_grid_equals_the_native_grid(rule, cells):
     config = {"grid.cells_x": cells, "grid.cells_y": cells, "grid.path_loss_table": False,
-              "grid.penalty": penalty, "grid.max_steps": 30}
+              "grid.reward_rule": rule, "grid.landing_bonus": 0.5, "grid.max_steps": 30}
     native = aru.UavEnv(config=config)
     feeder = aru.UavEnv(config=config)  # a twin whose stream supplies the same uniforms
     pure = PureGridEnv(native.grid_parameters(), draw=feeder.aru_rng.random)

@@ -71,13 +71,13 @@ def test_vec_env_api():
 
 
 def test_ppo_and_dqn_train_a_few_thousand_steps_and_evaluate():
-    envs = VecMonitor(AruVecEnv(8, config={**SMALL_GRID, "grid.penalty": False}, observation="features", seed=1))
+    envs = VecMonitor(AruVecEnv(8, config=SMALL_GRID, observation="features", seed=1))
     model = PPO("MlpPolicy", envs, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu", verbose=0)
     model.learn(total_timesteps=3000)
     mean, std = evaluate_policy(model, envs, n_eval_episodes=8, deterministic=True)
     assert np.isfinite(mean)
 
-    single = aru.UavEnv(config={**SMALL_GRID, "grid.penalty": False}, observation="features")
+    single = aru.UavEnv(config=SMALL_GRID, observation="features")
     actions, _ = model.predict(single.state_features(), deterministic=True)
     value = single.policy_expected_return(actions)
     assert value <= single.best_expected_return() + 1e-9

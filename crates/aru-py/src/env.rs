@@ -11,7 +11,7 @@
 
 use crate::config;
 use crate::errors::arg_error;
-use crate::model::{FEATURE_NAMES, Model, N_FEATURES, Observation, step_world};
+use crate::model::{FEATURE_NAMES, FlightSoFar, Model, N_FEATURES, Observation, step_world};
 use crate::render;
 use aru_experiment::rng::{ExpRng, Stream, stream_rng};
 use aru_rl::Env as _;
@@ -42,14 +42,13 @@ pub struct Env {
     world: aru_experiment::World,
     rng: Option<ExpRng>,
     state: usize,
-    length_m: f64,
+    flight: FlightSoFar,
     return_: f64,
     steps: usize,
     ended: bool,
     started: bool,
     /// States visited this episode, A first (for render).
     path: Vec<usize>,
-    best_expected_return: Option<f64>,
     renderer: render::Cache,
 }
 
@@ -65,14 +64,14 @@ impl Env {
     }
 
     fn info<'py>(&self, py: Python<'py>, metric: f64, pos: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
-        let (t, e) = self.model.time_energy(self.length_m);
+        let f = self.flight;
         let d = PyDict::new(py);
         d.set_item("state", self.state)?;
         d.set_item("link_metric", metric)?;
         d.set_item("position_m", PyArray1::from_slice(py, &pos))?;
-        d.set_item("flight_length_m", self.length_m)?;
-        d.set_item("flight_time_s", t)?;
-        d.set_item("energy_j", e)?;
+        d.set_item("flight_length_m", f.length_m)?;
+        d.set_item("flight_time_s", f.time_s)?;
+        d.set_item("energy_j", f.energy_j)?;
         Ok(d)
     }
 
@@ -105,13 +104,12 @@ impl Env {
             world,
             rng: None,
             state,
-            length_m: 0.0,
+            flight: FlightSoFar::default(),
             return_: 0.0,
             steps: 0,
             ended: false,
             started: false,
             path: vec![state],
-            best_expected_return: None,
             renderer: render::Cache::default(),
         })
     }
@@ -139,7 +137,7 @@ impl Env {
         };
         let s = self.world.reset(rng);
         self.state = s;
-        self.length_m = 0.0;
+        self.flight = FlightSoFar::default();
         self.return_ = 0.0;
         self.steps = 0;
         self.ended = false;
@@ -167,13 +165,13 @@ impl Env {
             world,
             rng,
             state,
-            length_m,
+            flight,
             ..
         } = self;
         let rng = rng
             .as_mut()
             .ok_or_else(|| PyRuntimeError::new_err("the environment has no seed yet"))?;
-        let out = step_world(model, world, *state, a, length_m, rng);
+        let out = step_world(model, world, *state, a, flight, rng);
         let st = out.step;
         self.state = st.next_state;
         self.return_ += st.reward;
@@ -301,7 +299,7 @@ impl Env {
 
     #[getter]
     fn power_w(&self) -> f64 {
-        self.model.power_w
+        self.model.power.power_w(self.model.speed_mps)
     }
 
     /// Whether `state` is B.
@@ -376,27 +374,28 @@ impl Env {
         Ok(d)
     }
 
-    /// The best expected undiscounted return from A within the step limit on the known model
-    /// (finite-horizon DP, the `best_expected_return` of `aru train`). Computed once.
-    fn best_expected_return(&mut self, py: Python<'_>) -> PyResult<f64> {
-        if let Some(v) = self.best_expected_return {
-            return Ok(v);
-        }
-        let mdp = self.model.known()?;
-        let h = self.model.max_steps;
-        let v = py.detach(|| aru_rl::horizon::optimal_value(&mdp, h));
-        self.best_expected_return = Some(v);
-        Ok(v)
+    /// The best expected undiscounted return from A within the step limit, as `aru train`
+    /// reports it: a dict `value`, `kind` (`"exact"`, `"lower-bound"` or `"unknown"`) and
+    /// `method`. Computed once per configuration.
+    fn optimum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let o = py.detach(|| self.model.optimum())?;
+        let d = PyDict::new(py);
+        d.set_item("value", o.value)?;
+        d.set_item("kind", optimum_kind(o.kind))?;
+        d.set_item("method", o.method)?;
+        Ok(d)
     }
 
     /// The expected undiscounted return from A within the step limit of the deterministic
-    /// policy `actions[state]` on the known model (aru's `policy_expected_return`).
+    /// policy `actions[state]` (`aru train`'s `policy_expected_return`).
     fn policy_expected_return(
         &self,
         py: Python<'_>,
         actions: PyReadonlyArray1<'_, i64>,
     ) -> PyResult<f64> {
-        let a = actions.as_slice().map_err(|e| arg_error("actions", format!("must be contiguous: {e}")))?;
+        let a = actions
+            .as_slice()
+            .map_err(|e| arg_error("actions", format!("must be contiguous: {e}")))?;
         let (n, na) = (self.model.num_states(), self.model.num_actions());
         if a.len() != n {
             return Err(arg_error(
@@ -404,16 +403,18 @@ impl Env {
                 format!("has {} entries; expected one per state, {n}", a.len()),
             ));
         }
-        if let Some((s, &bad)) = a.iter().enumerate().find(|(_, x)| **x < 0 || **x as u64 >= na as u64) {
+        if let Some((s, &bad)) = a
+            .iter()
+            .enumerate()
+            .find(|(_, x)| **x < 0 || **x as u64 >= na as u64)
+        {
             return Err(arg_error(
                 &format!("actions[{s}]"),
                 format!("= {bad} is out of range; allowed 0 to {}", na - 1),
             ));
         }
         let pi: Vec<usize> = a.iter().map(|&x| x as usize).collect();
-        let mdp = self.model.known()?;
-        let h = self.model.max_steps;
-        Ok(py.detach(|| aru_rl::horizon::policy_value(&mdp, &pi, h)))
+        py.detach(|| self.model.policy_return(&pi))
     }
 
     /// The parameters of a 2-D gridworld with the `access-pl` metric, for a reimplementation
@@ -449,7 +450,28 @@ impl Env {
         d.set_item("altitude_m", spec.altitudes_m[0])?;
         d.set_item("start", (spec.start[0], spec.start[1]))?;
         d.set_item("goal", (spec.goal[0], spec.goal[1]))?;
-        d.set_item("penalty", spec.penalty)?;
+        d.set_item(
+            "reward_rule",
+            match spec.rule {
+                aru_uav::reward::RewardRule::Markov => "markov",
+                aru_uav::reward::RewardRule::Paper => "paper",
+            },
+        )?;
+        // The `markov` rule's step costs, from the scenario's own energy cost: north, south,
+        // east, west, and a step that goes nowhere (a bump).
+        let e = g.energy_cost();
+        let o = [0.0, 0.0, 0.0];
+        d.set_item(
+            "move_costs",
+            (
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+            ),
+        )?;
+        d.set_item("bump_cost", e.of(o, o))?;
+        d.set_item("landing_bonus", spec.landing_bonus)?;
         d.set_item("max_steps", g.max_steps())?;
         let r = g.reward_fn();
         d.set_item(
@@ -522,9 +544,17 @@ impl Env {
     }
 }
 
+/// The name of an optimum's kind.
+pub fn optimum_kind(k: aru_uav::scenario::OptimumKind) -> &'static str {
+    match k {
+        aru_uav::scenario::OptimumKind::Exact => "exact",
+        aru_uav::scenario::OptimumKind::LowerBound => "lower-bound",
+        aru_uav::scenario::OptimumKind::Unknown => "unknown",
+    }
+}
+
 /// Each sub-region's access A2G model as a dict (`a`, `b`, `eta_los_db`, `eta_nlos_db`,
 /// `fc_hz`, `los_model`, `fspl_at_1m_db`).
-
 fn access_models<'py>(
     py: Python<'py>,
     scene: &aru_uav::scene::Scene,

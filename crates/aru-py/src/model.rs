@@ -20,12 +20,14 @@
 
 use crate::config;
 use crate::errors::{arg_error, experiment_error};
+use aru_experiment::run::policy_expected_return;
 use aru_experiment::scene::build_scene;
-use aru_experiment::{ScenarioKind, Valid, World};
-use aru_rl::mdp::FiniteMdp;
-use aru_rl::{Env as _, Step};
-use aru_uav::scenario::Scenario;
+use aru_experiment::{ScenarioKind, Setup, Valid, World};
+use aru_rl::{Env as _, QTable, Step};
+use aru_uav::energy::PowerModel;
+use aru_uav::scenario::{Optimum, Scenario};
 use pyo3::prelude::*;
+use std::sync::{Arc, OnceLock};
 use toml::Value;
 
 /// Number of features of `observation="features"`.
@@ -87,9 +89,14 @@ pub struct Model {
     /// `num_states x N_FEATURES`, row-major.
     pub features: Vec<f32>,
     pub speed_mps: f64,
-    /// Propulsion power at `speed_mps`, W.
-    pub power_w: f64,
+    /// The power model behind the flight's time and energy (`aru train`'s).
+    pub power: PowerModel,
+    /// The time of a step that goes nowhere (it hovers), s.
+    pub hover_time_s: f64,
     pub max_steps: usize,
+    /// `aru train`'s run setup (known model, optimum), built on first use: the optimum and
+    /// policy returns come from the experiment library's own functions.
+    setup: Arc<OnceLock<Setup>>,
 }
 
 impl Model {
@@ -120,7 +127,8 @@ impl Model {
         let n = world.num_states();
         let centres_m: Vec<[f64; 3]> = (0..n).map(|s| world.centre_m(s)).collect();
         let speed_mps = valid.spec().uav.speed_mps;
-        let power_w = valid.power_model().power_w(speed_mps);
+        let power = valid.power_model();
+        let hover_time_s = world.step_time_s();
         let max_steps = Scenario::max_steps(&world);
         let mut m = Model {
             kind,
@@ -129,9 +137,11 @@ impl Model {
             centres_m,
             features: Vec::new(),
             speed_mps,
-            power_w,
+            power,
+            hover_time_s,
             max_steps,
             valid,
+            setup: Arc::new(OnceLock::new()),
         };
         if observation == Observation::Features {
             m.features = m.feature_table();
@@ -194,32 +204,49 @@ impl Model {
         out
     }
 
-    /// The length of the move between two states' cell centres, m (the flight `aru train`
-    /// reports runs along the cell centres).
+    /// The length (m), time (s) and energy (J) of the move between two states' cell centres:
+    /// `PowerModel::step_energy_j`, the term `PowerModel::flight` sums for the flight `aru
+    /// train` reports (along the cell centres, in the same order, so the sums are equal).
     #[inline]
-    pub fn segment_m(&self, from: usize, to: usize) -> f64 {
+    pub fn segment(&self, from: usize, to: usize) -> (f64, f64, f64) {
         let (a, b) = (self.centres_m[from], self.centres_m[to]);
         let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        let length_m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let (energy_j, time_s) = self
+            .power
+            .step_energy_j(a, b, self.speed_mps, self.hover_time_s);
+        (length_m, time_s, energy_j)
     }
 
-    /// Flight time (s) and energy (J) of a flight of `length_m` along the cell centres, as
-    /// `PowerModel::flight` computes them.
-    #[inline]
-    pub fn time_energy(&self, length_m: f64) -> (f64, f64) {
-        if length_m == 0.0 {
-            (0.0, 0.0)
-        } else {
-            let t = length_m / self.speed_mps;
-            (t, self.power_w * t)
+    /// `aru train`'s setup of this configuration (built once, on first use).
+    pub fn setup(&self) -> PyResult<&Setup> {
+        if let Some(s) = self.setup.get() {
+            return Ok(s);
         }
+        let episodes = self.valid.spec().rl.episodes;
+        let s = Setup::with_scene(&self.valid, self.kind, episodes, self.world.scene())
+            .map_err(|e| experiment_error(&e))?;
+        Ok(self.setup.get_or_init(|| s))
     }
 
-    /// The known model as a finite MDP.
-    pub fn known(&self) -> PyResult<FiniteMdp> {
-        self.world.known_model().to_mdp().map_err(|e| {
-            experiment_error(&aru_experiment::ExperimentError::Model(e))
-        })
+    /// The best expected undiscounted return from A within the step limit, as `aru train`
+    /// reports it (exact, a lower bound, or unknown).
+    pub fn optimum(&self) -> PyResult<Optimum> {
+        Ok(self.setup()?.optimum.clone())
+    }
+
+    /// The expected undiscounted return from A within the step limit of the deterministic
+    /// policy `actions[state]`, through `aru_experiment::run::policy_expected_return` (the
+    /// function `aru train` reports with).
+    pub fn policy_return(&self, actions: &[usize]) -> PyResult<f64> {
+        let (n, na) = (self.num_states(), self.num_actions());
+        // The greedy policy of a one-hot table is `actions` (ties go to the lowest action,
+        // and every other entry is 0 < 1).
+        let mut q = QTable::new(n, na, 0.0);
+        for (s, &a) in actions.iter().enumerate() {
+            q.set(s, a, 1.0);
+        }
+        Ok(policy_expected_return(self.setup()?, &q))
     }
 
     /// Checks an action number.
@@ -243,18 +270,29 @@ pub struct Outcome {
     pub position_m: [f64; 3],
 }
 
-/// Steps `world` from `state` with `action`, adding the move's length to `length_m`.
+/// The episode's flight so far, along the cell centres.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FlightSoFar {
+    pub length_m: f64,
+    pub time_s: f64,
+    pub energy_j: f64,
+}
+
+/// Steps `world` from `state` with `action`, adding the move to `flight`.
 #[inline]
 pub fn step_world<R: rand::Rng + ?Sized>(
     model: &Model,
     world: &mut World,
     state: usize,
     action: usize,
-    length_m: &mut f64,
+    flight: &mut FlightSoFar,
     rng: &mut R,
 ) -> Outcome {
     let step = world.step(action, rng);
-    *length_m += model.segment_m(state, step.next_state);
+    let (l, t, e) = model.segment(state, step.next_state);
+    flight.length_m += l;
+    flight.time_s += t;
+    flight.energy_j += e;
     Outcome {
         step,
         metric: world.last_metric(),

@@ -6,6 +6,7 @@
 use crate::config;
 use crate::errors::experiment_error;
 use aru_experiment::method::method;
+use aru_experiment::run::best_known;
 use aru_experiment::{SavedPolicy, Setup, run_one};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -81,9 +82,19 @@ pub fn train<'py>(
     traj.set_item("flight_time_s", t.flight.time_s)?;
     traj.set_item("energy_j", t.flight.energy_j)?;
     d.set_item("trajectory", traj)?;
-    d.set_item("best_expected_return", setup.best_expected_return)?;
+    // As `aru train` reports it: a lower bound is raised to the run's own policy.
+    let best = best_known(&setup, &[&run]);
+    let optimum = PyDict::new(py);
+    optimum.set_item("value", best.value)?;
+    optimum.set_item("kind", crate::env::optimum_kind(best.kind))?;
+    optimum.set_item("method", &best.method)?;
+    d.set_item("optimum", optimum)?;
+    d.set_item("best_expected_return", best.value)?;
     d.set_item("policy_expected_return", run.policy_expected_return)?;
-    d.set_item("optimality_gap", run.optimality_gap)?;
+    d.set_item(
+        "optimality_gap",
+        best.value - run.policy_expected_return,
+    )?;
     d.set_item("config_toml", valid.to_toml())?;
     Ok(d)
 }

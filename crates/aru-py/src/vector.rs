@@ -18,7 +18,7 @@
 use crate::config;
 use crate::env::stream;
 use crate::errors::arg_error;
-use crate::model::{FEATURE_NAMES, Model, N_FEATURES, Observation, step_world};
+use crate::model::{FEATURE_NAMES, FlightSoFar, Model, N_FEATURES, Observation, step_world};
 use aru_experiment::World;
 use aru_experiment::rng::{ExpRng, stream_rng};
 use aru_rl::Env as _;
@@ -43,7 +43,7 @@ struct Copy {
     world: World,
     rng: Option<ExpRng>,
     state: usize,
-    length_m: f64,
+    flight: FlightSoFar,
     /// The previous step ended the episode (next-step mode: reset on this call).
     pending_reset: bool,
     /// Reset at least once.
@@ -125,7 +125,7 @@ impl VecEnv {
         } else {
             c.state = c.world.start_state();
         }
-        c.length_m = 0.0;
+        c.flight = FlightSoFar::default();
         c.pending_reset = false;
         c.started = true;
         write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
@@ -164,7 +164,7 @@ impl VecEnv {
                 &mut c.world,
                 c.state,
                 actions[i] as usize,
-                &mut c.length_m,
+                &mut c.flight,
                 rng,
             );
             let st = o.step;
@@ -176,10 +176,9 @@ impl VecEnv {
             out.state[i] = st.next_state as i64;
             out.metric[i] = o.metric;
             out.position_m[3 * i..3 * i + 3].copy_from_slice(&o.position_m);
-            out.length_m[i] = c.length_m;
-            let (t, e) = model.time_energy(c.length_m);
-            out.time_s[i] = t;
-            out.energy_j[i] = e;
+            out.length_m[i] = c.flight.length_m;
+            out.time_s[i] = c.flight.time_s;
+            out.energy_j[i] = c.flight.energy_j;
             let ended = st.terminated || st.truncated;
             match *mode {
                 Autoreset::NextStep => c.pending_reset = ended,
@@ -196,7 +195,7 @@ impl VecEnv {
                         if let Some(rng) = c.rng.as_mut() {
                             c.state = c.world.reset(rng);
                         }
-                        c.length_m = 0.0;
+                        c.flight = FlightSoFar::default();
                         write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
                     }
                 }
@@ -296,7 +295,7 @@ impl VecEnv {
                 world: model.world.clone(),
                 rng: None,
                 state: start,
-                length_m: 0.0,
+                flight: FlightSoFar::default(),
                 pending_reset: false,
                 started: false,
             })
