@@ -56,7 +56,8 @@ pub fn fix(b: &mut Builder, key: &str, value: Value, label: String) {
 
 /// Checks the layers: the valid configuration, or every problem as one [`ConfigError`].
 pub fn build(b: &Builder) -> PyResult<Valid> {
-    b.build().map_err(|e| config_error(&e.to_string(), e.hint()))
+    b.build()
+        .map_err(|e| config_error(&e.to_string(), e.hint()))
 }
 
 fn add_file(b: &mut Builder, path: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -175,10 +176,7 @@ fn to_toml(v: &Bound<'_, PyAny>) -> Result<Value, String> {
         }
         return Ok(Value::Array(out));
     }
-    Err(format!(
-        "{} is not a configuration value",
-        type_name(v)
-    ))
+    Err(format!("{} is not a configuration value", type_name(v)))
 }
 
 fn type_name(v: &Bound<'_, PyAny>) -> String {

@@ -63,7 +63,12 @@ impl Env {
         })
     }
 
-    fn info<'py>(&self, py: Python<'py>, metric: f64, pos: [f64; 3]) -> PyResult<Bound<'py, PyDict>> {
+    fn info<'py>(
+        &self,
+        py: Python<'py>,
+        metric: f64,
+        pos: [f64; 3],
+    ) -> PyResult<Bound<'py, PyDict>> {
         let f = self.flight;
         let d = PyDict::new(py);
         d.set_item("state", self.state)?;
@@ -76,9 +81,9 @@ impl Env {
     }
 
     fn rng(&mut self) -> PyResult<&mut ExpRng> {
-        self.rng
-            .as_mut()
-            .ok_or_else(|| PyRuntimeError::new_err("the environment has no seed yet: call seed() first"))
+        self.rng.as_mut().ok_or_else(|| {
+            PyRuntimeError::new_err("the environment has no seed yet: call seed() first")
+        })
     }
 }
 
@@ -316,12 +321,9 @@ impl Env {
     /// The checked configuration as a dict of sections.
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let t: toml::Table = self
-            .model
-            .valid
-            .to_toml()
-            .parse()
-            .map_err(|e| PyRuntimeError::new_err(format!("cannot read back the configuration: {e}")))?;
+        let t: toml::Table = self.model.valid.to_toml().parse().map_err(|e| {
+            PyRuntimeError::new_err(format!("cannot read back the configuration: {e}"))
+        })?;
         config::to_python(py, &toml::Value::Table(t))
     }
 
@@ -365,7 +367,10 @@ impl Env {
         d.set_item("num_states", k.num_states)?;
         d.set_item("num_actions", k.num_actions)?;
         d.set_item("start", k.start)?;
-        d.set_item("terminal", PyArray1::from_vec(py, k.terminal.iter().map(|&s| s as i64).collect()))?;
+        d.set_item(
+            "terminal",
+            PyArray1::from_vec(py, k.terminal.iter().map(|&s| s as i64).collect()),
+        )?;
         d.set_item("state", PyArray1::from_vec(py, icol(&|t| t.0)))?;
         d.set_item("action", PyArray1::from_vec(py, icol(&|t| t.1)))?;
         d.set_item("next_state", PyArray1::from_vec(py, icol(&|t| t.2)))?;
@@ -423,7 +428,10 @@ impl Env {
     /// limit and the fitted reward. Refused for other scenarios and metrics.
     fn grid_parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let aru_experiment::World::Grid(g) = &self.model.world else {
-            return Err(arg_error("scenario", "must be \"grid\" for grid_parameters()"));
+            return Err(arg_error(
+                "scenario",
+                "must be \"grid\" for grid_parameters()",
+            ));
         };
         let spec = g.spec();
         if spec.metric != aru_uav::scene::Metric::AccessPl || spec.altitudes_m.len() != 1 {
@@ -438,7 +446,13 @@ impl Env {
         d.set_item("area_m", (l.x_m, l.y_m))?;
         d.set_item("subregion_m", (l.subregion_x_m, l.subregion_y_m))?;
         d.set_item("subregions", (l.nx, l.ny))?;
-        d.set_item("clusters_m", l.clusters_m.iter().map(|c| (c[0], c[1], c[2])).collect::<Vec<_>>())?;
+        d.set_item(
+            "clusters_m",
+            l.clusters_m
+                .iter()
+                .map(|c| (c[0], c[1], c[2]))
+                .collect::<Vec<_>>(),
+        )?;
         let models = access_models(py, scene, l.subregions())?;
         d.set_item("access_models", models)?;
         let (nx, ny, _) = g.shape();
@@ -576,7 +590,10 @@ fn access_models<'py>(
                 aru_radio::LosModel::PaperLiteral => "paper-literal",
             },
         )?;
-        d.set_item("fspl_at_1m_db", aru_radio::propagation::fspl_db(1.0, m.fc_hz))?;
+        d.set_item(
+            "fspl_at_1m_db",
+            aru_radio::propagation::fspl_db(1.0, m.fc_hz),
+        )?;
         out.append(d)?;
     }
     Ok(out)

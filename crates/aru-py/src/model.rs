@@ -188,7 +188,11 @@ impl Model {
             let t = scene.layout.towers_m[tower];
             let (dx, dy) = (t[0] - c[0], t[1] - c[1]);
             let d = dx.hypot(dy);
-            let (ux, uy) = if d > 1e-9 { (dx / d, dy / d) } else { (0.0, 0.0) };
+            let (ux, uy) = if d > 1e-9 {
+                (dx / d, dy / d)
+            } else {
+                (0.0, 0.0)
+            };
             let to_goal_m = (goal[0] - c[0]).hypot(goal[1] - c[1]);
             let row = [
                 unit(c[0], 0.0, x_m),

@@ -98,7 +98,8 @@ fn scene_overlays(scene: &Scene) -> Overlays {
 
 /// aru-report's PNG (8-bit RGB) as pixels.
 fn decode(png_bytes: &[u8]) -> PyResult<Rgb> {
-    let err = |e: png::DecodingError| PyRuntimeError::new_err(format!("cannot decode the map: {e}"));
+    let err =
+        |e: png::DecodingError| PyRuntimeError::new_err(format!("cannot decode the map: {e}"));
     let mut reader = png::Decoder::new(std::io::Cursor::new(png_bytes))
         .read_info()
         .map_err(err)?;
@@ -124,26 +125,36 @@ fn decode(png_bytes: &[u8]) -> PyResult<Rgb> {
 /// The grid as text, north up: `U` the UAV, `A`, `B`, `*` visited this episode, `.` the rest
 /// (3-D grids: the UAV's level; up/down: columns east, lateral positions north), then a line
 /// with the step, the return and the last metric.
-pub fn ansi(world: &World, path: &[usize], state: usize, steps: usize, return_: f64, metric: f64) -> String {
+pub fn ansi(
+    world: &World,
+    path: &[usize],
+    state: usize,
+    steps: usize,
+    return_: f64,
+    metric: f64,
+) -> String {
     // (columns, rows, cell of a state as (column, row, layer)).
-    let (cols, rows, cell): (usize, usize, Box<dyn Fn(usize) -> (usize, usize, usize) + '_>) =
-        match world {
-            World::Grid(g) => {
-                let (nx, ny, _) = g.shape();
-                (nx, ny, Box::new(move |s| g.cell_of(s)))
-            }
-            World::Updown(u) => {
-                let (nc, nl) = u.shape();
-                (
-                    nc,
-                    nl,
-                    Box::new(move |s| {
-                        let (c, l) = u.cell_of(s);
-                        (c, l, 0)
-                    }),
-                )
-            }
-        };
+    let (cols, rows, cell): (
+        usize,
+        usize,
+        Box<dyn Fn(usize) -> (usize, usize, usize) + '_>,
+    ) = match world {
+        World::Grid(g) => {
+            let (nx, ny, _) = g.shape();
+            (nx, ny, Box::new(move |s| g.cell_of(s)))
+        }
+        World::Updown(u) => {
+            let (nc, nl) = u.shape();
+            (
+                nc,
+                nl,
+                Box::new(move |s| {
+                    let (c, l) = u.cell_of(s);
+                    (c, l, 0)
+                }),
+            )
+        }
+    };
     let mut grid = vec![b'.'; cols * rows];
     let (_, _, layer) = cell(state);
     for &s in path {

@@ -28,20 +28,43 @@ pub fn train<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut b = config::builder(config)?;
     if let Some(s) = scenario {
-        config::fix(&mut b, "rl.scenario", Value::String(s.into()), format!("train(scenario={s:?})"));
+        config::fix(
+            &mut b,
+            "rl.scenario",
+            Value::String(s.into()),
+            format!("train(scenario={s:?})"),
+        );
     }
     if let Some(a) = algo {
-        config::fix(&mut b, "rl.algo", Value::String(a.into()), format!("train(algo={a:?})"));
+        config::fix(
+            &mut b,
+            "rl.algo",
+            Value::String(a.into()),
+            format!("train(algo={a:?})"),
+        );
     }
     if let Some(e) = episodes {
-        config::fix(&mut b, "rl.episodes", Value::Integer(e), format!("train(episodes={e})"));
+        config::fix(
+            &mut b,
+            "rl.episodes",
+            Value::Integer(e),
+            format!("train(episodes={e})"),
+        );
     }
     if let Some(s) = seed {
         let v = config::seed_arg("seed", s)?;
         let v = i64::try_from(v).map_err(|_| {
-            crate::errors::arg_error("seed", format!("= {v} is out of range; allowed 0 to {}", i64::MAX))
+            crate::errors::arg_error(
+                "seed",
+                format!("= {v} is out of range; allowed 0 to {}", i64::MAX),
+            )
         })?;
-        config::fix(&mut b, "rl.seed", Value::Integer(v), format!("train(seed={v})"));
+        config::fix(
+            &mut b,
+            "rl.seed",
+            Value::Integer(v),
+            format!("train(seed={v})"),
+        );
     }
     let valid = config::build(&b)?;
     let rl = valid.spec().rl.clone();
@@ -64,17 +87,35 @@ pub fn train<'py>(
     let e = &run.episodes;
     let f = |g: &dyn Fn(&aru_rl::EpisodeRecord) -> f64| -> Vec<f64> { e.iter().map(g).collect() };
     d.set_item("episode_return", PyArray1::from_vec(py, f(&|r| r.return_)))?;
-    d.set_item("episode_steps", PyArray1::from_vec(py, e.iter().map(|r| r.steps as i64).collect()))?;
+    d.set_item(
+        "episode_steps",
+        PyArray1::from_vec(py, e.iter().map(|r| r.steps as i64).collect()),
+    )?;
     d.set_item("episode_q0", PyArray1::from_vec(py, f(&|r| r.q0)))?;
-    d.set_item("episode_running_ar", PyArray1::from_vec(py, f(&|r| r.running_ar)))?;
-    d.set_item("episode_terminated", PyArray1::from_vec(py, e.iter().map(|r| r.terminated).collect()))?;
-    d.set_item("episode_truncated", PyArray1::from_vec(py, e.iter().map(|r| r.truncated).collect()))?;
+    d.set_item(
+        "episode_running_ar",
+        PyArray1::from_vec(py, f(&|r| r.running_ar)),
+    )?;
+    d.set_item(
+        "episode_terminated",
+        PyArray1::from_vec(py, e.iter().map(|r| r.terminated).collect()),
+    )?;
+    d.set_item(
+        "episode_truncated",
+        PyArray1::from_vec(py, e.iter().map(|r| r.truncated).collect()),
+    )?;
     d.set_item("steps_total", run.steps_total)?;
     let t = &run.trajectory;
     let traj = PyDict::new(py);
-    traj.set_item("states", PyArray1::from_vec(py, t.states.iter().map(|&s| s as i64).collect()))?;
+    traj.set_item(
+        "states",
+        PyArray1::from_vec(py, t.states.iter().map(|&s| s as i64).collect()),
+    )?;
     let pts: Vec<f64> = t.points_m.iter().flatten().copied().collect();
-    traj.set_item("points_m", PyArray1::from_vec(py, pts).reshape([t.points_m.len(), 3])?)?;
+    traj.set_item(
+        "points_m",
+        PyArray1::from_vec(py, pts).reshape([t.points_m.len(), 3])?,
+    )?;
     traj.set_item("return", t.return_)?;
     traj.set_item("steps", t.steps)?;
     traj.set_item("reached_goal", t.reached_goal)?;
@@ -91,10 +132,7 @@ pub fn train<'py>(
     d.set_item("optimum", optimum)?;
     d.set_item("best_expected_return", best.value)?;
     d.set_item("policy_expected_return", run.policy_expected_return)?;
-    d.set_item(
-        "optimality_gap",
-        best.value - run.policy_expected_return,
-    )?;
+    d.set_item("optimality_gap", best.value - run.policy_expected_return)?;
     d.set_item("config_toml", valid.to_toml())?;
     Ok(d)
 }
@@ -124,7 +162,11 @@ pub fn parse_set<'py>(py: Python<'py>, arg: &str) -> PyResult<(String, Bound<'py
             Some("e.g. --set uav.altitude_m=120"),
         ));
     };
-    let v = aru_experiment::load::parse_value(raw.trim())
-        .map_err(|m| crate::errors::config_error(&format!("config key `{}` (set in --set {arg}): {m}", key.trim()), None))?;
+    let v = aru_experiment::load::parse_value(raw.trim()).map_err(|m| {
+        crate::errors::config_error(
+            &format!("config key `{}` (set in --set {arg}): {m}", key.trim()),
+            None,
+        )
+    })?;
     Ok((key.trim().to_string(), config::to_python(py, &v)?))
 }

@@ -169,7 +169,13 @@ impl VecEnv {
             );
             let st = o.step;
             c.state = st.next_state;
-            write_obs(model, &mut out.obs_index, &mut out.obs_features, i, st.next_state);
+            write_obs(
+                model,
+                &mut out.obs_index,
+                &mut out.obs_features,
+                i,
+                st.next_state,
+            );
             out.reward[i] = st.reward;
             out.terminated[i] = st.terminated;
             out.truncated[i] = st.truncated;
@@ -203,7 +209,12 @@ impl VecEnv {
         }
     }
 
-    fn obs_array<'py>(&self, py: Python<'py>, index: &[i64], features: &[f32]) -> PyResult<Bound<'py, PyAny>> {
+    fn obs_array<'py>(
+        &self,
+        py: Python<'py>,
+        index: &[i64],
+        features: &[f32],
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.copies.len();
         Ok(match self.model.observation {
             Observation::Index => PyArray1::from_slice(py, index).into_any(),
@@ -321,10 +332,12 @@ impl VecEnv {
         let n = self.copies.len();
         let seed = config::seed_arg(&format!("seed[{i}]"), seed)?;
         let stream = self::stream(stream)?;
-        let c = self
-            .copies
-            .get_mut(i)
-            .ok_or_else(|| arg_error("i", format!("= {i} is out of range; allowed 0 to {}", n - 1)))?;
+        let c = self.copies.get_mut(i).ok_or_else(|| {
+            arg_error(
+                "i",
+                format!("= {i} is out of range; allowed 0 to {}", n - 1),
+            )
+        })?;
         c.rng = Some(stream_rng(seed, stream));
         Ok(())
     }
@@ -345,7 +358,9 @@ impl VecEnv {
         let n = self.copies.len();
         let mask: Option<Vec<bool>> = match &mask {
             Some(m) => {
-                let m = m.as_slice().map_err(|e| arg_error("reset_mask", format!("must be contiguous: {e}")))?;
+                let m = m
+                    .as_slice()
+                    .map_err(|e| arg_error("reset_mask", format!("must be contiguous: {e}")))?;
                 if m.len() != n {
                     return Err(arg_error(
                         "reset_mask",
