@@ -22,6 +22,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rand::RngExt;
 
+/// One known-model transition: `(state, action, next_state, probability, reward)`.
+type Transition = (usize, usize, usize, f64, f64);
+
+/// What `step` returns: `(obs, reward, terminated, truncated, info)`.
+type StepResult<'py> = (Bound<'py, PyAny>, f64, bool, bool, Bound<'py, PyDict>);
+
 /// Parses a stream name.
 pub fn stream(name: &str) -> PyResult<Stream> {
     match name {
@@ -154,11 +160,7 @@ impl Env {
     }
 
     /// One step: `(obs, reward, terminated, truncated, info)`.
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: i64,
-    ) -> PyResult<(Bound<'py, PyAny>, f64, bool, bool, Bound<'py, PyDict>)> {
+    fn step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepResult<'py>> {
         if !self.started {
             return Err(PyRuntimeError::new_err(
                 "step() before reset(): call reset() to start an episode",
@@ -358,10 +360,9 @@ impl Env {
     fn known_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let k = self.world.known_model();
         let d = PyDict::new(py);
-        let col = |f: &dyn Fn(&(usize, usize, usize, f64, f64)) -> f64| -> Vec<f64> {
-            k.transitions.iter().map(f).collect()
-        };
-        let icol = |f: &dyn Fn(&(usize, usize, usize, f64, f64)) -> usize| -> Vec<i64> {
+        let col =
+            |f: &dyn Fn(&Transition) -> f64| -> Vec<f64> { k.transitions.iter().map(f).collect() };
+        let icol = |f: &dyn Fn(&Transition) -> usize| -> Vec<i64> {
             k.transitions.iter().map(|t| f(t) as i64).collect()
         };
         d.set_item("num_states", k.num_states)?;

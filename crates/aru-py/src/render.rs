@@ -11,6 +11,9 @@ use pyo3::PyResult;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use std::fmt::Write as _;
 
+/// The `(column, row, layer)` of a state.
+type CellOf<'a> = Box<dyn Fn(usize) -> (usize, usize, usize) + 'a>;
+
 /// The sampled heat map of the last altitude drawn (sampling is the costly part).
 #[derive(Clone, Default)]
 pub struct Cache {
@@ -134,11 +137,7 @@ pub fn ansi(
     metric: f64,
 ) -> String {
     // (columns, rows, cell of a state as (column, row, layer)).
-    let (cols, rows, cell): (
-        usize,
-        usize,
-        Box<dyn Fn(usize) -> (usize, usize, usize) + '_>,
-    ) = match world {
+    let (cols, rows, cell): (usize, usize, CellOf<'_>) = match world {
         World::Grid(g) => {
             let (nx, ny, _) = g.shape();
             (nx, ny, Box::new(move |s| g.cell_of(s)))
