@@ -45,10 +45,14 @@ def fly_greedy(
     out = np.empty(episodes)
     landed = np.zeros(episodes, dtype=bool)
     for k in range(episodes):
-        s, _ = env.reset(seed=seed, options={"stream": "evaluation"}) if k == 0 else env.reset()
+        if k == 0:
+            env.reset(seed=seed, options={"stream": "evaluation"})
+        else:
+            env.reset()
         g = 0.0
         while True:
-            s, r, term, trunc, _ = env.step(int(actions[s]))
+            # The observation is the feature vector; the policy is indexed by the state.
+            _, r, term, trunc, _ = env.step(int(actions[env.state]))
             g += r
             if term or trunc:
                 landed[k] = term

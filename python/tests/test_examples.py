@@ -66,3 +66,17 @@ def test_the_q_learning_example_runs_and_reports_equality():
     )
     assert "equals the Rust learner bit for bit: True" in out.stdout
     assert "best expected return" in out.stdout
+
+
+def test_the_sb3_example_runs_on_a_small_grid_and_reports_its_exact_gap():
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "python/examples/sb3_optimality_gap.py"), "--algo", "ppo",
+         "--steps", "512", "--envs", "2", "--eval-episodes", "2",
+         "--set", "grid.cells_x=6", "--set", "grid.cells_y=6", "--set", "grid.max_steps=40"],
+        capture_output=True, text=True, check=True,
+    )
+    assert "(exact: " in out.stdout
+    env = aru.UavEnv(config={"grid.cells_x": 6, "grid.cells_y": 6, "grid.max_steps": 40})
+    best = env.best_expected_return()
+    assert f"| DP optimum (exact) | - | {best:.4f} | 0 | - |" in out.stdout
+    assert "| PPO (SB3, features) | 512 |" in out.stdout
