@@ -11,7 +11,9 @@
 
 use crate::config;
 use crate::errors::arg_error;
-use crate::model::{FEATURE_NAMES, FlightSoFar, Model, N_FEATURES, Observation, step_world};
+use crate::model::{
+    FEATURE_NAMES, FlightSoFar, Model, MoveCache, N_FEATURES, Observation, step_world,
+};
 use crate::render;
 use aru_experiment::rng::{ExpRng, Stream, stream_rng};
 use aru_rl::Env as _;
@@ -49,6 +51,7 @@ pub struct Env {
     rng: Option<ExpRng>,
     state: usize,
     flight: FlightSoFar,
+    moves: MoveCache,
     return_: f64,
     steps: usize,
     ended: bool,
@@ -116,6 +119,7 @@ impl Env {
             rng: None,
             state,
             flight: FlightSoFar::default(),
+            moves: MoveCache::default(),
             return_: 0.0,
             steps: 0,
             ended: false,
@@ -173,12 +177,13 @@ impl Env {
             rng,
             state,
             flight,
+            moves,
             ..
         } = self;
         let rng = rng
             .as_mut()
             .ok_or_else(|| PyRuntimeError::new_err("the environment has no seed yet"))?;
-        let out = step_world(model, world, *state, a, flight, rng);
+        let out = step_world(model, world, *state, a, flight, moves, rng);
         let st = out.step;
         self.state = st.next_state;
         self.return_ += st.reward;

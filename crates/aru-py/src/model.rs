@@ -282,6 +282,44 @@ pub struct FlightSoFar {
     pub energy_j: f64,
 }
 
+/// Slots of a [`MoveCache`].
+const MOVE_SLOTS: usize = 8;
+
+/// The length, time and energy of the last few distinct moves, keyed by the exact bits of the
+/// displacement between the two cell centres. [`Model::segment`] depends on nothing else, so a
+/// hit returns the very value it would compute; a gridworld has a handful of distinct moves,
+/// so the power model is evaluated a handful of times instead of once per step.
+#[derive(Debug, Clone, Default)]
+pub struct MoveCache {
+    keys: [[u64; 3]; MOVE_SLOTS],
+    values: [(f64, f64, f64); MOVE_SLOTS],
+    len: usize,
+    next: usize,
+}
+
+impl MoveCache {
+    /// [`Model::segment`]`(from, to)`.
+    #[inline]
+    pub fn segment(&mut self, model: &Model, from: usize, to: usize) -> (f64, f64, f64) {
+        let (a, b) = (model.centres_m[from], model.centres_m[to]);
+        let key = [
+            (b[0] - a[0]).to_bits(),
+            (b[1] - a[1]).to_bits(),
+            (b[2] - a[2]).to_bits(),
+        ];
+        if let Some(i) = self.keys[..self.len].iter().position(|k| *k == key) {
+            return self.values[i];
+        }
+        let v = model.segment(from, to);
+        let i = self.next;
+        self.keys[i] = key;
+        self.values[i] = v;
+        self.len = (self.len + 1).min(MOVE_SLOTS);
+        self.next = (i + 1) % MOVE_SLOTS;
+        v
+    }
+}
+
 /// Steps `world` from `state` with `action`, adding the move to `flight`.
 #[inline]
 pub fn step_world<R: rand::Rng + ?Sized>(
@@ -290,10 +328,11 @@ pub fn step_world<R: rand::Rng + ?Sized>(
     state: usize,
     action: usize,
     flight: &mut FlightSoFar,
+    moves: &mut MoveCache,
     rng: &mut R,
 ) -> Outcome {
     let step = world.step(action, rng);
-    let (l, t, e) = model.segment(state, step.next_state);
+    let (l, t, e) = moves.segment(model, state, step.next_state);
     flight.length_m += l;
     flight.time_s += t;
     flight.energy_j += e;

@@ -18,7 +18,9 @@
 use crate::config;
 use crate::env::stream;
 use crate::errors::arg_error;
-use crate::model::{FEATURE_NAMES, FlightSoFar, Model, N_FEATURES, Observation, step_world};
+use crate::model::{
+    FEATURE_NAMES, FlightSoFar, Model, MoveCache, N_FEATURES, Observation, step_world,
+};
 use aru_experiment::World;
 use aru_experiment::rng::{ExpRng, stream_rng};
 use aru_rl::Env as _;
@@ -44,6 +46,7 @@ struct Copy {
     rng: Option<ExpRng>,
     state: usize,
     flight: FlightSoFar,
+    moves: MoveCache,
     /// The previous step ended the episode (next-step mode: reset on this call).
     pending_reset: bool,
     /// Reset at least once.
@@ -165,6 +168,7 @@ impl VecEnv {
                 c.state,
                 actions[i] as usize,
                 &mut c.flight,
+                &mut c.moves,
                 rng,
             );
             let st = o.step;
@@ -307,6 +311,7 @@ impl VecEnv {
                 rng: None,
                 state: start,
                 flight: FlightSoFar::default(),
+                moves: MoveCache::default(),
                 pending_reset: false,
                 started: false,
             })

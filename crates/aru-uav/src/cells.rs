@@ -244,11 +244,13 @@ pub(crate) struct TabulatedCell {
 pub(crate) struct CellMetric {
     pub(crate) metric: Metric,
     /// Per cell (`iy * nx + ix`): the sub-region, or `NO_SUBREGION`; empty unless `access-pl`.
-    pub(crate) subregion: Vec<usize>,
+    pub(crate) subregion: std::sync::Arc<[usize]>,
     /// Per cell, when tables are on: the tabulated path (`first_table` `NO_TABLE` if none).
-    pub(crate) tabulated: Vec<TabulatedCell>,
-    /// The tables, `levels` consecutive ones per (access model, cluster height).
-    pub(crate) tables: Vec<PathLossTable>,
+    pub(crate) tabulated: std::sync::Arc<[TabulatedCell]>,
+    /// The tables, `levels` consecutive ones per (access model, cluster height). Shared
+    /// between clones (they are read-only): N copies of an environment stepped side by side,
+    /// as the Python vector env does, read one set of tables instead of N.
+    pub(crate) tables: std::sync::Arc<[PathLossTable]>,
 }
 
 impl CellMetric {
@@ -278,9 +280,9 @@ impl CellMetric {
         };
         Self {
             metric,
-            subregion,
-            tabulated,
-            tables,
+            subregion: subregion.into(),
+            tabulated: tabulated.into(),
+            tables: tables.into(),
         }
     }
 

@@ -1392,7 +1392,7 @@ pub(crate) mod tests {
             reach > 40.0 * 2f64.sqrt() && reach < 80.0 * 2f64.sqrt(),
             "{reach}"
         );
-        for t in &a.cell_metric.tables {
+        for t in a.cell_metric.tables.iter() {
             let [lo, hi] = t.range_m();
             assert!(hi >= reach && hi < 2.0 * reach, "{hi} {reach}");
             assert!(lo < 1.0, "{lo}");
