@@ -10,7 +10,9 @@
    against Gymnasium's ``SyncVectorEnv`` over N ``UavEnv``.
 
 Actions are uniformly random, drawn beforehand; episodes end and restart as they come (at B or
-at the step limit). The process is pinned to one core.
+at the step limit). The process is pinned to one core. Rates are per second of the thread's CPU
+time (``time.thread_time``), which does not count the time spent waiting for the core on a
+loaded machine; ``--clock wall`` measures wall time instead.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ import aru  # noqa: E402
 from pure_env import PureGridEnv  # noqa: E402
 
 
+CLOCK = time.thread_time
+
+
 def time_single(env: gym.Env, seconds: float, seed: int = 0) -> float:
     """step() calls per second (resets not counted)."""
     actions = np.random.default_rng(seed).integers(0, 4, size=1 << 16).tolist()
@@ -42,15 +47,15 @@ def time_single(env: gym.Env, seconds: float, seed: int = 0) -> float:
     t_steps = 0.0
     end = time.perf_counter() + seconds
     while time.perf_counter() < end:
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         for _ in range(2000):
             _, _, term, trunc, _ = step(actions[k])
             k = (k + 1) % n
             if term or trunc:
-                t_steps += time.perf_counter() - t0
+                t_steps += CLOCK() - t0
                 reset()
-                t0 = time.perf_counter()
-        t_steps += time.perf_counter() - t0
+                t0 = CLOCK()
+        t_steps += CLOCK() - t0
         steps += 2000
     return steps / t_steps
 
@@ -61,16 +66,15 @@ def time_vector(envs, n: int, seconds: float, seed: int = 0) -> float:
     batches = [rng.integers(0, 4, size=n, dtype=np.int64) for _ in range(64)]
     envs.reset(seed=seed)
     calls = 0
-    t0 = time.perf_counter()
-    end = t0 + seconds
+    t0 = CLOCK()
+    end = time.perf_counter() + seconds
     while True:
         for a in batches:
             envs.step(a)
         calls += len(batches)
-        t = time.perf_counter()
-        if t >= end:
+        if time.perf_counter() >= end:
             break
-    return calls * n / (t - t0)
+    return calls * n / (CLOCK() - t0)
 
 
 def main() -> None:
@@ -78,7 +82,11 @@ def main() -> None:
     p.add_argument("--seconds", type=float, default=2.0, help="per measurement")
     p.add_argument("--cells", type=int, default=5, help="grid cells per side")
     p.add_argument("--json", type=Path, help="also write the numbers here")
+    p.add_argument("--clock", choices=["cpu", "wall"], default="cpu",
+                   help="thread CPU time (default) or wall time")
     args = p.parse_args()
+    global CLOCK
+    CLOCK = time.thread_time if args.clock == "cpu" else time.perf_counter
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     config = {"grid.cells_x": args.cells, "grid.cells_y": args.cells}
@@ -104,7 +112,8 @@ def main() -> None:
 
     print(f"aru {aru.__version__}, gymnasium {gym.__version__}, numpy {np.__version__}, "
           f"Python {platform.python_version()}, {args.cells} x {args.cells} grid, one core, "
-          f"{s:g} s per measurement\n")
+          f"{s:g} s per measurement, {args.clock} time, load average "
+          f"{os.getloadavg()[0]:.1f}\n")
     print("| single environment | step() calls/s | ns per call |")
     print("|---|---|---|")
     for name, v in single.items():
