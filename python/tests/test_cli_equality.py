@@ -77,6 +77,8 @@ def test_greedy_flight_equals_aru_train_trajectory(aru_bin, tmp_path, scenario, 
     assert info["flight_time_s"] == summary["flight_time_s"]
     assert info["energy_j"] == summary["flight_energy_j"]
     assert env.best_expected_return() == summary["best_expected_return"]
+    assert env.optimum()["kind"] == summary["optimum_kind"] == "exact"
+    assert env.optimum()["method"] == summary["optimum_method"]
     assert env.policy_expected_return(policy) == summary["policy_expected_return"]
 
 
@@ -91,6 +93,7 @@ def test_aru_train_from_python_equals_the_cli(aru_bin, tmp_path):
     np.testing.assert_array_equal(r["q"].ravel(), np.asarray(q_json["policy"]["q"]["values"]))
     assert r["trajectory"]["return"] == summary["trajectory_return"]
     assert r["best_expected_return"] == summary["best_expected_return"]
+    assert r["optimum"]["kind"] == summary["optimum_kind"]
     assert r["optimality_gap"] == summary["optimality_gap"]
     assert r["trajectory"]["energy_j"] == summary["flight_energy_j"]
 
