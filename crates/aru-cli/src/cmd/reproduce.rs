@@ -325,7 +325,54 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
             &format!("{}_curves", name.replace('-', "_")),
             greedy_figure(p, last, vo, &title)?,
         )?;
-        size_figs.push((name, bar, curves));
+        // The same as relative gaps on a log axis, where the last percent is visible: the
+        // median over seeds at each evaluation, floored at 1e-4 (0 has no place on a log axis).
+        let opt = vo.best_expected_return;
+        let rel: Vec<Series> = p
+            .methods
+            .iter()
+            .filter(|&&m| m != MethodKind::Mdp)
+            .map(|&m| {
+                let runs = p.runs(last, m);
+                let n = runs.iter().map(|r| r.eval_curve.len()).min().unwrap_or(0);
+                let xs: Vec<f64> = (0..n)
+                    .map(|i| runs[0].eval_curve[i].episode as f64)
+                    .collect();
+                let ys: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let gaps: Vec<f64> = runs
+                            .iter()
+                            .map(|r| (opt - r.eval_curve[i].expected_return) / opt.abs().max(1e-12))
+                            .collect();
+                        aru_experiment::stats::spread(&gaps).median.max(1e-4)
+                    })
+                    .collect();
+                Series {
+                    name: m.name().into(),
+                    xs,
+                    ys,
+                    band: None,
+                    dashed: false,
+                }
+            })
+            .collect();
+        let title = format!(
+            "Relative gap of the greedy policy, {} settings, {} (median over seeds)",
+            p.settings.name(),
+            vo.label
+        );
+        let gaps = save(
+            &format!("{}_relative_gap", name.replace('-', "_")),
+            chart(
+                &title,
+                "episode",
+                "(optimum - expected return) / |optimum|, floored at 1e-4 (log scale)",
+                rel,
+                vec![(0.01, "1%".into())],
+                true,
+            )?,
+        )?;
+        size_figs.push((name, bar, curves, gaps));
     }
 
     // The radio decides the path.
@@ -504,10 +551,11 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         header: ["grid", "method", "median relative gap", "seeds within 1%", "target"].iter().map(|x| x.to_string()).collect(),
         rows,
     }));
-    for (name, bar, curves) in &size_figs {
+    for (name, bar, curves, gaps) in &size_figs {
         let p = part_out(name).context("size part")?;
         s.push(png_fig(format!("{}: relative optimality gap of each method's greedy policy per grid size (bar: median over seeds; whiskers: quartiles).", p.what), f(*bar)));
         s.push(svg_fig(format!("{}: the greedy policy's exact expected return during learning on the largest grid (mean, Student-t 95% band over seeds).", p.what), f(*curves)));
+        s.push(svg_fig(format!("{}: the same as the median relative gap over seeds on a log axis (MDP, exact, is 0 throughout and not drawn; values below 1e-4, including 0, are drawn at 1e-4).", p.what), f(*gaps)));
         for v in &p.variants {
             s.push(stats_table(p, v));
         }

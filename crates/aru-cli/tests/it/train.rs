@@ -541,6 +541,7 @@ fn reproduce_quick_writes_the_report_and_every_number() {
         "objective_map",
         "size_tuned_gap",
         "size_tuned_curves",
+        "size_tuned_relative_gap",
         "size_table_i_gap",
         "radio_optimal",
         "radio_shortest",
