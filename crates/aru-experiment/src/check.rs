@@ -300,6 +300,8 @@ impl Spec {
             );
         }
         c.count("rl.window", rl.window, 1, 1_000_000);
+        c.count("rl.eval_every", rl.eval_every, 0, 100_000_000);
+        c.count("rl.eval_episodes", rl.eval_episodes, 1, 100_000);
         c.range("rl.delta", rl.delta, 0.0, 1.0e6, "");
         c.list("rl.gamma_candidates", &rl.gamma_candidates, 1, |g| {
             in_range(g, 0.0, 1.0, "")

@@ -193,18 +193,10 @@ pub fn evaluate(
 ) -> EvalPoint {
     let n = setup.eval_episodes.max(1);
     let (mut sum, mut reached) = (0.0, 0usize);
-    let max_steps = Scenario::max_steps(world);
     for _ in 0..n {
-        let mut s = world.reset(rng);
-        for _ in 0..max_steps {
-            let st = world.step(policy.action(s), rng);
-            sum += st.reward;
-            s = st.next_state;
-            if st.terminated || st.truncated {
-                break;
-            }
-        }
-        reached += world.is_goal(s) as usize;
+        let t = fly(setup, world, policy, rng);
+        sum += t.return_;
+        reached += t.reached_goal as usize;
     }
     EvalPoint {
         episode,

@@ -165,3 +165,30 @@ fn flags_are_named_as_origins() {
         "{e}"
     );
 }
+
+#[test]
+fn evaluation_and_study_counts_are_checked() {
+    // Zero flights per evaluation, an absurd evaluation count, and the study's new keys out
+    // of range: each named with its allowed range, all at once.
+    let p = problems(
+        &[],
+        &[
+            "rl.eval_episodes=0",
+            "rl.eval_every=1000000000",
+            "reproduce.tuned_episodes=0",
+            "reproduce.table_i_grid_sizes=[1]",
+        ],
+    )
+    .join("\n");
+    for key in [
+        "rl.eval_episodes",
+        "rl.eval_every",
+        "reproduce.tuned_episodes",
+        "reproduce.table_i_grid_sizes",
+    ] {
+        assert!(p.contains(key), "{key} not refused: {p}");
+    }
+    assert!(p.contains("allowed"), "{p}");
+    // 0 means no evaluation and is allowed.
+    assert!(problems(&[], &["rl.eval_every=0"]).is_empty());
+}
