@@ -1,15 +1,28 @@
-//! Every file aru writes goes through here: written to a temporary file in the target
-//! directory, then renamed, so a crash or an error never leaves a half-written output.
+//! Every file aru writes goes through here.
+//!
+//! * A single file is written to a temporary file in its directory, then renamed
+//!   ([`write_atomic`]), so a crash or an error never leaves a half-written file.
+//! * A command's output directory is written as a *set* ([`OutputSet`]): every file goes into
+//!   a private staging directory beside `--out` (`.NAME.aru-stage-PID`), and only when the
+//!   command has finished is the staging directory swapped in for `--out` in one rename (an
+//!   atomic exchange, `renameat2(RENAME_EXCHANGE)`, where the previous set exists). Until then
+//!   the previous set stays intact; a run that fails or is killed leaves it as it was, and its
+//!   leftovers are removed by the next run on the same `--out`.
+//! * A lock file beside `--out` (`.NAME.aru-lock`, held with `flock` for the whole run) keeps
+//!   two runs from writing one `--out`: the second is refused at once, naming the first's pid.
+//! * `--out` must be absent, empty, or an earlier aru output (it holds the marker file
+//!   `.aru-output`); anything else is refused unless `--force`. The filesystem root and any
+//!   directory that contains the current directory are refused even with `--force`.
 
-use anyhow::{Context, Result};
-use std::io::Write;
+use anyhow::{Context, Result, bail};
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-/// Creates `dir` (and parents) if needed.
-pub fn ensure_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))
-}
+use crate::error::user_error;
+
+/// The marker file that makes a directory an aru output.
+pub const MARKER: &str = ".aru-output";
 
 /// Writes `bytes` to `path` atomically (temp file in the same directory, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -51,4 +64,444 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "{s}").context("cannot write to stdout")?;
     Ok(())
+}
+
+/// A command's output directory, staged and swapped in whole by [`OutputSet::commit`].
+/// Dropped without a commit, it removes its staging directory and leaves `--out` untouched.
+#[derive(Debug)]
+pub struct OutputSet {
+    target: PathBuf,
+    stage: PathBuf,
+    command: String,
+    committed: bool,
+    _lock: File,
+}
+
+/// `dir`'s name and its parent, after making it absolute and resolving what exists of it.
+fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
+    if out.as_os_str().is_empty() {
+        return Err(user_error(
+            format!("{flag} is empty"),
+            Some("give a directory, e.g. --out out/run".into()),
+        ));
+    }
+    let cwd = std::env::current_dir().context("cannot read the current directory")?;
+    let abs = if out.is_absolute() {
+        out.to_path_buf()
+    } else {
+        cwd.join(out)
+    };
+    // Resolve `.`, `..` and symbolic links where the path exists, so `--out .` is seen as the
+    // current directory and `--out sub/..` as its parent.
+    let resolved = match abs.canonicalize() {
+        Ok(p) => p,
+        Err(_) => {
+            let parent = abs.parent().map(Path::to_path_buf).unwrap_or_default();
+            let name = abs.file_name().map(PathBuf::from).unwrap_or_default();
+            match parent.canonicalize() {
+                Ok(p) => p.join(name),
+                Err(_) => abs.clone(),
+            }
+        }
+    };
+    let (Some(parent), Some(name)) = (resolved.parent(), resolved.file_name()) else {
+        return Err(user_error(
+            format!(
+                "{flag} {} is the filesystem root; an output set replaces its whole directory",
+                out.display()
+            ),
+            Some("give a new directory, e.g. --out out/run".into()),
+        ));
+    };
+    let cwd_real = cwd.canonicalize().unwrap_or(cwd);
+    if cwd_real.starts_with(&resolved) {
+        return Err(user_error(
+            format!(
+                "{flag} {} contains the current directory; an output set replaces its whole directory",
+                out.display()
+            ),
+            Some("give a new directory below this one, e.g. --out out/run".into()),
+        ));
+    }
+    let Some(name) = name.to_str().map(str::to_string) else {
+        bail!("{flag} {}: the directory name is not UTF-8", out.display());
+    };
+    Ok((parent.join(&name), name))
+}
+
+impl OutputSet {
+    /// Prepares `out` for a new set written by `command` (e.g. `"train"`), before any work:
+    /// takes the lock, removes a killed run's leftovers, refuses a directory that is not an aru
+    /// output unless `force`, and creates the staging directory (which proves the parent
+    /// writable). `flag` names the option in messages (`--out`).
+    pub fn begin(out: &Path, flag: &str, command: &str, force: bool) -> Result<Self> {
+        let (target, name) = split_target(out, flag)?;
+        let parent = target.parent().map(Path::to_path_buf).unwrap_or_default();
+        std::fs::create_dir_all(&parent).map_err(|e| {
+            user_error(
+                format!(
+                    "{flag} {}: cannot create {}: {e}",
+                    out.display(),
+                    parent.display()
+                ),
+                Some("choose a directory you can write to".into()),
+            )
+        })?;
+        let lock_path = parent.join(format!(".{name}.aru-lock"));
+        let mut lock = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&lock_path)
+            .map_err(|e| {
+                user_error(
+                    format!(
+                        "{flag} {}: cannot create the lock file {}: {e}",
+                        out.display(),
+                        lock_path.display()
+                    ),
+                    Some("choose a directory you can write to".into()),
+                )
+            })?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = lock.read_to_string(&mut holder);
+                let holder = holder.trim();
+                let who = if holder.is_empty() {
+                    "another aru run".to_string()
+                } else {
+                    format!("another aru run (pid {holder})")
+                };
+                return Err(user_error(
+                    format!("{flag} {} is in use by {who}", out.display()),
+                    Some("wait for it to finish, or give another --out".into()),
+                ));
+            }
+            Err(TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("cannot lock {}", lock_path.display()));
+            }
+        }
+        let _ = lock.set_len(0);
+        let _ = lock.seek(SeekFrom::Start(0));
+        let _ = write!(lock, "{}", std::process::id());
+        let _ = lock.flush();
+
+        recover_leftovers(&parent, &name, &target)?;
+        check_target(&target, out, flag, force)?;
+
+        let stage = parent.join(format!(".{name}.aru-stage-{}", std::process::id()));
+        std::fs::create_dir(&stage).map_err(|e| {
+            user_error(
+                format!(
+                    "{flag} {}: cannot create the staging directory {}: {e}",
+                    out.display(),
+                    stage.display()
+                ),
+                Some("choose a directory you can write to".into()),
+            )
+        })?;
+        Ok(Self {
+            target,
+            stage,
+            command: command.to_string(),
+            committed: false,
+            _lock: lock,
+        })
+    }
+
+    /// The staging directory: write the set's files here.
+    pub fn dir(&self) -> &Path {
+        &self.stage
+    }
+
+    /// The path of `name` inside the staging directory.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.stage.join(name)
+    }
+
+    /// Where the set appears once committed (`--out`, absolute).
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Writes the marker and swaps the staged set in for `--out` in one rename.
+    pub fn commit(mut self) -> Result<()> {
+        let mut files: Vec<String> = std::fs::read_dir(&self.stage)
+            .with_context(|| format!("cannot list {}", self.stage.display()))?
+            .filter_map(|e| e.ok())
+            .filter_map(|e| e.file_name().to_str().map(str::to_string))
+            .collect();
+        files.sort();
+        let marker = serde_json::json!({
+            "aru_version": env!("CARGO_PKG_VERSION"),
+            "command": self.command,
+            "files": files,
+        });
+        write_json(&self.path(MARKER), &marker)?;
+        swap_in(&self.stage, &self.target)?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.stage);
+        }
+    }
+}
+
+/// Under the lock: removes staging directories of killed runs; if a killed run had moved the
+/// previous set aside (the non-atomic fallback of [`swap_in`]) and not yet put the new one in
+/// place, puts the previous set back.
+fn recover_leftovers(parent: &Path, name: &str, target: &Path) -> Result<()> {
+    let stage_prefix = format!(".{name}.aru-stage-");
+    let old_prefix = format!(".{name}.aru-old-");
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return Ok(());
+    };
+    for e in entries.filter_map(|e| e.ok()) {
+        let Some(n) = e.file_name().to_str().map(str::to_string) else {
+            continue;
+        };
+        if n.starts_with(&stage_prefix) {
+            let _ = std::fs::remove_dir_all(e.path());
+        } else if n.starts_with(&old_prefix) {
+            if std::fs::symlink_metadata(target).is_err() {
+                std::fs::rename(e.path(), target).with_context(|| {
+                    format!(
+                        "cannot restore the previous output set {}",
+                        e.path().display()
+                    )
+                })?;
+            } else {
+                let _ = std::fs::remove_dir_all(e.path());
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a `--out` that is neither absent, nor empty, nor an earlier aru output.
+fn check_target(target: &Path, out: &Path, flag: &str, force: bool) -> Result<()> {
+    let Ok(meta) = std::fs::symlink_metadata(target) else {
+        return Ok(());
+    };
+    if force {
+        return Ok(());
+    }
+    let hint = Some(format!(
+        "give a new or empty directory, or add --force to replace {} and everything in it",
+        out.display()
+    ));
+    if !meta.is_dir() {
+        return Err(user_error(
+            format!("{flag} {} exists and is not a directory", out.display()),
+            hint,
+        ));
+    }
+    if target.join(MARKER).is_file() {
+        return Ok(());
+    }
+    let mut entries: Vec<String> = std::fs::read_dir(target)
+        .with_context(|| format!("cannot list {}", target.display()))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().to_str().map(str::to_string))
+        .collect();
+    if entries.is_empty() {
+        return Ok(());
+    }
+    entries.sort();
+    Err(user_error(
+        format!(
+            "{flag} {} is not empty and not an aru output (no {MARKER} marker; it holds {} entr{}, e.g. {:?})",
+            out.display(),
+            entries.len(),
+            if entries.len() == 1 { "y" } else { "ies" },
+            entries[0]
+        ),
+        hint,
+    ))
+}
+
+/// Moves `stage` to `target`: an atomic exchange where `target` exists (then the previous set,
+/// now at `stage`, is removed), a plain rename where it does not.
+fn swap_in(stage: &Path, target: &Path) -> Result<()> {
+    if std::fs::symlink_metadata(target).is_err() {
+        return std::fs::rename(stage, target)
+            .with_context(|| format!("cannot move the new output set to {}", target.display()));
+    }
+    match exchange(stage, target) {
+        Ok(()) => {}
+        Err(_) => {
+            // No atomic exchange here (another OS, or a filesystem without it): move the old
+            // set aside, the new one in, and the old one out; `recover_leftovers` restores the
+            // old set if a run dies between the two renames.
+            let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+            let old = target.with_file_name(format!(".{name}.aru-old-{}", std::process::id()));
+            std::fs::rename(target, &old).with_context(|| {
+                format!(
+                    "cannot move the previous output set {} aside",
+                    target.display()
+                )
+            })?;
+            std::fs::rename(stage, target).with_context(|| {
+                format!("cannot move the new output set to {}", target.display())
+            })?;
+            let _ = remove_any(&old);
+            return Ok(());
+        }
+    }
+    // `stage` now holds the previous set.
+    let _ = remove_any(stage);
+    Ok(())
+}
+
+fn remove_any(p: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(p) {
+        Ok(m) if m.is_dir() => std::fs::remove_dir_all(p),
+        Ok(_) => std::fs::remove_file(p),
+        Err(e) => Err(e),
+    }
+}
+
+#[cfg(target_os = "linux")]
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let ca = CString::new(a.as_os_str().as_bytes())?;
+    let cb = CString::new(b.as_os_str().as_bytes())?;
+    // SAFETY: both arguments are valid NUL-terminated paths that outlive the call.
+    let rc = unsafe {
+        libc::renameat2(
+            libc::AT_FDCWD,
+            ca.as_ptr(),
+            libc::AT_FDCWD,
+            cb.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn exchange(_a: &Path, _b: &Path) -> std::io::Result<()> {
+    Err(std::io::Error::from(std::io::ErrorKind::Unsupported))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_set_appears_whole_and_replaces_the_previous_one() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::write(s.path("a.txt"), "1").unwrap();
+        assert!(!out.exists(), "nothing appears before the commit");
+        s.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(out.join("a.txt")).unwrap(), "1");
+        assert!(out.join(MARKER).is_file());
+
+        // A second set replaces the first whole: a file the new set lacks disappears.
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::write(s.path("b.txt"), "2").unwrap();
+        assert_eq!(std::fs::read_to_string(out.join("a.txt")).unwrap(), "1");
+        s.commit().unwrap();
+        assert!(!out.join("a.txt").exists());
+        assert_eq!(std::fs::read_to_string(out.join("b.txt")).unwrap(), "2");
+
+        // An uncommitted set leaves the previous one and no staging directory behind.
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::write(s.path("c.txt"), "3").unwrap();
+        drop(s);
+        assert!(out.join("b.txt").exists() && !out.join("c.txt").exists());
+        let names: Vec<_> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert!(names.iter().all(|n| !n.contains("aru-stage")), "{names:?}");
+    }
+
+    #[test]
+    fn foreign_directories_are_refused_unless_forced() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("mine");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("thesis.tex"), "x").unwrap();
+        let e = OutputSet::begin(&out, "--out", "test", false).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains("not an aru output") && msg.contains("thesis.tex"),
+            "{msg}"
+        );
+        assert!(crate::error::find_hint(&e).unwrap().contains("--force"));
+        assert!(out.join("thesis.tex").exists());
+        let s = OutputSet::begin(&out, "--out", "test", true).unwrap();
+        s.commit().unwrap();
+        assert!(!out.join("thesis.tex").exists());
+        // A file is not a directory.
+        let f = tmp.path().join("file");
+        std::fs::write(&f, "x").unwrap();
+        let e = OutputSet::begin(&f, "--out", "test", false).unwrap_err();
+        assert!(format!("{e:#}").contains("not a directory"));
+    }
+
+    #[test]
+    fn root_and_ancestors_of_the_current_directory_are_refused() {
+        let e = OutputSet::begin(Path::new("/"), "--out", "test", true).unwrap_err();
+        assert!(format!("{e:#}").contains("filesystem root"), "{e:#}");
+        for p in [".", "..", ""] {
+            let e = OutputSet::begin(Path::new(p), "--out", "test", true).unwrap_err();
+            let m = format!("{e:#}");
+            assert!(
+                m.contains("current directory") || m.contains("empty") || m.contains("root"),
+                "{p}: {m}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_with_the_first_ones_pid() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let first = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        let e = OutputSet::begin(&out, "--out", "test", false).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains("in use") && msg.contains(&std::process::id().to_string()),
+            "{msg}"
+        );
+        first.commit().unwrap();
+        OutputSet::begin(&out, "--out", "test", false)
+            .unwrap()
+            .commit()
+            .unwrap();
+    }
+
+    #[test]
+    fn leftovers_of_a_killed_run_are_removed_and_a_set_moved_aside_is_restored() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::write(s.path("a.txt"), "old").unwrap();
+        s.commit().unwrap();
+        // A killed run's stage, and a previous set moved aside by the fallback swap.
+        std::fs::create_dir(tmp.path().join(".run.aru-stage-999999")).unwrap();
+        std::fs::write(tmp.path().join(".run.aru-stage-999999/big"), "x").unwrap();
+        std::fs::rename(&out, tmp.path().join(".run.aru-old-999998")).unwrap();
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        assert_eq!(std::fs::read_to_string(out.join("a.txt")).unwrap(), "old");
+        assert!(!tmp.path().join(".run.aru-stage-999999").exists());
+        drop(s);
+    }
 }

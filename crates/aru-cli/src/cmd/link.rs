@@ -9,7 +9,7 @@
 
 use crate::config::{flag, flag_list, flag_names};
 use crate::error::user_error;
-use crate::output::{ensure_dir, print_json, write_atomic, write_json};
+use crate::output::{OutputSet, print_json, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_experiment::Builder;
 use aru_experiment::link::{BerParams, BerSummary, CapacityParams, Drive, PointOut, ber, capacity};
@@ -121,9 +121,13 @@ pub struct BerArgs {
     /// Seed; sets mimo.seed.
     #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<i64>,
-    /// Output directory.
+    /// Output directory: absent, empty or an earlier aru output; its files are replaced
+    /// together when the simulation is done.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
     /// Write the MLP trained on the first frame of the first point to FILE.
     #[arg(long, value_name = "FILE")]
     pub save_mlp: Option<PathBuf>,
@@ -229,6 +233,46 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
             ));
         }
     }
+    // --save-mlp is checked before any work: an MLP must be trained, and FILE writable.
+    let save_mlp = match &a.save_mlp {
+        Some(p) => {
+            if a.load_mlp.is_some()
+                || !valid
+                    .spec()
+                    .mimo
+                    .receivers
+                    .contains(&aru_mimo::ReceiverKind::Mlp)
+            {
+                return Err(user_error(
+                    format!(
+                        "--save-mlp {}: no MLP would be trained (add mlp to --receiver; --load-mlp skips training)",
+                        p.display()
+                    ),
+                    None,
+                ));
+            }
+            let parent = match p.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            let tmp = tempfile::Builder::new()
+                .prefix(".aru-tmp-")
+                .tempfile_in(&parent)
+                .map_err(|e| {
+                    user_error(
+                        format!(
+                            "--save-mlp {}: cannot write in {}: {e}",
+                            p.display(),
+                            parent.display()
+                        ),
+                        Some("choose a file in a directory you can write to".into()),
+                    )
+                })?;
+            Some((p, tmp))
+        }
+        None => None,
+    };
+    let set = OutputSet::begin(&a.out, "--out", "link ber", a.force)?;
     let mlp = match &a.load_mlp {
         Some(p) => {
             let bytes = std::fs::read(p).map_err(|e| {
@@ -246,7 +290,6 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         }
         None => None,
     };
-    ensure_dir(&a.out)?;
     let mut r = ber(
         &valid,
         BerParams {
@@ -259,8 +302,8 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     )?;
     r.summary.mlp_loaded_from = a.load_mlp.as_ref().map(|p| p.display().to_string());
     let s = &r.summary;
-    write_atomic(&a.out.join("ber.csv"), ber_csv(s).as_bytes())?;
-    write_atomic(&a.out.join("streams.csv"), streams_csv(s).as_bytes())?;
+    write_atomic(&set.path("ber.csv"), ber_csv(s).as_bytes())?;
+    write_atomic(&set.path("streams.csv"), streams_csv(s).as_bytes())?;
     let mut drawn = Vec::new();
     for (name, chart) in [
         ("ber", ser_chart(s, &r.receivers)),
@@ -277,30 +320,31 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         };
         match aru_report::line_chart(&chart, 900, 600) {
             Ok(fig) => {
-                write_atomic(&a.out.join(format!("{name}.png")), &fig.png)?;
-                write_atomic(&a.out.join(format!("{name}.svg")), fig.svg.as_bytes())?;
+                write_atomic(&set.path(&format!("{name}.png")), &fig.png)?;
+                write_atomic(&set.path(&format!("{name}.svg")), fig.svg.as_bytes())?;
                 drawn.push(format!("{name}.png, {name}.svg"));
             }
             // E.g. no positive SER to draw on a log axis (no errors at all).
             Err(e) => eprintln!("warning: {name}.png/{name}.svg not drawn: {e}"),
         }
     }
-    if let Some(p) = &a.save_mlp {
-        match &r.trained_mlp {
-            Some(mlp) => write_atomic(p, &mlp.to_bytes())
-                .with_context(|| format!("--save-mlp {}", p.display()))?,
-            None => {
-                return Err(user_error(
-                    format!(
-                        "--save-mlp {}: no MLP was trained (add mlp to --receiver; --load-mlp skips training)",
-                        p.display()
-                    ),
-                    None,
-                ));
-            }
-        }
+    write_json(&set.path("summary.json"), &r.summary)?;
+    if let Some((p, mut tmp)) = save_mlp {
+        let Some(mlp) = &r.trained_mlp else {
+            return Err(user_error(
+                format!("--save-mlp {}: no MLP was trained", p.display()),
+                None,
+            ));
+        };
+        use std::io::Write as _;
+        tmp.write_all(&mlp.to_bytes())
+            .and_then(|_| tmp.flush())
+            .with_context(|| format!("--save-mlp {}", p.display()))?;
+        tmp.persist(p)
+            .map_err(|e| e.error)
+            .with_context(|| format!("--save-mlp {}", p.display()))?;
     }
-    write_json(&a.out.join("summary.json"), &r.summary)?;
+    set.commit()?;
     let s = &r.summary;
     if let Some(note) = s.amplifier_note {
         eprintln!("note: {note}");

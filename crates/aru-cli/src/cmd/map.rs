@@ -4,7 +4,7 @@
 
 use crate::config::flag;
 use crate::figures::{metric_label_for, scene_overlays};
-use crate::output::{ensure_dir, write_atomic, write_json};
+use crate::output::{OutputSet, write_atomic, write_json};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_experiment::Builder;
@@ -29,9 +29,13 @@ pub struct MapArgs {
     /// Grid spacing in metres; sets map.resolution_m.
     #[arg(long = "resolution-m", value_name = "R", value_parser = parse::finite, allow_hyphen_values = true)]
     pub resolution_m: Option<f64>,
-    /// Output directory (created if missing).
+    /// Output directory: absent, empty or an earlier aru output; its files are replaced
+    /// together when the map is done.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `aru map`.
@@ -45,17 +49,17 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
         args.resolution_m,
     );
     let valid = base.build()?;
+    let set = OutputSet::begin(&args.out, "--out", "map", args.force)?;
     let m = compute_map(&valid)?;
     let s = &m.sampled;
 
-    ensure_dir(&args.out)?;
     let mut csv = String::with_capacity(s.values.len() * 24 + 16);
     csv.push_str("x_m,y_m,value\n");
     for (i, v) in s.values.iter().enumerate() {
         let [x, y] = s.at(i);
         let _ = writeln!(csv, "{x},{y},{v}");
     }
-    write_atomic(&args.out.join("map.csv"), csv.as_bytes())?;
+    write_atomic(&set.path("map.csv"), csv.as_bytes())?;
 
     let mut overlays = scene_overlays(&m.scene);
     if let Some(i) = m.argmax_index {
@@ -100,8 +104,8 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
         800,
     )
     .context("cannot draw the map")?;
-    write_atomic(&args.out.join("map.png"), &fig.png)?;
-    write_atomic(&args.out.join("map.svg"), fig.svg.as_bytes())?;
-    write_json(&args.out.join("summary.json"), &m.summary)?;
-    Ok(())
+    write_atomic(&set.path("map.png"), &fig.png)?;
+    write_atomic(&set.path("map.svg"), fig.svg.as_bytes())?;
+    write_json(&set.path("summary.json"), &m.summary)?;
+    set.commit()
 }

@@ -8,7 +8,7 @@
 //! infinite ratio (Q0 + AR = 0 with Q0 != AR) is written `inf`.
 
 use crate::error::user_error;
-use crate::output::{ensure_dir, print_json, write_atomic};
+use crate::output::{OutputSet, print_json, write_atomic};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_rl::dp::{self, DpError, DpOptions, Evaluation, Sweep};
@@ -126,9 +126,13 @@ pub struct LearnArgs {
     /// Window W (episodes) of the running average return AR.
     #[arg(long, value_name = "W", default_value_t = learn::DEFAULT_WINDOW as u64, value_parser = clap::value_parser!(u64).range(1..))]
     pub window: u64,
-    /// Also write DIR/episodes.csv with every per-episode metric.
+    /// Also write DIR/episodes.csv with every per-episode metric (DIR: absent, empty or an
+    /// earlier aru output, replaced whole).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
     /// Leave `steps_per_second` out of the JSON (the only field that depends on the clock).
     #[arg(long)]
     pub no_timing: bool,
@@ -306,9 +310,10 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
             ),
         )
     })?;
-    if let Some(dir) = &a.out {
-        ensure_dir(dir)?;
-    }
+    let set = match &a.out {
+        Some(dir) => Some(OutputSet::begin(dir, "--out", "mdp learn", a.force)?),
+        None => None,
+    };
     let bar = indicatif::ProgressBar::with_draw_target(
         Some(a.episodes),
         indicatif::ProgressDrawTarget::stderr(),
@@ -331,10 +336,11 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
             Some("lower --gamma or --alpha, or scale the rewards down".into()),
         ));
     }
-    if let Some(dir) = &a.out {
-        let path = dir.join("episodes.csv");
+    if let Some(set) = set {
+        let path = set.path("episodes.csv");
         write_atomic(&path, episodes_csv(&out.episodes).as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
+        set.commit()?;
     }
     let result = LearnOutput {
         algo: cfg.algorithm.name(),

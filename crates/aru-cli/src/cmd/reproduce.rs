@@ -9,7 +9,7 @@
 
 use crate::cmd::train::progress;
 use crate::figures::{chart, metric_label, scene_overlays, series, trajectory_map};
-use crate::output::{ensure_dir, write_atomic, write_json};
+use crate::output::{OutputSet, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_experiment::stats::{mean_band_points, smoothing};
 use aru_experiment::study::{
@@ -26,9 +26,13 @@ use std::path::PathBuf;
 /// Arguments of `aru reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct ReproduceArgs {
-    /// Output directory (created if missing).
+    /// Output directory: absent, empty or an earlier aru output; its files are replaced
+    /// together when the study is done.
     #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
     /// A smaller study (reproduce.quick_* episodes, seeds and grid sizes) for a fast check.
     #[arg(long)]
     pub quick: bool,
@@ -100,6 +104,7 @@ fn greedy_figure(part: &StudyPart, v: usize, out: &VariantOut, title: &str) -> R
 /// Runs `aru reproduce`.
 pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let mut study = plan_study(&base, args.quick)?;
+    let set = OutputSet::begin(&args.out, "--out", "reproduce", args.force)?;
     let pb = progress(study.total_episodes(), "reproduce");
     study.run(&|| pb.inc(1))?;
     pb.finish_and_clear();
@@ -122,8 +127,7 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let nonconvexity = obj.nonconvexity;
     let results = study.analyse(nonconvexity)?;
 
-    ensure_dir(&args.out)?;
-    let out = |name: &str| args.out.join(name);
+    let out = |name: &str| set.path(name);
     let mut figs: Vec<(String, Figure)> = Vec::new();
     let mut save = |name: &str, f: Figure| -> Result<usize> {
         write_atomic(&out(&format!("{name}.png")), &f.png)?;
@@ -675,11 +679,13 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         aru_report::render_html(&rep).as_bytes(),
     )?;
     write_json(&out("results.json"), &results)?;
+    let report = set.target().join("report.html");
+    set.commit()?;
     eprintln!(
         "aru reproduce: {} runs in {:.1} s; report: {}",
         results.timing.runs,
         results.timing.total_s,
-        out("report.html").display()
+        report.display()
     );
     Ok(())
 }

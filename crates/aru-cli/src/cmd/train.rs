@@ -3,7 +3,7 @@
 
 use crate::config::flag;
 use crate::figures::{chart, series, trajectory_map};
-use crate::output::{ensure_dir, write_atomic, write_json};
+use crate::output::{OutputSet, write_atomic, write_json};
 use anyhow::Result;
 use aru_experiment::method::method;
 use aru_experiment::policy::{POLICY_FORMAT_VERSION, PolicyFile};
@@ -38,9 +38,13 @@ pub struct TrainArgs {
     /// Independent runs (seeds S, S+1, ...), in parallel; sets rl.seeds.
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub seeds: Option<i64>,
-    /// Output directory (created if missing).
+    /// Output directory: absent, empty or an earlier aru output; its files are replaced
+    /// together when the run has finished.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// A progress bar over `total` episodes on stderr, hidden when stderr is not a terminal.
@@ -95,7 +99,11 @@ struct Summary {
     seed: u64,
     seeds: usize,
     steps_total: u64,
+    /// Environment steps per second of learning (over `learning_time_s`).
     steps_per_second: f64,
+    /// Time spent learning, summed over runs, s.
+    learning_time_s: f64,
+    /// The whole command, from the checked configuration to the results (before the files), s.
     wall_time_s: f64,
     final_avg_reward: f64,
     final_ratio: f64,
@@ -219,22 +227,48 @@ pub fn run(args: &TrainArgs, mut base: Builder) -> Result<()> {
     flag(&mut base, "--seed", "rl.seed", args.seed);
     flag(&mut base, "--seeds", "rl.seeds", args.seeds);
     let valid = base.build()?;
+    let t0 = std::time::Instant::now();
+    let set = OutputSet::begin(&args.out, "--out", "train", args.force)?;
     let rl = &valid.spec().rl;
-    let setup = Setup::new(&valid, rl.scenario, rl.episodes)?;
+    let setup = {
+        let sp = spinner("building the scenario, its known model and exact optimum");
+        let s = Setup::new(&valid, rl.scenario, rl.episodes)?;
+        sp.finish_and_clear();
+        s
+    };
     let seeds = valid.train_seeds();
     let pb = progress((rl.episodes * rl.seeds) as u64, rl.algo.name());
     let runs = run_seeds(&setup, method(rl.algo).as_ref(), &seeds, &|| pb.inc(1))?;
     pb.finish_and_clear();
-    write_outputs(&args.out, &valid, &setup, &runs)
+    write_outputs(set.dir(), &valid, &setup, &runs, t0)?;
+    set.commit()
 }
 
-/// Writes every file of a training run into `out`.
-pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput]) -> Result<()> {
+/// A spinner with a message on stderr for a step that may take seconds, hidden when stderr
+/// is not a terminal.
+pub fn spinner(what: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    pb.set_message(what.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
+
+/// Writes every file of a training run into `out` (the staging directory of its output set);
+/// `started` is when the command started, for `wall_time_s`.
+pub fn write_outputs(
+    out: &Path,
+    valid: &Valid,
+    setup: &Setup,
+    runs: &[RunOutput],
+    started: std::time::Instant,
+) -> Result<()> {
     let Some(first) = runs.first() else {
         return Err(anyhow::anyhow!("no run to write"));
     };
     let rl = &valid.spec().rl;
-    ensure_dir(out)?;
     let optimum = best_known(setup, &runs.iter().collect::<Vec<_>>());
     let mut per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
     let target = (optimum.kind == OptimumKind::Exact).then_some(optimum.value);
@@ -248,6 +282,7 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
         r.convergence_episode = aru_experiment::stats::convergence(&curve, target);
     }
     let steps_total: u64 = runs.iter().map(|r| r.steps_total).sum();
+    // Learning time (all runs, summed) for the rate; the whole command's time for wall_time_s.
     let wall: f64 = runs.iter().map(|r| r.wall_s).sum();
     let col = |f: &dyn Fn(&RunSummary) -> f64| per_run.iter().map(f).collect::<Vec<f64>>();
     let across = (runs.len() > 1).then(|| Across {
@@ -271,7 +306,8 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
         } else {
             0.0
         },
-        wall_time_s: wall,
+        learning_time_s: wall,
+        wall_time_s: started.elapsed().as_secs_f64(),
         final_avg_reward: f.final_avg_reward,
         final_ratio: f.final_ratio,
         trajectory: first.trajectory.points_m.clone(),
@@ -366,7 +402,6 @@ pub fn write_outputs(out: &Path, valid: &Valid, setup: &Setup, runs: &[RunOutput
     )?;
     write_atomic(&out.join("trajectory.png"), &fig.png)?;
     write_atomic(&out.join("trajectory.svg"), fig.svg.as_bytes())?;
-    // The summary last: its presence marks a complete output directory.
     write_json(&out.join("summary.json"), &summary)?;
     Ok(())
 }

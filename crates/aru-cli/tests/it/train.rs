@@ -35,6 +35,7 @@ fn strip_timing(v: &mut Value) {
         Value::Object(m) => {
             m.retain(|k, _| {
                 !(k.contains("wall_time")
+                    || k == "learning_time_s"
                     || k.contains("policy_time")
                     || k == "steps_per_second"
                     || k == "timing")
