@@ -46,7 +46,12 @@ pub fn flag<T: Into<Value> + std::fmt::Display + Clone>(
     value: Option<T>,
 ) {
     if let Some(v) = value {
-        b.set(key, v.clone().into(), Origin::other(format!("{flag} {v}")));
+        let value: Value = v.clone().into();
+        let shown = match &value {
+            Value::Float(x) => crate::parse::readable(*x),
+            _ => v.to_string(),
+        };
+        b.set(key, value, Origin::other(format!("{flag} {shown}")));
     }
 }
 

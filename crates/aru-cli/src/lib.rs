@@ -5,6 +5,7 @@ pub mod cmd;
 pub mod config;
 pub mod error;
 pub mod figures;
+pub mod limits;
 pub mod output;
 pub mod parse;
 
@@ -24,6 +25,10 @@ pub struct Cli {
     /// Override one configuration key, e.g. --set uav.altitude_m=120 (repeatable, applied in order).
     #[arg(long = "set", global = true, value_name = "SECTION.KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Refuse, before any work, a command whose estimated memory exceeds MB megabytes
+    /// [default: half of this machine's memory].
+    #[arg(long, global = true, value_name = "MB", env = "ARU_MAX_MEMORY_MB")]
+    pub max_memory_mb: Option<u64>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -53,6 +58,7 @@ pub enum Command {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    limits::set(cli.max_memory_mb);
     if let Command::Eval(a) = &cli.command {
         return cmd::eval::run(a, cli.config.as_deref(), &cli.sets);
     }

@@ -46,6 +46,15 @@ pub fn list(s: &str) -> Result<Vec<f64>, String> {
     s.split(',').map(finite).collect()
 }
 
+/// A number as a person reads it: `1e308`, not 309 digits; `0.001`, not `1e-3`.
+pub fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

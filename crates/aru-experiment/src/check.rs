@@ -804,6 +804,49 @@ impl Valid {
             .unwrap_or_default()
     }
 
+    /// Every key of the configuration in dotted form (`grid.cells_x`) with its value as TOML
+    /// text, in key order: what a saved policy records of its training configuration.
+    pub fn flat(&self) -> std::collections::BTreeMap<String, String> {
+        fn walk(
+            prefix: &str,
+            v: &toml::Value,
+            out: &mut std::collections::BTreeMap<String, String>,
+        ) {
+            match v {
+                toml::Value::Table(t) => {
+                    for (k, x) in t {
+                        let key = if prefix.is_empty() {
+                            k.clone()
+                        } else {
+                            format!("{prefix}.{k}")
+                        };
+                        walk(&key, x, out);
+                    }
+                }
+                other => {
+                    out.insert(prefix.to_string(), other.to_string());
+                }
+            }
+        }
+        let mut out = std::collections::BTreeMap::new();
+        if let Ok(t) = toml::Table::try_from(&self.spec) {
+            walk("", &toml::Value::Table(t), &mut out);
+        }
+        out
+    }
+
+    /// A fingerprint of the configuration: FNV-1a 64 of its canonical TOML, 16 hex digits.
+    pub fn hash(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for (k, v) in self.flat() {
+            for b in k.bytes().chain([b'=']).chain(v.bytes()).chain([b'\n']) {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        format!("{h:016x}")
+    }
+
     /// The access environment of an environment name.
     pub fn environment(&self, name: EnvironmentName) -> aru_radio::Environment {
         name.environment(self.spec.radio.custom)

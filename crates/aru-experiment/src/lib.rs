@@ -15,6 +15,7 @@
 pub mod check;
 pub mod energy;
 pub mod error;
+pub mod limits;
 pub mod link;
 pub mod load;
 pub mod map;

@@ -78,11 +78,12 @@ pub struct CapacityRowOut {
     pub snr_db: f64,
     /// Ergodic capacity, bit/s/Hz.
     pub ergodic_bps_hz: f64,
-    /// Its standard error.
-    pub std_error: f64,
+    /// Its standard error; null from a single draw, which cannot estimate it.
+    pub std_error: Option<f64>,
     /// Outage capacity, bit/s/Hz.
     pub outage_bps_hz: Option<f64>,
-    /// Its 95% interval.
+    /// Its 95% interval from order statistics; null when the draws are too few for the
+    /// normal approximation of the binomial count (`n min(p, 1 - p) < 5`).
     pub outage_ci95: Option<[f64; 2]>,
     /// SISO Rayleigh only: log2(e) e^{1/snr} E1(1/snr).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -163,9 +164,11 @@ pub fn capacity(valid: &Valid, p: &CapacityParams) -> Result<CapacityOut, Experi
                     .then(|| siso_rayleigh_ergodic_bps_hz(aru_radio::db_to_linear(r.snr_db))),
                 snr_db: r.snr_db,
                 ergodic_bps_hz: r.ergodic_bps_hz,
-                std_error: r.std_error,
+                std_error: (m.trials >= 2).then_some(r.std_error),
                 outage_bps_hz: r.outage_bps_hz,
-                outage_ci95: r.outage_ci95,
+                outage_ci95: r
+                    .outage_ci95
+                    .filter(|_| m.trials as f64 * m.outage.min(1.0 - m.outage) >= 5.0),
             })
             .collect(),
     })

@@ -64,7 +64,7 @@ impl fmt::Display for Origin {
                 line: Some(l),
             } => write!(f, "{name} line {l}"),
             Origin::File { name, line: None } => f.write_str(name),
-            Origin::Set { arg } => write!(f, "--set {arg}"),
+            Origin::Set { arg } => write!(f, "--set {}", arg.escape_debug()),
             Origin::Other { label } => f.write_str(label),
         }
     }

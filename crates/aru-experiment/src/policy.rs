@@ -6,6 +6,7 @@ use crate::error::ExperimentError;
 use crate::spec::{MethodKind, ScenarioKind};
 use aru_rl::QTable;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::fmt;
 
 /// A deterministic policy over a finite state space.
@@ -60,8 +61,9 @@ impl SavedPolicy {
     }
 }
 
-/// The version of [`PolicyFile`] this build writes and reads.
-pub const POLICY_FORMAT_VERSION: u32 = 1;
+/// The version of [`PolicyFile`] this build writes (it also reads version 1, which carries no
+/// training configuration).
+pub const POLICY_FORMAT_VERSION: u32 = 2;
 
 /// A saved policy with what it was learned on (`q_table.json` of `aru train`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,8 +79,43 @@ pub struct PolicyFile {
     pub seed: u64,
     /// Episodes of training.
     pub episodes: usize,
+    /// The training configuration, every key in dotted form with its TOML value (version 2;
+    /// absent in version 1), so that `aru eval` can name the keys a configuration edited
+    /// after training changed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<BTreeMap<String, String>>,
+    /// FNV-1a 64 of the training configuration's canonical TOML, hex (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config_hash: Option<String>,
     /// The policy.
     pub policy: SavedPolicy,
+}
+
+/// One key whose value differs between the training configuration and another one.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyDifference {
+    /// The dotted key.
+    pub key: String,
+    /// Its value in training (`None`: absent).
+    pub trained: Option<String>,
+    /// Its value now (`None`: absent).
+    pub now: Option<String>,
+}
+
+/// The keys whose values differ between two flattened configurations, in key order.
+pub fn config_differences(
+    trained: &BTreeMap<String, String>,
+    now: &BTreeMap<String, String>,
+) -> Vec<KeyDifference> {
+    let keys: std::collections::BTreeSet<&String> = trained.keys().chain(now.keys()).collect();
+    keys.into_iter()
+        .filter(|k| trained.get(*k) != now.get(*k))
+        .map(|k| KeyDifference {
+            key: k.clone(),
+            trained: trained.get(k).cloned(),
+            now: now.get(k).cloned(),
+        })
+        .collect()
 }
 
 impl PolicyFile {
@@ -92,10 +129,10 @@ impl PolicyFile {
             ExperimentError::Policy(format!("not a policy file written by `aru train`: {e}"))
         })?;
         match v.format_version {
-            Some(POLICY_FORMAT_VERSION) => {}
+            Some(1 | POLICY_FORMAT_VERSION) => {}
             Some(other) => {
                 return Err(ExperimentError::Policy(format!(
-                    "format version {other} is not supported; this aru reads version {POLICY_FORMAT_VERSION}"
+                    "format version {other} is not supported; this aru reads versions 1 and {POLICY_FORMAT_VERSION}"
                 )));
             }
             None => {

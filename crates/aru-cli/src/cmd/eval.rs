@@ -94,6 +94,44 @@ pub fn run(
             None,
         ));
     }
+    // The table records its training configuration: the file beside it must still be it.
+    let as_saved = crate::config::saved(&cfg_path, &[])?.build()?;
+    match &saved.config {
+        Some(trained) => {
+            let diff = aru_experiment::policy::config_differences(trained, &as_saved.flat());
+            if !diff.is_empty() {
+                let shown_keys: Vec<String> = diff
+                    .iter()
+                    .take(6)
+                    .map(|d| {
+                        format!(
+                            "{} (trained {}, now {})",
+                            d.key,
+                            d.trained.as_deref().unwrap_or("absent"),
+                            d.now.as_deref().unwrap_or("absent")
+                        )
+                    })
+                    .collect();
+                let more = diff.len().saturating_sub(6);
+                return Err(user_error(
+                    format!(
+                        "{} was edited after training: {} key{} differ{} from the configuration recorded in --q {shown}: {}{}",
+                        cfg_path.display(),
+                        diff.len(),
+                        if diff.len() == 1 { "" } else { "s" },
+                        if diff.len() == 1 { "s" } else { "" },
+                        shown_keys.join(", "),
+                        if more > 0 { format!(" and {more} more") } else { String::new() }
+                    ),
+                    Some("restore config.toml or train again; to fly the policy on a changed environment on purpose, keep the file and use --set KEY=VALUE".into()),
+                ));
+            }
+        }
+        None => eprintln!(
+            "note: --q {shown} is a version-1 table, which records no training configuration; {} is trusted as it is",
+            cfg_path.display()
+        ),
+    }
     let valid = crate::config::saved(&cfg_path, sets)?.build()?;
     let setup = Setup::new(&valid, saved.scenario, 1)?;
     let policy = saved.policy.into_policy();

@@ -151,6 +151,11 @@ fn run_capacity(a: &CapacityArgs, mut b: Builder) -> Result<()> {
     flag(&mut b, "--outage", "mimo.outage", a.outage);
     flag(&mut b, "--seed", "mimo.seed", a.seed);
     let valid = b.build()?;
+    crate::limits::enforce(
+        "aru link capacity",
+        &aru_experiment::limits::link_capacity(&valid),
+        "use fewer --trials or SNR points",
+    )?;
     let out = capacity(
         &valid,
         &CapacityParams {
@@ -204,6 +209,20 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     }
     flag(&mut b, "--seed", "mimo.seed", a.seed);
     let valid = b.build()?;
+    {
+        let sp = valid.spec();
+        let dim = |x: Option<i64>, d: usize| x.map_or(d as u64, |v| v.max(0) as u64);
+        crate::limits::enforce(
+            "aru link ber",
+            &aru_experiment::limits::link_ber(
+                &valid,
+                dim(a.nt, sp.nodes.antennas),
+                dim(a.nu, sp.uav.rx_antennas),
+                dim(a.ncu, sp.towers.array_rows * sp.towers.array_cols),
+            ),
+            "use fewer --symbols",
+        )?;
+    }
     // A flag the amplifier form does not use would change nothing: refuse it.
     let nl = valid.spec().mimo.nonlinearity;
     let drive = Drive::of(nl);

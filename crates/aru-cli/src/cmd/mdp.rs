@@ -310,6 +310,31 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
             ),
         )
     })?;
+    if a.window > a.episodes {
+        return Err(user_error(
+            format!(
+                "--window {} is out of range; allowed 1 to --episodes ({})",
+                a.window, a.episodes
+            ),
+            Some("the running average covers at most every episode".into()),
+        ));
+    }
+    {
+        let mut e = aru_experiment::limits::MemoryEstimate::default();
+        e.push(
+            format!("per-episode records ({} episodes)", a.episodes),
+            a.episodes
+                .saturating_mul(aru_experiment::limits::EPISODE_RECORD_BYTES)
+                .saturating_mul(2),
+        );
+        e.push(
+            "Q table",
+            (mdp.num_states() as u64)
+                .saturating_mul(mdp.num_actions() as u64)
+                .saturating_mul(16),
+        );
+        crate::limits::enforce("aru mdp learn", &e, "use fewer --episodes")?;
+    }
     let set = match &a.out {
         Some(dir) => Some(OutputSet::begin(dir, "--out", "mdp learn", a.force)?),
         None => None,

@@ -47,6 +47,19 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
         );
     }
     let valid = base.build()?;
+    /// Coordinates beyond 1,000 km are no air-to-ground link (and overflow the squares).
+    const MAX_COORD_M: f64 = 1e6;
+    for (name, p) in [("--uav", args.uav), ("--ground", args.ground)] {
+        if let Some(c) = p.iter().find(|c| c.abs() > MAX_COORD_M) {
+            return Err(user_error(
+                format!(
+                    "{name} coordinate {} m is out of range; allowed -1e6 to 1e6 m",
+                    crate::parse::readable(*c)
+                ),
+                None,
+            ));
+        }
+    }
     if args.uav[2] <= args.ground[2] {
         return Err(user_error(
             format!(
@@ -62,5 +75,23 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
         r.fc_hz,
         r.los_model,
     );
-    print_json(&model.evaluate(args.uav, args.ground))
+    let out = model.evaluate(args.uav, args.ground);
+    let all_finite = [
+        out.distance_m,
+        out.horizontal_m,
+        out.elevation_deg,
+        out.p_los,
+        out.fspl_db,
+        out.path_loss_db,
+    ]
+    .iter()
+    .all(|v| v.is_finite());
+    if !all_finite {
+        return Err(anyhow::anyhow!(
+            "the path loss between --uav {:?} and --ground {:?} is not finite: {out:?}",
+            args.uav,
+            args.ground
+        ));
+    }
+    print_json(&out)
 }

@@ -104,6 +104,21 @@ fn greedy_figure(part: &StudyPart, v: usize, out: &VariantOut, title: &str) -> R
 /// Runs `aru reproduce`.
 pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let mut study = plan_study(&base, args.quick)?;
+    {
+        let mut e = aru_experiment::limits::MemoryEstimate::default();
+        e.push(
+            format!("per-episode records ({} episodes)", study.total_episodes()),
+            study
+                .total_episodes()
+                .saturating_mul(aru_experiment::limits::EPISODE_RECORD_BYTES)
+                .saturating_mul(2),
+        );
+        crate::limits::enforce(
+            "aru reproduce",
+            &e,
+            "lower reproduce.episodes, reproduce.tuned_episodes or reproduce.seeds",
+        )?;
+    }
     let set = OutputSet::begin(&args.out, "--out", "reproduce", args.force)?;
     let pb = progress(study.total_episodes(), "reproduce");
     study.run(&|| pb.inc(1))?;

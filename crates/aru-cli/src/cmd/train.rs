@@ -4,7 +4,7 @@
 use crate::config::flag;
 use crate::figures::{chart, series, trajectory_map};
 use crate::output::{OutputSet, write_atomic, write_json};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use aru_experiment::method::method;
 use aru_experiment::policy::{POLICY_FORMAT_VERSION, PolicyFile};
 use aru_experiment::run::best_known;
@@ -177,32 +177,40 @@ pub fn evaluations_csv(runs: &[RunOutput]) -> String {
     s
 }
 
-/// `episodes.csv` for every run.
-pub fn episodes_csv(runs: &[RunOutput]) -> String {
-    let mut s = String::from(
-        "seed,episode,return,steps,avg_reward,q0,running_ar,ratio,terminated,truncated,alpha,epsilon\n",
-    );
-    for r in runs {
-        for e in &r.episodes {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
-                r.seed,
-                e.episode,
-                e.return_,
-                e.steps,
-                e.avg_reward,
-                e.q0,
-                e.running_ar,
-                e.ratio,
-                e.terminated,
-                e.truncated,
-                e.alpha,
-                e.epsilon
-            );
+/// Writes `episodes.csv` for every run to `path`, streamed line by line (a run of 10^8
+/// episodes is gigabytes of text, never held in memory).
+pub fn write_episodes_csv(path: &Path, runs: &[RunOutput]) -> Result<()> {
+    use std::io::Write as _;
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, file);
+    let mut go = || -> std::io::Result<()> {
+        w.write_all(
+            b"seed,episode,return,steps,avg_reward,q0,running_ar,ratio,terminated,truncated,alpha,epsilon\n",
+        )?;
+        for r in runs {
+            for e in &r.episodes {
+                writeln!(
+                    w,
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
+                    r.seed,
+                    e.episode,
+                    e.return_,
+                    e.steps,
+                    e.avg_reward,
+                    e.q0,
+                    e.running_ar,
+                    e.ratio,
+                    e.terminated,
+                    e.truncated,
+                    e.alpha,
+                    e.epsilon
+                )?;
+            }
         }
-    }
-    s
+        w.flush()
+    };
+    go().with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// `trajectory.csv` of one trajectory.
@@ -228,6 +236,18 @@ pub fn run(args: &TrainArgs, mut base: Builder) -> Result<()> {
     flag(&mut base, "--seeds", "rl.seeds", args.seeds);
     let valid = base.build()?;
     let t0 = std::time::Instant::now();
+    let rl = &valid.spec().rl;
+    crate::limits::enforce(
+        "aru train",
+        &aru_experiment::limits::learning(
+            &valid,
+            rl.scenario,
+            rl.episodes as u64,
+            rl.seeds as u64,
+            rayon::current_num_threads() as u64,
+        ),
+        "use fewer --episodes or --seeds, or a smaller grid",
+    )?;
     let set = OutputSet::begin(&args.out, "--out", "train", args.force)?;
     let rl = &valid.spec().rl;
     let setup = {
@@ -332,7 +352,7 @@ pub fn write_outputs(
         runs: per_run,
         across_runs: across,
     };
-    write_atomic(&out.join("episodes.csv"), episodes_csv(runs).as_bytes())?;
+    write_episodes_csv(&out.join("episodes.csv"), runs)?;
     write_atomic(
         &out.join("evaluations.csv"),
         evaluations_csv(runs).as_bytes(),
@@ -349,6 +369,8 @@ pub fn write_outputs(
             algo: rl.algo,
             seed: first.seed,
             episodes: rl.episodes,
+            config: Some(valid.flat()),
+            config_hash: Some(valid.hash()),
             policy: first.policy.saved(),
         },
     )?;
