@@ -217,8 +217,8 @@ impl Spec {
             "nodes.height_m",
             n.height_m,
             0.0,
-            u.min_altitude_m.min(10_000.0),
-            " m (below uav.min_altitude_m)",
+            (u.min_altitude_m - 1.0).min(10_000.0),
+            " m (at least 1 m below uav.min_altitude_m, so that no link has zero length)",
         );
         c.range("nodes.tx_power_dbm", n.tx_power_dbm, -50.0, 60.0, " dBm");
         c.count("nodes.antennas", n.antennas, 1, 64);
@@ -227,7 +227,13 @@ impl Spec {
             (!(p[0].is_finite() && p[1].is_finite()))
                 .then(|| format!("[{}, {}] must be finite [x_m, y_m]", num(p[0]), num(p[1])))
         });
-        c.range("towers.height_m", t.height_m, 0.0, 1000.0, " m");
+        c.range(
+            "towers.height_m",
+            t.height_m,
+            0.0,
+            (u.min_altitude_m - 1.0).min(1000.0),
+            " m (at least 1 m below uav.min_altitude_m: the air-to-ground model needs the UAV above the tower, and no link of zero length)",
+        );
         c.count("towers.array_rows", t.array_rows, 1, MAX_ANTENNAS);
         c.count("towers.array_cols", t.array_cols, 1, MAX_ANTENNAS);
         if t.array_rows * t.array_cols > MAX_ANTENNAS {

@@ -299,7 +299,9 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
         epsilon: schedule("--epsilon-decay", a.epsilon, a.epsilon_decay.as_deref())?,
         q_init: a.q_init,
         max_steps: usize::try_from(a.max_steps).unwrap_or(usize::MAX),
-        window: usize::try_from(a.window).unwrap_or(usize::MAX),
+        // A window longer than the run averages over every episode so far, as the whole run
+        // does: the same numbers, without a buffer of W slots (W may be 2^64 - 1).
+        window: usize::try_from(a.window.min(a.episodes)).unwrap_or(usize::MAX),
     };
     cfg.check().map_err(|e| {
         user_error(
@@ -310,15 +312,6 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
             ),
         )
     })?;
-    if a.window > a.episodes {
-        return Err(user_error(
-            format!(
-                "--window {} is out of range; allowed 1 to --episodes ({})",
-                a.window, a.episodes
-            ),
-            Some("the running average covers at most every episode".into()),
-        ));
-    }
     {
         let mut e = aru_experiment::limits::MemoryEstimate::default();
         e.push(

@@ -3,6 +3,7 @@
 mod common;
 
 mod energy;
+mod faults;
 mod link;
 mod map;
 mod mdp;
