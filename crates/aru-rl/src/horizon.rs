@@ -97,19 +97,16 @@ pub const DEFAULT_MAX_WORK: u64 = 2_000_000_000;
 /// `O(horizon x transitions)` sweep where the structure allows (see [`OptimumMethod`]);
 /// `None` when backward induction would take more than `max_work` updates.
 pub fn best_return(mdp: &FiniteMdp, horizon: usize, max_work: u64) -> Option<BestReturn> {
-    if let Some(depth) = dag_depth(mdp)
+    if let Some((depth, order)) = dag_order(mdp)
         && depth <= horizon
     {
-        let o = DpOptions {
-            tol: 1e-13,
-            ..DpOptions::new(1.0)
-        };
-        if let Ok(sol) = value_iteration(mdp, &o) {
-            return Some(BestReturn {
-                value: start_value(mdp, &sol.values),
-                method: OptimumMethod::Acyclic,
-            });
-        }
+        // One backward pass in reverse topological order: every successor's value is final
+        // before its predecessors read it, so the values are exact in O(transitions).
+        let values = dag_values(mdp, &order);
+        return Some(BestReturn {
+            value: start_value(mdp, &values),
+            method: OptimumMethod::Acyclic,
+        });
     }
     if mdp.is_deterministic() && gamma_one_obstacle(mdp).is_none() {
         let o = DpOptions {
@@ -159,9 +156,32 @@ fn walk(mdp: &FiniteMdp, policy: &[usize], mut s: usize, horizon: usize) -> (f64
     (g, mdp.is_terminal(s))
 }
 
-/// The depth of the non-terminal states when they form a DAG under every action (longest
-/// chain of transitions before a terminal state), `None` if some cycle exists.
-fn dag_depth(mdp: &FiniteMdp) -> Option<usize> {
+/// The optimal undiscounted values of an MDP whose non-terminal states form a DAG, from a
+/// topological `order` of them (terminal states are 0).
+fn dag_values(mdp: &FiniteMdp, order: &[usize]) -> Vec<f64> {
+    dag_pass(mdp, order, None)
+}
+
+/// One pass in reverse topological order: the optimal values, or those of `policy`.
+fn dag_pass(mdp: &FiniteMdp, order: &[usize], policy: Option<&[usize]>) -> Vec<f64> {
+    let mut v = vec![0.0; mdp.num_states()];
+    let na = mdp.num_actions();
+    for &s in order.iter().rev() {
+        let q = |a: usize| {
+            mdp.expected_reward(s, a) + mdp.outcomes(s, a).map(|(t, p, _)| p * v[t]).sum::<f64>()
+        };
+        v[s] = match policy {
+            Some(pi) => q(pi.get(s).copied().filter(|&a| a < na).unwrap_or(0)),
+            None => (0..na).map(q).fold(f64::NEG_INFINITY, f64::max),
+        };
+    }
+    v
+}
+
+/// When the non-terminal states form a DAG under every action: the depth (longest chain of
+/// transitions before a terminal state) and a topological order of the non-terminal states;
+/// `None` if some cycle exists.
+fn dag_order(mdp: &FiniteMdp) -> Option<(usize, Vec<usize>)> {
     let n = mdp.num_states();
     let na = mdp.num_actions();
     let mut indeg = vec![0u32; n];
@@ -178,10 +198,10 @@ fn dag_depth(mdp: &FiniteMdp) -> Option<usize> {
     let mut queue: Vec<usize> = (0..n)
         .filter(|&s| !mdp.is_terminal(s) && indeg[s] == 0)
         .collect();
-    let mut seen = 0;
+    let mut order = Vec::with_capacity(n);
     let mut deepest = 0;
     while let Some(s) = queue.pop() {
-        seen += 1;
+        order.push(s);
         deepest = deepest.max(depth[s]);
         for a in 0..na {
             for (t, _, _) in mdp.outcomes(s, a) {
@@ -196,12 +216,21 @@ fn dag_depth(mdp: &FiniteMdp) -> Option<usize> {
         }
     }
     let non_terminal = (0..n).filter(|&s| !mdp.is_terminal(s)).count();
-    (seen == non_terminal).then_some(deepest)
+    (order.len() == non_terminal).then_some((deepest, order))
 }
 
 /// The expected undiscounted return of `policy` from the start within `horizon` steps:
-/// walked in `O(horizon)` on a deterministic MDP, by backward induction otherwise.
+/// walked in `O(horizon)` on a deterministic MDP, in one pass over a topological order where
+/// the non-terminal states form a DAG no deeper than the horizon, by backward induction
+/// otherwise.
 pub fn policy_return(mdp: &FiniteMdp, policy: &[usize], horizon: usize) -> f64 {
+    if !mdp.is_deterministic()
+        && let Some((depth, order)) = dag_order(mdp)
+        && depth <= horizon
+    {
+        // Every trajectory ends within the horizon: one pass, O(transitions).
+        return start_value(mdp, &dag_pass(mdp, &order, Some(policy)));
+    }
     if mdp.is_deterministic() {
         mdp.start()
             .iter()
@@ -318,6 +347,37 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn one_pass_over_a_dag_equals_backward_induction() {
+        // A stochastic DAG: 0 -> {1, 2}, 1 -> {2, 3}, 2 -> 3 (terminal), two actions each.
+        let dag = FiniteMdp::new(
+            4,
+            2,
+            vec![(0, 1.0)],
+            vec![3],
+            vec![
+                Transition::new(0, 0, 1, 0.3, 1.0),
+                Transition::new(0, 0, 2, 0.7, -2.0),
+                Transition::new(0, 1, 2, 1.0, 0.5),
+                Transition::new(1, 0, 2, 0.5, 4.0),
+                Transition::new(1, 0, 3, 0.5, -1.0),
+                Transition::new(1, 1, 3, 1.0, 2.0),
+                Transition::new(2, 0, 3, 1.0, -3.0),
+                Transition::new(2, 1, 3, 1.0, 1.0),
+            ],
+        )
+        .unwrap();
+        assert!(dag_order(&dag).is_some_and(|(d, _)| d == 3));
+        for pol in [[0, 0, 0, 0], [1, 1, 1, 0], [0, 1, 0, 0], [1, 0, 1, 0]] {
+            let one = policy_return(&dag, &pol, 5);
+            let bi = policy_value(&dag, &pol, 5);
+            assert!((one - bi).abs() < 1e-12, "{pol:?}: {one} vs {bi}");
+        }
+        let b = best_return(&dag, 5, u64::MAX).unwrap();
+        assert_eq!(b.method, OptimumMethod::Acyclic);
+        assert!((b.value - optimal_value(&dag, 5)).abs() < 1e-12);
     }
 
     #[test]

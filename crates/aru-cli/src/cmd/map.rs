@@ -50,7 +50,12 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
     );
     let valid = base.build()?;
     let set = OutputSet::begin(&args.out, "--out", "map", args.force)?;
-    let m = compute_map(&valid)?;
+    let m = {
+        let sp = crate::cmd::train::spinner("computing the map");
+        let m = compute_map(&valid)?;
+        sp.finish_and_clear();
+        m
+    };
     let s = &m.sampled;
 
     let mut csv = String::with_capacity(s.values.len() * 24 + 16);

@@ -103,7 +103,12 @@ fn greedy_figure(part: &StudyPart, v: usize, out: &VariantOut, title: &str) -> R
 
 /// Runs `aru reproduce`.
 pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
-    let mut study = plan_study(&base, args.quick)?;
+    let mut study = {
+        let sp = crate::cmd::train::spinner("checking the study and building its scenarios");
+        let s = plan_study(&base, args.quick)?;
+        sp.finish_and_clear();
+        s
+    };
     {
         let mut e = aru_experiment::limits::MemoryEstimate::default();
         e.push(
