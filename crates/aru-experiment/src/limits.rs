@@ -146,6 +146,20 @@ pub fn link_capacity(valid: &Valid) -> MemoryEstimate {
     e
 }
 
+/// A map of `aru map`: per point its value, its CSV line and the figure's colour index.
+pub fn map(valid: &Valid) -> MemoryEstimate {
+    let s = valid.spec();
+    let r = s.map.resolution_m;
+    let side = |len: f64| ((len / r).ceil().max(1.0) as u64).saturating_add(1);
+    let points = side(s.area.x_m).saturating_mul(side(s.area.y_m));
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!("{points} map points (values, CSV text, figure)"),
+        mul(points, 8 + 48 + 16),
+    );
+    e
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

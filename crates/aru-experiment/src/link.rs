@@ -445,7 +445,7 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
     let receivers = p.receivers.clone().unwrap_or_else(|| m.receivers.clone());
     if receivers.is_empty() {
         return Err(ExperimentError::param(
-            "receivers",
+            "mimo.receivers (--receiver)",
             "[]: at least one receiver",
         ));
     }

@@ -49,6 +49,11 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
         args.resolution_m,
     );
     let valid = base.build()?;
+    crate::limits::enforce(
+        "aru map",
+        &aru_experiment::limits::map(&valid),
+        "use a coarser --resolution-m",
+    )?;
     let set = OutputSet::begin(&args.out, "--out", "map", args.force)?;
     let m = {
         let sp = crate::cmd::train::spinner("computing the map");
