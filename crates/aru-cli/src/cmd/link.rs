@@ -156,6 +156,11 @@ fn run_capacity(a: &CapacityArgs, mut b: Builder) -> Result<()> {
         &aru_experiment::limits::link_capacity(&valid),
         "use fewer --trials or SNR points",
     )?;
+    let sp = crate::cmd::train::spinner(&format!(
+        "{} channel draws at {} SNR point(s)",
+        valid.spec().mimo.trials,
+        valid.spec().mimo.snr_db.len()
+    ));
     let out = capacity(
         &valid,
         &CapacityParams {
@@ -163,8 +168,9 @@ fn run_capacity(a: &CapacityArgs, mut b: Builder) -> Result<()> {
             nr: a.nr,
             water_filling: a.water_filling,
         },
-    )?;
-    print_json(&out)
+    );
+    sp.finish_and_clear();
+    print_json(&out?)
 }
 
 fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
@@ -309,7 +315,13 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         }
         None => None,
     };
-    let mut r = ber(
+    let sp = crate::cmd::train::spinner(&format!(
+        "simulating {} frames x {} symbols at {} SNR point(s)",
+        valid.spec().mimo.frames,
+        valid.spec().mimo.symbols,
+        valid.spec().mimo.snr_db.len()
+    ));
+    let r = ber(
         &valid,
         BerParams {
             nt: a.nt,
@@ -318,7 +330,9 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
             mlp,
             receivers: None,
         },
-    )?;
+    );
+    sp.finish_and_clear();
+    let mut r = r?;
     r.summary.mlp_loaded_from = a.load_mlp.as_ref().map(|p| p.display().to_string());
     let s = &r.summary;
     write_atomic(&set.path("ber.csv"), ber_csv(s).as_bytes())?;
