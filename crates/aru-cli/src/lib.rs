@@ -49,12 +49,17 @@ pub enum Command {
     Link(cmd::link::LinkArgs),
     /// Print the default configuration, or the configuration as loaded.
     Config(cmd::config::ConfigArgs),
+    /// Sweeps: many runs from a spec, in parallel, resumable, sharded (Slurm), merged, reported.
+    Sweep(cmd::sweep::SweepArgs),
 }
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Eval(a) = &cli.command {
         return cmd::eval::run(a, cli.config.as_deref(), &cli.sets);
+    }
+    if let Command::Sweep(a) = &cli.command {
+        return cmd::sweep::run(a, cli.config.as_deref(), &cli.sets);
     }
     let base = config::base(cli.config.as_deref(), &cli.sets)?;
     match &cli.command {
@@ -66,7 +71,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energy(a) => cmd::energy::run(a, base),
         Command::Train(a) => cmd::train::run(a, base),
         Command::Reproduce(a) => cmd::reproduce::run(a, base),
-        Command::Eval(_) => Ok(()),
+        Command::Eval(_) | Command::Sweep(_) => Ok(()),
     }
 }
 

@@ -9,7 +9,8 @@
 //! * [`scene`]: the one scene builder; [`world`]: the scenarios behind one [`World`];
 //! * [`method`] and [`policy`]: what trains ([`Method`]) and what it learns ([`Policy`]);
 //! * [`run`]: one run with its random streams ([`rng`]), the greedy flight and the optimality
-//!   gap; [`sweep`]: sweeps as data; [`study`]: `aru reproduce`'s study;
+//!   gap; [`sweep`]: sweeps as data; [`sweep_spec`]: `aru sweep`'s specifications, run ids,
+//!   records and table; [`sweep_report`]: its figures and claims; [`study`]: `aru reproduce`'s study;
 //! * [`stats`], [`map`], [`link`]: statistics, maps over the area, the MIMO link studies.
 
 pub mod check;
@@ -27,6 +28,8 @@ pub mod spec;
 pub mod stats;
 pub mod study;
 pub mod sweep;
+pub mod sweep_report;
+pub mod sweep_spec;
 pub mod world;
 
 pub use check::{Valid, Violation};

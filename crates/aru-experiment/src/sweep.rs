@@ -171,7 +171,7 @@ impl Plan {
 }
 
 /// What a setup depends on: the configuration without the method and the seeds.
-fn setup_key(v: &Valid) -> String {
+pub fn setup_key(v: &Valid) -> String {
     let mut s = v.spec().clone();
     s.rl.algo = MethodKind::QLearning;
     s.rl.seed = 0;

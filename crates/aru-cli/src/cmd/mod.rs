@@ -8,4 +8,6 @@ pub mod map;
 pub mod mdp;
 pub mod pathloss;
 pub mod reproduce;
+pub mod sweep;
+pub mod sweep_report;
 pub mod train;

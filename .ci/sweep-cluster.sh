@@ -1,0 +1,142 @@
+#!/usr/bin/env bash
+# `aru sweep` on a real Slurm (README "Sweeps"): installs Debian's slurm-wlm and munge (apt,
+# as root), starts munged, a one-node slurmctld and slurmd for this host (proctrack/linuxproc,
+# task/none: no cgroups, no systemd), runs `aru sweep slurm` and its submit.sh (a 3-task array
+# and a merge job afterok), waits, and compares the merged table with the unsharded sweep's,
+# byte for byte. If Slurm cannot run here, it says why and runs the same shards with GNU
+# parallel instead, still comparing with the unsharded table. About a minute.
+#   ARU=path/to/aru .ci/sweep-cluster.sh     (default: builds target/release/aru)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+start=$SECONDS
+target=${CARGO_TARGET_DIR:-$root/target}
+if [[ -z "${ARU:-}" ]]; then
+  cargo build --release -q -p aru-cli
+  ARU=$target/release/aru
+fi
+ARU=$(readlink -f "$ARU")
+
+need=()
+command -v slurmctld >/dev/null 2>&1 || need+=(slurm-wlm)
+command -v munged >/dev/null 2>&1 || need+=(munge)
+command -v parallel >/dev/null 2>&1 || need+=(parallel)
+if ((${#need[@]})); then
+  echo "== installing ${need[*]} (apt)"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+
+work=$(mktemp -d /tmp/aru-sweep-cluster.XXXXXX)
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+}
+trap cleanup EXIT
+cp examples/sweeps/small.toml "$work/spec.toml"
+cd "$work"
+
+echo "== unsharded sweep"
+"$ARU" sweep run spec.toml --out unsharded --jobs 2
+"$ARU" sweep merge unsharded --out unsharded.csv --no-times
+
+host=$(hostname -s 2>/dev/null || cat /proc/sys/kernel/hostname)
+cpus=$(nproc)
+mem_mb=$(awk '/MemTotal/ {print int($2 / 1024 / 2)}' /proc/meminfo)
+mkdir -p slurm/state slurm/spool slurm/log munge
+cat >slurm/slurm.conf <<EOF
+ClusterName=aru-ci
+SlurmctldHost=$host
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SwitchType=switch/none
+MpiDefault=none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/backfill
+ReturnToService=2
+StateSaveLocation=$work/slurm/state
+SlurmdSpoolDir=$work/slurm/spool
+SlurmctldPidFile=$work/slurm/slurmctld.pid
+SlurmdPidFile=$work/slurm/slurmd.pid
+SlurmctldLogFile=$work/slurm/log/slurmctld.log
+SlurmdLogFile=$work/slurm/log/slurmd.log
+SlurmctldPort=16817
+SlurmdPort=16818
+NodeName=$host CPUs=$cpus RealMemory=$mem_mb State=UNKNOWN
+PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
+EOF
+export SLURM_CONF=$work/slurm/slurm.conf
+
+slurm_ok=1
+why=""
+echo "== starting munged, slurmctld, slurmd ($host, $cpus CPUs)"
+if [[ ! -s /etc/munge/munge.key ]]; then
+  (command -v mungekey >/dev/null && mungekey --create --force) || \
+    dd if=/dev/urandom of=/etc/munge/munge.key bs=1024 count=1 2>/dev/null
+  chmod 400 /etc/munge/munge.key
+fi
+sock=$work/munge/munge.socket
+# munged refuses to run as root without --force (it prefers the munge user); a private socket
+# keeps it apart from any system munged.
+munged --force --socket="$sock" --pid-file="$work/munge/munged.pid" \
+  --log-file="$work/munge/munged.log" --seed-file="$work/munge/munged.seed" 2>"$work/munge/start.err" || {
+  slurm_ok=0; why="munged did not start: $(cat "$work/munge/start.err")"; }
+if ((slurm_ok)); then
+  pids+=("$(cat "$work/munge/munged.pid")")
+  # Slurm's munge plugins find the socket through AuthInfo.
+  sed -i "1i AuthInfo=socket=$sock" slurm/slurm.conf
+  sed -i "2i AuthAltTypes=" slurm/slurm.conf
+  slurmctld -D -f "$SLURM_CONF" >slurm/log/slurmctld.out 2>&1 &
+  pids+=($!)
+  slurmd -D -f "$SLURM_CONF" >slurm/log/slurmd.out 2>&1 &
+  pids+=($!)
+  for _ in $(seq 60); do
+    if sinfo -h -o '%T' 2>/dev/null | grep -qE '^(idle|mixed|allocated)'; then break; fi
+    sleep 1
+  done
+  state=$(sinfo -h -o '%T' 2>&1 || true)
+  if ! grep -qE '^(idle|mixed|allocated)' <<<"$state"; then
+    slurm_ok=0
+    why="the node did not come up (sinfo: $state); slurmctld: $(tail -3 slurm/log/slurmctld.log 2>/dev/null | tr '\n' ' ') slurmd: $(tail -3 slurm/log/slurmd.log slurm/log/slurmd.out 2>/dev/null | tr '\n' ' ')"
+  fi
+fi
+
+if ((slurm_ok)); then
+  echo "== aru sweep slurm --shards 3, submit.sh"
+  "$ARU" sweep slurm spec.toml --shards 3 --out cluster
+  ./cluster/submit.sh
+  deadline=$((SECONDS + 150))
+  while ((SECONDS < deadline)); do
+    [[ -z "$(squeue -h 2>/dev/null)" && -s cluster/results.csv ]] && break
+    sleep 2
+  done
+  if [[ ! -s cluster/results.csv ]]; then
+    slurm_ok=0
+    why="the jobs did not finish in 150 s: squeue: $(squeue 2>&1 | tr '\n' ' ') logs: $(tail -n 5 cluster/logs/* 2>/dev/null | tr '\n' ' ')"
+  else
+    echo "== slurm: array and merge jobs done; $(($(wc -l <cluster/results.csv) - 1)) rows in results.csv"
+    "$ARU" sweep merge cluster --out cluster.csv --no-times
+    cmp unsharded.csv cluster.csv
+    cmp <(cut -d, -f1-10 unsharded.csv) <(cut -d, -f1-10 cluster/results.csv)
+    [[ -s cluster/report/report.html ]]
+    echo "== slurm: the merged table equals the unsharded one byte for byte"
+  fi
+fi
+
+if ((!slurm_ok)); then
+  echo "== Slurm cannot run here: $why"
+  echo "== falling back to GNU parallel over the shards"
+  parallel -j 2 "$ARU" sweep run spec.toml --out parallel --jobs 1 --shard {}/3 ::: 0 1 2
+  "$ARU" sweep merge parallel --out parallel.csv --no-times
+  cmp unsharded.csv parallel.csv
+  echo "== GNU parallel: the merged table equals the unsharded one byte for byte"
+fi
+echo "== sweep cluster test passed in $((SECONDS - start)) s"
+rm -rf "$work"

@@ -1,0 +1,361 @@
+//! `aru sweep`: shards merge into the unsharded table byte for byte, a sweep killed with
+//! SIGKILL resumes into the same table, the thread count does not change a record, malformed
+//! specs and foreign records are refused, missing runs are listed, claims of dead processes
+//! are taken over, the Slurm scripts and the report are written.
+
+use super::common::*;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const SPEC: &str = "seed = 3\nseeds = 3\nset = [\"rl.episodes=120\", \"rl.eval_every=40\"]\n\
+[[axis]]\nkey = \"rl.algo\"\nvalues = [\"q-learning\", \"sarsa\", \"mdp\"]\n\
+[[axis]]\nkeys = [\"grid.cells_x\", \"grid.cells_y\"]\nvalues = [[3, 3], [4, 4]]\n";
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    std::fs::write(dir.join(name), text).unwrap();
+    name.to_string()
+}
+
+fn merged(dir: &Path, dirs: &[&str], out: &str) -> String {
+    let mut args = vec!["sweep", "merge"];
+    args.extend(dirs);
+    args.extend(["--out", out, "--no-times"]);
+    ok(dir, &args);
+    std::fs::read_to_string(dir.join(out)).unwrap()
+}
+
+/// The records of a directory with the wall-clock fields removed, by file name.
+fn records(dir: &Path) -> Vec<(String, serde_json::Value)> {
+    let mut out: Vec<(String, serde_json::Value)> = std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| {
+            let mut v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+            let o = v.as_object_mut().unwrap();
+            o.remove("wall_s");
+            o.remove("policy_time_s");
+            (p.file_name().unwrap().to_string_lossy().into_owned(), v)
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_table_and_threads_do_not_matter() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    ok(p, &["sweep", "run", &spec, "--out", "all", "--jobs", "2"]);
+    ok(p, &["sweep", "run", &spec, "--out", "one", "--jobs", "1"]);
+    ok(p, &["sweep", "run", &spec, "--out", "k0", "--shard", "0/2"]);
+    ok(p, &["sweep", "run", &spec, "--out", "k1", "--shard", "1/2"]);
+    let whole = merged(p, &["all"], "all.csv");
+    // 3 methods x 2 sizes x 3 seeds, a header and one line per run.
+    assert_eq!(whole.lines().count(), 1 + 18, "{whole}");
+    assert!(whole.starts_with("run_id,grid.cells_x,grid.cells_y,seed_index,seed,method,"));
+    assert_eq!(merged(p, &["k0", "k1"], "shards.csv"), whole);
+    // J = 1 and J = 2 give the same records (wall-clock fields aside).
+    let (a, b) = (records(&p.join("all")), records(&p.join("one")));
+    assert_eq!(a.len(), 18);
+    assert_eq!(a, b);
+    // The shards split the runs: neither empty, together all.
+    let (n0, n1) = (records(&p.join("k0")).len(), records(&p.join("k1")).len());
+    assert_eq!((n0, n1), (9, 9));
+    // Seeds are the sweep seed plus the seed index, for every point.
+    for (_, r) in &a {
+        assert_eq!(
+            r["seed"].as_u64().unwrap(),
+            3 + r["seed_index"].as_u64().unwrap()
+        );
+    }
+    // Running again does nothing and changes nothing.
+    let again = ok(p, &["sweep", "run", &spec, "--out", "all"]);
+    assert!(again.contains(": 0 runs done"), "{again}");
+    assert!(again.contains("18 already complete"), "{again}");
+    assert_eq!(merged(p, &["all"], "again.csv"), whole);
+}
+
+#[test]
+fn a_sweep_killed_mid_way_resumes_into_the_same_table() {
+    let d = tmp();
+    let p = d.path();
+    // 40 runs of 3000 episodes on one thread: a few seconds, killed after the first records.
+    let spec = write(
+        p,
+        "k.toml",
+        "seeds = 20\nset = [\"rl.episodes=3000\", \"rl.eval_every=0\"]\n[[axis]]\nkey = \"rl.algo\"\nvalues = [\"q-learning\", \"sarsa\"]\n",
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_aru"))
+        .args(["sweep", "run", &spec, "--out", "killed", "--jobs", "1"])
+        .current_dir(p)
+        .spawn()
+        .unwrap();
+    let runs = p.join("killed").join("runs");
+    let t0 = Instant::now();
+    let count = || {
+        std::fs::read_dir(&runs)
+            .map(|r| {
+                r.filter(|e| {
+                    e.as_ref()
+                        .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "json"))
+                })
+                .count()
+            })
+            .unwrap_or(0)
+    };
+    while count() < 3 && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = count();
+    assert!(
+        (3..40).contains(&at_kill),
+        "killed with {at_kill} of 40 records: the test needs a sweep still running"
+    );
+    let out = ok(
+        p,
+        &["sweep", "run", &spec, "--out", "killed", "--jobs", "2"],
+    );
+    assert!(out.contains("40 of 40 runs of the sweep complete"), "{out}");
+    ok(p, &["sweep", "run", &spec, "--out", "clean", "--jobs", "2"]);
+    assert_eq!(
+        merged(p, &["killed"], "killed.csv"),
+        merged(p, &["clean"], "clean.csv")
+    );
+}
+
+#[test]
+fn malformed_specs_are_refused_naming_the_spec_axis_and_key() {
+    let d = tmp();
+    let p = d.path();
+    let cases: [(&str, &[&str]); 7] = [
+        (
+            "seeds = 2\nsed = 4\n",
+            &[
+                "sweep spec bad.toml",
+                "unknown key `sed` (line 2)",
+                "did you mean `seed`?",
+            ],
+        ),
+        (
+            "[[axis]]\nkey = \"rl.gamma\"\nvalues = []\n",
+            &["axis 0 (`rl.gamma`) has no values"],
+        ),
+        (
+            "[[axis]]\nkeys = [\"grid.cells_x\", \"grid.cells_y\"]\nvalues = [[5, 5], [6]]\n",
+            &["axis 0", "value 1 = [6]", "rows of 2 values"],
+        ),
+        (
+            "[[axis]]\nkey = \"rl.gama\"\nvalues = [0.5]\n",
+            &["unknown key `gama` in [rl]", "did you mean `rl.gamma`?"],
+        ),
+        (
+            "[[axis]]\nkey = \"rl.gamma\"\nvalues = [0.5, 1.5]\n",
+            &["rl.gamma", "point 1 [rl.gamma = 1.5]"],
+        ),
+        ("set = [\"grid.cells_x=0\"]\n", &["grid.cells_x"]),
+        (
+            "config = \"nope.toml\"\n",
+            &["config = \"nope.toml\": cannot read"],
+        ),
+    ];
+    for (text, wants) in cases {
+        let spec = write(p, "bad.toml", text);
+        let e = fails(p, &["sweep", "run", &spec, "--out", "o"]);
+        for w in wants {
+            assert!(e.contains(w), "spec {text:?}: {w:?} not in:\n{e}");
+        }
+        assert!(!p.join("o").join("runs").exists(), "nothing runs: {text:?}");
+    }
+    let e = fails(
+        p,
+        &["sweep", "run", "bad.toml", "--out", "o", "--shard", "2/2"],
+    );
+    assert!(e.contains("0-based"), "{e}");
+    let e = fails(
+        p,
+        &[
+            "--set",
+            "rl.gamma=0.5",
+            "sweep",
+            "run",
+            "bad.toml",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(e.contains("no --config or --set"), "{e}");
+}
+
+#[test]
+fn other_sweeps_records_are_refused_and_missing_runs_listed() {
+    let d = tmp();
+    let p = d.path();
+    let a = write(p, "a.toml", SPEC);
+    let b = write(p, "b.toml", &SPEC.replace("seed = 3", "seed = 4"));
+    ok(p, &["sweep", "run", &a, "--out", "A", "--shard", "0/3"]);
+    // Another spec into the same directory is refused.
+    let e = fails(p, &["sweep", "run", &b, "--out", "A"]);
+    assert!(e.contains("not this spec's sweep"), "{e}");
+    // Missing runs are listed (6 of 18 ran), the table refused unless allowed.
+    let e = fails(p, &["sweep", "merge", "A", "--out", "m.csv"]);
+    assert!(e.contains("12 of 18 runs have no record"), "{e}");
+    assert!(!p.join("m.csv").exists());
+    ok(
+        p,
+        &["sweep", "merge", "A", "--out", "m.csv", "--allow-missing"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(p.join("m.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+    // A record of another sweep in the directory is refused by merge.
+    ok(p, &["sweep", "run", &b, "--out", "B", "--shard", "0/18"]);
+    let rec = std::fs::read_dir(p.join("B/runs"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    std::fs::copy(&rec, p.join("A/runs").join(rec.file_name().unwrap())).unwrap();
+    let e = fails(
+        p,
+        &["sweep", "merge", "A", "--out", "m2.csv", "--allow-missing"],
+    );
+    assert!(e.contains("a record of sweep"), "{e}");
+    // Two directories of different sweeps are refused.
+    std::fs::remove_file(p.join("A/runs").join(rec.file_name().unwrap())).unwrap();
+    let e = fails(
+        p,
+        &[
+            "sweep",
+            "merge",
+            "A",
+            "B",
+            "--out",
+            "m3.csv",
+            "--allow-missing",
+        ],
+    );
+    assert!(
+        e.contains("records of different sweeps cannot be merged"),
+        "{e}"
+    );
+}
+
+#[test]
+fn claims_of_dead_processes_are_taken_over_and_live_ones_left() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    ok(p, &["sweep", "slurm", &spec, "--shards", "3", "--out", "S"]);
+    // Every run's id, from a merge of nothing.
+    ok(
+        p,
+        &["sweep", "merge", "S", "--out", "ids.csv", "--allow-missing"],
+    );
+    let e = fails(p, &["sweep", "merge", "S", "--out", "ids.csv"]);
+    let ids: Vec<String> = e
+        .split(": ")
+        .nth(2)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .split(", ")
+        .map(|s| s.trim().to_string())
+        .collect();
+    assert!(ids.len() >= 2, "{e}");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    // A dead pid on this host, and this test's own (live) pid.
+    std::fs::write(
+        p.join("S/claims").join(&ids[0]),
+        format!("{} 999999999\n", host.trim()),
+    )
+    .unwrap();
+    std::fs::write(
+        p.join("S/claims").join(&ids[1]),
+        format!("{} {}\n", host.trim(), std::process::id()),
+    )
+    .unwrap();
+    let out = ok(p, &["sweep", "run", &spec, "--out", "S"]);
+    assert!(out.contains("17 runs done"), "{out}");
+    assert!(out.contains("1 held by other processes"), "{out}");
+    assert!(p.join("S/runs").join(format!("{}.json", ids[0])).exists());
+    assert!(!p.join("S/runs").join(format!("{}.json", ids[1])).exists());
+    let out = ok(p, &["sweep", "run", &spec, "--out", "S", "--steal-claims"]);
+    assert!(out.contains("18 of 18 runs of the sweep complete"), "{out}");
+}
+
+#[test]
+fn the_slurm_scripts_and_the_report_are_written() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    ok(
+        p,
+        &[
+            "sweep", "slurm", &spec, "--shards", "3", "--out", "S", "--jobs", "2",
+        ],
+    );
+    let array = std::fs::read_to_string(p.join("S/array.sbatch")).unwrap();
+    assert!(array.contains("#SBATCH --array=0-2\n"), "{array}");
+    assert!(
+        array.contains("--shard \"${SLURM_ARRAY_TASK_ID}/3\""),
+        "{array}"
+    );
+    assert!(array.contains("#SBATCH --cpus-per-task=2\n"), "{array}");
+    let spec_abs = std::fs::canonicalize(p.join("s.toml")).unwrap();
+    assert!(
+        array.contains(&format!("'{}'", spec_abs.display())),
+        "{array}"
+    );
+    assert!(array.contains(env!("CARGO_BIN_EXE_aru")), "{array}");
+    let submit = std::fs::read_to_string(p.join("S/submit.sh")).unwrap();
+    assert!(
+        submit.contains("--dependency=afterok:\"$array\" merge.sbatch"),
+        "{submit}"
+    );
+    let merge = std::fs::read_to_string(p.join("S/merge.sbatch")).unwrap();
+    assert!(merge.contains("sweep merge"), "{merge}");
+    // The array's command, run by hand for each task id, completes the sweep.
+    for k in 0..3 {
+        ok(
+            p,
+            &[
+                "sweep",
+                "run",
+                &spec,
+                "--out",
+                "S",
+                "--shard",
+                &format!("{k}/3"),
+            ],
+        );
+    }
+    let out = ok(p, &["sweep", "report", "S"]);
+    assert!(out.contains("claims testable"), "{out}");
+    let claims: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p.join("S/report/claims.json")).unwrap())
+            .unwrap();
+    let cs = claims["claims"].as_array().unwrap();
+    assert_eq!(cs.len(), 6);
+    // Methods and a size axis: the size claims are decided; the reward form is not on an axis.
+    assert_ne!(cs[0]["verdict"], "not testable with this sweep");
+    assert_eq!(cs[5]["verdict"], "not testable with this sweep");
+    for f in [
+        "report.html",
+        "greedy_return_vs_grid_cells_x_grid_cells_y.png",
+        "success_vs_grid_cells_x_grid_cells_y.svg",
+    ] {
+        assert!(p.join("S/report").join(f).is_file(), "{f}");
+    }
+}

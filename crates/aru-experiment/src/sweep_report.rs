@@ -1,0 +1,458 @@
+//! The report of a sweep (`aru sweep report`): every metric against every axis, per method,
+//! as the mean over the runs at each axis value (pooled over the other axes and the seeds)
+//! with its Student-t 95% interval, and the paper's claims (docs/model.md §10) that the
+//! sweep's axes can test, each decided by the rule written beside it.
+
+use crate::stats::spread;
+use crate::sweep::SweepAxis;
+use crate::sweep_spec::RunRecord;
+use std::collections::BTreeMap;
+use toml::Value;
+
+/// A metric of the records.
+pub struct Metric {
+    /// Short name (file names).
+    pub key: &'static str,
+    /// Axis label with units.
+    pub label: &'static str,
+    /// The value of a record (`None`: the run does not count, e.g. never converged).
+    pub get: fn(&RunRecord) -> Option<f64>,
+}
+
+/// The metrics drawn against every axis.
+pub const METRICS: [Metric; 6] = [
+    Metric {
+        key: "greedy_return",
+        label: "return of the greedy flight",
+        get: |r| Some(r.greedy_return),
+    },
+    Metric {
+        key: "expected_return",
+        label: "exact expected return of the policy",
+        get: |r| Some(r.expected_return),
+    },
+    Metric {
+        key: "relative_gap",
+        label: "relative gap to the optimum",
+        get: |r| Some(r.relative_gap),
+    },
+    Metric {
+        key: "success",
+        label: "success rate (greedy flight lands in B)",
+        get: |r| Some(r.success as u8 as f64),
+    },
+    Metric {
+        key: "flight_time_s",
+        label: "flight time of the greedy flight (s), landed runs",
+        get: |r| r.success.then_some(r.flight_time_s),
+    },
+    Metric {
+        key: "convergence_episode",
+        label: "episode of convergence (converged runs)",
+        get: |r| r.convergence_episode.map(|e| e as f64),
+    },
+];
+
+/// One method's curve against an axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// The method.
+    pub method: String,
+    /// x per axis step (steps with no counted run are left out).
+    pub xs: Vec<f64>,
+    /// Mean per step.
+    pub mean: Vec<f64>,
+    /// Half-width of the Student-t 95% interval (0 for fewer than two runs).
+    pub ci95: Vec<f64>,
+    /// Runs counted per step.
+    pub n: Vec<usize>,
+}
+
+/// A metric against an axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisFigure {
+    /// Index of the axis.
+    pub axis: usize,
+    /// The metric's key and label.
+    pub metric: &'static str,
+    /// Its label.
+    pub metric_label: &'static str,
+    /// The x label: the axis key(s), and the meaning of the step indices for a
+    /// non-numeric axis.
+    pub x_label: String,
+    /// One curve per method.
+    pub curves: Vec<Curve>,
+}
+
+fn as_f64(v: &Value) -> Option<f64> {
+    match v {
+        Value::Integer(i) => Some(*i as f64),
+        Value::Float(f) => Some(*f),
+        _ => None,
+    }
+}
+
+/// The figures: every metric against every axis except `rl.algo` (the methods are the
+/// curves). `values[i]` of a record is the value of the `i`-th axis key.
+pub fn axis_figures(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<AxisFigure> {
+    let mut out = Vec::new();
+    let mut col = 0usize;
+    let methods: Vec<String> = {
+        let mut m: Vec<String> = records.iter().map(|r| r.method.clone()).collect();
+        m.sort();
+        m.dedup();
+        m
+    };
+    for (ai, axis) in axes.iter().enumerate() {
+        let first_col = col;
+        col += axis.keys.len();
+        if axis.keys.iter().any(|k| k == "rl.algo") {
+            continue;
+        }
+        let numeric = axis.values.iter().all(|r| as_f64(&r[0]).is_some());
+        let steps: Vec<String> = axis.values.iter().map(|r| r[0].to_string()).collect();
+        let xs_of: Vec<f64> = axis
+            .values
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                if numeric {
+                    as_f64(&r[0]).unwrap_or(i as f64)
+                } else {
+                    i as f64
+                }
+            })
+            .collect();
+        let mut x_label = axis.keys.join(" = ");
+        if axis.keys.len() > 1 {
+            x_label = format!("{} (zipped: {})", axis.keys[0], axis.keys.join(", "));
+        }
+        if !numeric {
+            let legend: Vec<String> = steps
+                .iter()
+                .enumerate()
+                .map(|(i, s)| format!("{i} = {}", s.trim_matches('"')))
+                .collect();
+            x_label = format!("{x_label} ({})", legend.join(", "));
+        }
+        for m in &METRICS {
+            let mut curves = Vec::new();
+            for method in &methods {
+                let mut c = Curve {
+                    method: method.clone(),
+                    xs: Vec::new(),
+                    mean: Vec::new(),
+                    ci95: Vec::new(),
+                    n: Vec::new(),
+                };
+                for (si, step) in steps.iter().enumerate() {
+                    let ys: Vec<f64> = records
+                        .iter()
+                        .filter(|r| &r.method == method && r.values.get(first_col) == Some(step))
+                        .filter_map(m.get)
+                        .collect();
+                    if ys.is_empty() {
+                        continue;
+                    }
+                    let s = spread(&ys);
+                    c.xs.push(xs_of[si]);
+                    c.mean.push(s.mean);
+                    c.ci95.push(s.half_width());
+                    c.n.push(s.n);
+                }
+                if !c.xs.is_empty() {
+                    curves.push(c);
+                }
+            }
+            if !curves.is_empty() {
+                out.push(AxisFigure {
+                    axis: ai,
+                    metric: m.key,
+                    metric_label: m.label,
+                    x_label: x_label.clone(),
+                    curves,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// A claim's verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The rule holds on the runs.
+    Held,
+    /// It does not.
+    DidNotHold,
+    /// The sweep's axes or methods cannot decide it.
+    NotTestable,
+}
+
+/// A claim of the paper tested on the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimResult {
+    /// The claim, as the paper makes it.
+    pub claim: &'static str,
+    /// The rule that decides it.
+    pub rule: &'static str,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The numbers (or why it is not testable).
+    pub evidence: String,
+}
+
+fn median(xs: &[f64]) -> f64 {
+    spread(xs).median
+}
+
+const LEARNERS: [&str; 4] = ["q-learning", "sarsa", "expected-sarsa", "double-q"];
+
+/// The states of a record's grid, from a size axis: `cells_x * cells_y` if both are axis keys
+/// (or one is, the other taken equal), `None` without a size axis.
+fn size_cols(axes: &[SweepAxis]) -> Option<(usize, Option<usize>)> {
+    let keys: Vec<&String> = axes.iter().flat_map(|a| a.keys.iter()).collect();
+    let x = keys.iter().position(|k| *k == "grid.cells_x");
+    let y = keys.iter().position(|k| *k == "grid.cells_y");
+    match (x, y) {
+        (Some(x), y) => Some((x, y)),
+        (None, Some(y)) => Some((y, None)),
+        _ => None,
+    }
+}
+
+fn cells(r: &RunRecord, c: (usize, Option<usize>)) -> Option<f64> {
+    let x: f64 = r.values.get(c.0)?.parse().ok()?;
+    let y: f64 = match c.1 {
+        Some(i) => r.values.get(i)?.parse().ok()?,
+        None => x,
+    };
+    Some(x * y)
+}
+
+fn by_method<'a>(
+    records: &'a [&'a RunRecord],
+    f: impl Fn(&RunRecord) -> f64,
+) -> BTreeMap<&'a str, f64> {
+    let mut g: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for r in records {
+        g.entry(r.method.as_str()).or_default().push(f(r));
+    }
+    g.into_iter().map(|(k, v)| (k, median(&v))).collect()
+}
+
+fn fmt_map(m: &BTreeMap<&str, f64>) -> String {
+    m.iter()
+        .map(|(k, v)| format!("{k} {v:.4}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn nt(claim: &'static str, rule: &'static str, why: String) -> ClaimResult {
+    ClaimResult {
+        claim,
+        rule,
+        verdict: Verdict::NotTestable,
+        evidence: format!("not testable with this sweep: {why}"),
+    }
+}
+
+fn verdict(ok: bool) -> Verdict {
+    if ok {
+        Verdict::Held
+    } else {
+        Verdict::DidNotHold
+    }
+}
+
+/// The claims of docs/model.md §10 that a sweep can test, in the paper's order.
+pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
+    let all: Vec<&RunRecord> = records.iter().collect();
+    let has = |m: &str| all.iter().any(|r| r.method == m);
+    let learners: Vec<&str> = LEARNERS.iter().copied().filter(|m| has(m)).collect();
+    let size = size_cols(axes);
+    let sizes: Vec<f64> = {
+        let mut s: Vec<f64> = match size {
+            Some(c) => all.iter().filter_map(|r| cells(r, c)).collect(),
+            None => Vec::new(),
+        };
+        s.sort_by(f64::total_cmp);
+        s.dedup();
+        s
+    };
+    let at_size = |n: f64| -> Vec<&RunRecord> {
+        all.iter()
+            .copied()
+            .filter(|r| size.and_then(|c| cells(r, c)) == Some(n))
+            .collect()
+    };
+    let mut out = Vec::new();
+
+    // 1. MDP better on small grids, in less time.
+    let c1 = "MDP does better on small grids and in less time";
+    let r1 = "on the smallest grid of the size axis (pooled over the other axes and seeds): MDP's median exact expected return is at least every learner's, and its median time to a policy is below every learner's";
+    if !has("mdp") || learners.is_empty() || sizes.len() < 2 {
+        out.push(nt(c1, r1, "needs rl.algo with mdp and a learner, and a grid-size axis (grid.cells_x) of two or more sizes".into()));
+    } else {
+        let rs = at_size(sizes[0]);
+        let ret = by_method(&rs, |r| r.expected_return);
+        let time = by_method(&rs, |r| r.policy_time_s);
+        let ok = learners
+            .iter()
+            .all(|l| ret["mdp"] >= ret[l] - 1e-9 && time["mdp"] < time[l]);
+        out.push(ClaimResult {
+            claim: c1,
+            rule: r1,
+            verdict: verdict(ok),
+            evidence: format!(
+                "{} cells: median return {}; median time to policy (s) {}",
+                sizes[0],
+                fmt_map(&ret),
+                fmt_map(&time)
+            ),
+        });
+    }
+
+    // 2. SARSA better on larger grids, with longer flights.
+    let c2 = "SARSA does better on larger grids at the cost of longer flights";
+    let r2 = "on the largest grid of the size axis: SARSA's median exact expected return is at least every other learner's, and its median greedy flight (steps) is longer than Q-learning's";
+    if !has("sarsa") || !has("q-learning") || sizes.len() < 2 {
+        out.push(nt(
+            c2,
+            r2,
+            "needs rl.algo with sarsa and q-learning, and a grid-size axis of two or more sizes"
+                .into(),
+        ));
+    } else {
+        let rs = at_size(sizes[sizes.len() - 1]);
+        let ret = by_method(&rs, |r| r.expected_return);
+        let steps = by_method(&rs, |r| r.flight_steps as f64);
+        let ok = learners
+            .iter()
+            .filter(|l| **l != "sarsa")
+            .all(|l| ret["sarsa"] >= ret[l] - 1e-9)
+            && steps["sarsa"] > steps["q-learning"];
+        out.push(ClaimResult {
+            claim: c2,
+            rule: r2,
+            verdict: verdict(ok),
+            evidence: format!(
+                "{} cells: median return {}; median flight steps {}",
+                sizes[sizes.len() - 1],
+                fmt_map(&ret),
+                fmt_map(&steps)
+            ),
+        });
+    }
+
+    // 3. The learned trajectory is the shortest path.
+    let c3 = "The learned trajectory is the shortest path";
+    let r3 = "at least 95% of the learners' greedy flights on the grid scenario land in B in the fewest steps possible";
+    let lr: Vec<&RunRecord> = all
+        .iter()
+        .copied()
+        .filter(|r| r.method != "mdp" && r.scenario == "grid")
+        .collect();
+    if lr.is_empty() {
+        out.push(nt(c3, r3, "no learner run on the grid scenario".into()));
+    } else {
+        let k = lr
+            .iter()
+            .filter(|r| r.success && r.flight_steps == r.shortest_steps)
+            .count();
+        let f = k as f64 / lr.len() as f64;
+        out.push(ClaimResult {
+            claim: c3,
+            rule: r3,
+            verdict: verdict(f >= 0.95),
+            evidence: format!(
+                "{k} of {} flights ({:.1}%) are shortest paths",
+                lr.len(),
+                100.0 * f
+            ),
+        });
+    }
+
+    // 4. MDP's average reward is almost constant.
+    let c4 = "MDP's average reward is almost constant";
+    let r4 = "MDP's median standard deviation of the per-episode average reward is below half of every learner's (MDP flies a fixed greedy policy while the learners explore: a confound, named)";
+    if !has("mdp") || learners.is_empty() {
+        out.push(nt(c4, r4, "needs rl.algo with mdp and a learner".into()));
+    } else {
+        let sd = by_method(&all, |r| r.avg_reward_std);
+        let ok = learners.iter().all(|l| sd["mdp"] < 0.5 * sd[l]);
+        out.push(ClaimResult {
+            claim: c4,
+            rule: r4,
+            verdict: verdict(ok),
+            evidence: format!("median std of the average reward: {}", fmt_map(&sd)),
+        });
+    }
+
+    // 5. MDP reaches ratio <= Delta sooner, SARSA is the slowest.
+    let c5 = "MDP reaches ratio <= Delta sooner and SARSA is the slowest";
+    let r5 = "median first episode with the consistent ratio (eq. 9) <= rl.delta (runs that never reach it count as their episode count): MDP's is the smallest and SARSA's the largest of the methods run";
+    if !has("mdp") || !has("sarsa") || learners.len() < 2 {
+        out.push(nt(
+            c5,
+            r5,
+            "needs rl.algo with mdp, sarsa and another learner".into(),
+        ));
+    } else {
+        let ep = by_method(&all, |r| r.ratio_episode.unwrap_or(r.episodes) as f64);
+        let min = ep.values().copied().fold(f64::INFINITY, f64::min);
+        let max = ep.values().copied().fold(f64::NEG_INFINITY, f64::max);
+        let ok = ep["mdp"] <= min && ep["sarsa"] >= max && ep["mdp"] < ep["sarsa"];
+        out.push(ClaimResult {
+            claim: c5,
+            rule: r5,
+            verdict: verdict(ok),
+            evidence: format!("median first episode: {}", fmt_map(&ep)),
+        });
+    }
+
+    // 6. The inverse sigmoid deteriorates.
+    let c6 = "The average reward deteriorates with the inverse-sigmoid reward";
+    let r6 = "every method's median relative gap to the optimum is larger under grid.reward = \"inverse-sigmoid\" than under \"sigmoid\" (raw rewards of the two forms are not comparable)";
+    let keys: Vec<&String> = axes.iter().flat_map(|a| a.keys.iter()).collect();
+    let rc = keys.iter().position(|k| *k == "grid.reward");
+    let both = rc.is_some_and(|c| {
+        let v: Vec<&str> = all.iter().map(|r| r.values[c].as_str()).collect();
+        v.contains(&"\"sigmoid\"") && v.contains(&"\"inverse-sigmoid\"")
+    });
+    match (rc, both) {
+        (Some(c), true) => {
+            let form = |f: &str| -> BTreeMap<&str, f64> {
+                let rs: Vec<&RunRecord> = all
+                    .iter()
+                    .copied()
+                    .filter(|r| r.values[c].trim_matches('"') == f)
+                    .collect();
+                let mut g: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+                for r in rs {
+                    g.entry(r.method.as_str()).or_default().push(r.relative_gap);
+                }
+                g.into_iter().map(|(k, v)| (k, median(&v))).collect()
+            };
+            let s = form("sigmoid");
+            let i = form("inverse-sigmoid");
+            let ok = s.iter().all(|(m, g)| i.get(m).is_some_and(|gi| *gi > *g));
+            out.push(ClaimResult {
+                claim: c6,
+                rule: r6,
+                verdict: verdict(ok),
+                evidence: format!(
+                    "median relative gap, sigmoid: {}; inverse-sigmoid: {}",
+                    fmt_map(&s),
+                    fmt_map(&i)
+                ),
+            });
+        }
+        _ => out.push(nt(
+            c6,
+            r6,
+            "needs an axis grid.reward with \"sigmoid\" and \"inverse-sigmoid\"".into(),
+        )),
+    }
+    out
+}
