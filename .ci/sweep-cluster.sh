@@ -28,6 +28,7 @@ if ((${#need[@]})); then
 fi
 
 work=$(mktemp -d /tmp/aru-sweep-cluster.XXXXXX)
+chmod 755 "$work"
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
@@ -92,7 +93,6 @@ if ((slurm_ok)); then
   pids+=("$(cat "$work/munge/munged.pid")")
   # Slurm's munge plugins find the socket through AuthInfo.
   sed -i "1i AuthInfo=socket=$sock" slurm/slurm.conf
-  sed -i "2i AuthAltTypes=" slurm/slurm.conf
   slurmctld -D -f "$SLURM_CONF" >slurm/log/slurmctld.out 2>&1 &
   pids+=($!)
   slurmd -D -f "$SLURM_CONF" >slurm/log/slurmd.out 2>&1 &
@@ -104,7 +104,7 @@ if ((slurm_ok)); then
   state=$(sinfo -h -o '%T' 2>&1 || true)
   if ! grep -qE '^(idle|mixed|allocated)' <<<"$state"; then
     slurm_ok=0
-    why="the node did not come up (sinfo: $state); slurmctld: $(tail -3 slurm/log/slurmctld.log 2>/dev/null | tr '\n' ' ') slurmd: $(tail -3 slurm/log/slurmd.log slurm/log/slurmd.out 2>/dev/null | tr '\n' ' ')"
+    why="the node did not come up (sinfo: $state); $(tail -q -n 3 slurm/log/*.out slurm/log/*.log 2>/dev/null | tr '\n' ' ' || true)"
   fi
 fi
 
@@ -119,7 +119,7 @@ if ((slurm_ok)); then
   done
   if [[ ! -s cluster/results.csv ]]; then
     slurm_ok=0
-    why="the jobs did not finish in 150 s: squeue: $(squeue 2>&1 | tr '\n' ' ') logs: $(tail -n 5 cluster/logs/* 2>/dev/null | tr '\n' ' ')"
+    why="the jobs did not finish in 150 s: squeue: $(squeue 2>&1 | tr '\n' ' ' || true) logs: $(tail -q -n 5 cluster/logs/* slurm/log/*.log 2>/dev/null | tr '\n' ' ' || true)"
   else
     echo "== slurm: array and merge jobs done; $(($(wc -l <cluster/results.csv) - 1)) rows in results.csv"
     "$ARU" sweep merge cluster --out cluster.csv --no-times

@@ -297,9 +297,11 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         let rs = at_size(sizes[0]);
         let ret = by_method(&rs, |r| r.expected_return);
         let time = by_method(&rs, |r| r.policy_time_s);
+        let g = |m: &BTreeMap<&str, f64>, k: &str| m.get(k).copied().unwrap_or(f64::NAN);
+        // A method with no run at this size makes a comparison NaN: the rule fails.
         let ok = learners
             .iter()
-            .all(|l| ret["mdp"] >= ret[l] - 1e-9 && time["mdp"] < time[l]);
+            .all(|l| g(&ret, "mdp") >= g(&ret, l) - 1e-9 && g(&time, "mdp") < g(&time, l));
         out.push(ClaimResult {
             claim: c1,
             rule: r1,
@@ -327,11 +329,12 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         let rs = at_size(sizes[sizes.len() - 1]);
         let ret = by_method(&rs, |r| r.expected_return);
         let steps = by_method(&rs, |r| r.flight_steps as f64);
+        let g = |m: &BTreeMap<&str, f64>, k: &str| m.get(k).copied().unwrap_or(f64::NAN);
         let ok = learners
             .iter()
             .filter(|l| **l != "sarsa")
-            .all(|l| ret["sarsa"] >= ret[l] - 1e-9)
-            && steps["sarsa"] > steps["q-learning"];
+            .all(|l| g(&ret, "sarsa") >= g(&ret, l) - 1e-9)
+            && g(&steps, "sarsa") > g(&steps, "q-learning");
         out.push(ClaimResult {
             claim: c2,
             rule: r2,
@@ -380,7 +383,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         out.push(nt(c4, r4, "needs rl.algo with mdp and a learner".into()));
     } else {
         let sd = by_method(&all, |r| r.avg_reward_std);
-        let ok = learners.iter().all(|l| sd["mdp"] < 0.5 * sd[l]);
+        let ok = learners.iter().all(|l| sd["mdp"] < 0.5 * sd[*l]);
         out.push(ClaimResult {
             claim: c4,
             rule: r4,
@@ -455,4 +458,98 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         )),
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(method: &str, side: i64, ret: f64, time_s: f64) -> RunRecord {
+        RunRecord {
+            format: 1,
+            spec_hash: "h".into(),
+            run_id: format!("{method}-{side}-{ret}"),
+            values: vec![format!("\"{method}\""), side.to_string(), side.to_string()],
+            seed_index: 0,
+            seed: 1,
+            method: method.into(),
+            scenario: "grid".into(),
+            states: (side * side) as usize,
+            greedy_return: ret,
+            expected_return: ret,
+            optimum: 0.0,
+            optimum_exact: true,
+            gap: -ret,
+            relative_gap: -ret,
+            success: true,
+            flight_steps: 2 * side as usize - 2,
+            shortest_steps: 2 * side as usize - 2,
+            flight_time_s: 1.0,
+            flight_energy_j: 1.0,
+            convergence_episode: Some(10),
+            ratio_episode: None,
+            avg_reward_std: 0.1,
+            episodes: 100,
+            steps_total: 1000,
+            policy_time_s: time_s,
+            wall_s: time_s,
+        }
+    }
+
+    fn axes() -> Vec<SweepAxis> {
+        vec![
+            SweepAxis::one(
+                "rl.algo",
+                ["q-learning", "mdp"].map(|s| Value::String(s.into())),
+            ),
+            SweepAxis {
+                keys: vec!["grid.cells_x".into(), "grid.cells_y".into()],
+                values: vec![
+                    vec![Value::Integer(3), Value::Integer(3)],
+                    vec![Value::Integer(6), Value::Integer(6)],
+                ],
+            },
+        ]
+    }
+
+    #[test]
+    fn the_small_grid_claim_follows_its_rule() {
+        // MDP better and faster on 3 x 3 (the smallest): held.
+        let rs = vec![
+            rec("mdp", 3, -1.0, 0.001),
+            rec("q-learning", 3, -2.0, 0.01),
+            rec("mdp", 6, -5.0, 0.001),
+            rec("q-learning", 6, -1.0, 0.01),
+        ];
+        let c = claims(&axes(), &rs);
+        assert_eq!(c[0].verdict, Verdict::Held, "{}", c[0].evidence);
+        // Slower on the smallest grid: did not hold.
+        let mut slow = rs.clone();
+        slow[0].policy_time_s = 1.0;
+        assert_eq!(claims(&axes(), &slow)[0].verdict, Verdict::DidNotHold);
+        // No MDP run on the smallest grid: a failed comparison, not a panic.
+        let c = claims(&axes(), &rs[1..]);
+        assert_eq!(c[0].verdict, Verdict::DidNotHold);
+        // Every flight a shortest path: held; the reward form is not on an axis.
+        assert_eq!(c[2].verdict, Verdict::Held);
+        assert_eq!(c[5].verdict, Verdict::NotTestable);
+    }
+
+    #[test]
+    fn figures_are_means_with_student_t_bands_per_axis_value() {
+        let rs = vec![
+            rec("q-learning", 3, -1.0, 0.0),
+            rec("q-learning", 3, -3.0, 0.0),
+            rec("q-learning", 6, -4.0, 0.0),
+        ];
+        let f = axis_figures(&axes(), &rs);
+        let g = f.iter().find(|f| f.metric == "greedy_return").unwrap();
+        let c = &g.curves[0];
+        assert_eq!(c.xs, vec![3.0, 6.0]);
+        assert_eq!(c.mean, vec![-2.0, -4.0]);
+        // n = 2, s = sqrt(2): t(0.975, 1) = 12.706 times s / sqrt(2) = 12.706.
+        assert!((c.ci95[0] - 12.706).abs() < 1e-3, "{}", c.ci95[0]);
+        assert_eq!(c.ci95[1], 0.0);
+        assert_eq!(c.n, vec![2, 1]);
+    }
 }

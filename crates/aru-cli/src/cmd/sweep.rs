@@ -427,7 +427,16 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let ran = ran.into_inner();
     let held = held.into_inner();
-    let complete = read_records(&a.out, &ex.hash)?.len();
+    // Complete runs now (this process's and any other's): the record files, not parsed.
+    let complete = std::fs::read_dir(a.out.join("runs"))
+        .map(|d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "json"))
+            })
+            .count()
+        })
+        .unwrap_or(0);
     println!(
         "sweep {}: {ran} runs done in {wall:.2} s ({jobs} threads, shard {}/{}), {} already complete, {held} held by other processes; {complete} of {} runs of the sweep complete in {}",
         ex.hash,

@@ -56,7 +56,10 @@ fn shards_merge_into_the_unsharded_table_and_threads_do_not_matter() {
     let whole = merged(p, &["all"], "all.csv");
     // 3 methods x 2 sizes x 3 seeds, a header and one line per run.
     assert_eq!(whole.lines().count(), 1 + 18, "{whole}");
-    assert!(whole.starts_with("run_id,grid.cells_x,grid.cells_y,seed_index,seed,method,"));
+    assert!(
+        whole.starts_with("run_id,rl.algo,grid.cells_x,grid.cells_y,seed_index,seed,method,"),
+        "{whole}"
+    );
     assert_eq!(merged(p, &["k0", "k1"], "shards.csv"), whole);
     // J = 1 and J = 2 give the same records (wall-clock fields aside).
     let (a, b) = (records(&p.join("all")), records(&p.join("one")));
