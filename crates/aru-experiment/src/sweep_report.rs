@@ -416,7 +416,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
 
     // 6. The inverse sigmoid deteriorates.
     let c6 = "The average reward deteriorates with the inverse-sigmoid reward";
-    let r6 = "every method's median relative gap to the optimum is larger under grid.reward = \"inverse-sigmoid\" than under \"sigmoid\" (raw rewards of the two forms are not comparable)";
+    let r6 = "every learner's median relative gap to the optimum is larger under grid.reward = \"inverse-sigmoid\" than under \"sigmoid\" (raw rewards of the two forms are not comparable; MDP is exact under both, so it is left out)";
     let keys: Vec<&String> = axes.iter().flat_map(|a| a.keys.iter()).collect();
     let rc = keys.iter().position(|k| *k == "grid.reward");
     let both = rc.is_some_and(|c| {
@@ -432,7 +432,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
                     .filter(|r| r.values[c].trim_matches('"') == f)
                     .collect();
                 let mut g: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-                for r in rs {
+                for r in rs.into_iter().filter(|r| r.method != "mdp") {
                     g.entry(r.method.as_str()).or_default().push(r.relative_gap);
                 }
                 g.into_iter().map(|(k, v)| (k, median(&v))).collect()

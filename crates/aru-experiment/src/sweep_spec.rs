@@ -958,7 +958,7 @@ mod tests {
     #[test]
     fn shards_partition_the_runs() {
         for n in 1..6 {
-            let mut seen = vec![0; 23];
+            let mut seen = [0; 23];
             for k in 0..n {
                 let s = Shard { index: k, count: n };
                 for (i, c) in seen.iter_mut().enumerate() {
