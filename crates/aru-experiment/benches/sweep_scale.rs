@@ -121,9 +121,9 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kib| kib / 1024.0)
 }
 
-fn scale_part(max_side: usize) {
+fn scale_part(max_side: usize, vi99_max_side: usize) {
     println!(
-        "\nside  states     model_MiB  vi_s      vi_sweeps  vi_start_value  ql_steps   ql_s      ql_Msteps_per_s  qtable_MiB  peak_rss_MiB"
+        "\nside  states     model_MiB  vi99_s    vi99_sweeps  vi_s      vi_sweeps  vi_start_value  ql_steps   ql_s      ql_Msteps_per_s  qtable_MiB  peak_rss_MiB"
     );
     for side in [5usize, 10, 32, 100, 316, 1000] {
         if side > max_side {
@@ -137,6 +137,15 @@ fn scale_part(max_side: usize) {
         let sol = value_iteration(&mdp, &DpOptions::new(1.0)).expect("value iteration");
         let vi_s = t.elapsed().as_secs_f64();
         assert!((sol.values[0] + (2 * side - 2) as f64).abs() < 1e-6);
+        // gamma = 0.99: plain symmetric Gauss-Seidel sweeps from V = 0 (no shortest-path
+        // start), up to 1000 x 1000 only when asked (--vi99-max-side, default 316).
+        let (vi99_s, vi99_sweeps) = if side <= vi99_max_side {
+            let t = Instant::now();
+            let s99 = value_iteration(&mdp, &DpOptions::new(0.99)).expect("value iteration");
+            (t.elapsed().as_secs_f64(), s99.sweeps)
+        } else {
+            (f64::NAN, 0)
+        };
         // Q-learning with a fixed budget: 20 episodes of at most 4 N^2 steps... capped at
         // 2e6 steps per episode, epsilon 0.3, alpha 0.5, gamma 0.99.
         let cfg = LearnConfig {
@@ -158,7 +167,7 @@ fn scale_part(max_side: usize) {
         let ql_s = t.elapsed().as_secs_f64();
         let q_mib = (n * 4 * 8) as f64 / (1024.0 * 1024.0);
         println!(
-            "{side:<5} {n:<10} {model_mib:<10.2} {vi_s:<9.4} {:<10} {:<15.1} {:<10} {ql_s:<9.4} {:<16.1} {q_mib:<11.2} {:.1}",
+            "{side:<5} {n:<10} {model_mib:<10.2} {vi99_s:<9.4} {vi99_sweeps:<12} {vi_s:<9.4} {:<10} {:<15.1} {:<10} {ql_s:<9.4} {:<16.1} {q_mib:<11.2} {:.1}",
             sol.sweeps,
             sol.values[0],
             out.steps_total,
@@ -177,8 +186,14 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|s| s.parse().ok())
         .unwrap_or(1000);
+    let vi99_max_side = args
+        .iter()
+        .position(|a| a == "--vi99-max-side")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(316);
     if !scale_only {
         criterion_part();
     }
-    scale_part(max_side);
+    scale_part(max_side, vi99_max_side);
 }
