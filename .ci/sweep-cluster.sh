@@ -4,7 +4,8 @@
 # task/none: no cgroups, no systemd), runs `aru sweep slurm` and its submit.sh (a 3-task array
 # and a merge job afterok), waits, and compares the merged table with the unsharded sweep's,
 # byte for byte. If Slurm cannot run here, it says why and runs the same shards with GNU
-# parallel instead, still comparing with the unsharded table. About a minute.
+# parallel instead, still comparing with the unsharded table (ARU_SWEEP_NO_SLURM=1 forces that
+# path). About ten seconds once the packages are installed.
 #   ARU=path/to/aru .ci/sweep-cluster.sh     (default: builds target/release/aru)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,6 +33,7 @@ chmod 755 "$work"
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
 }
 trap cleanup EXIT
 cp examples/sweeps/small.toml "$work/spec.toml"
@@ -77,8 +79,12 @@ export SLURM_CONF=$work/slurm/slurm.conf
 
 slurm_ok=1
 why=""
-echo "== starting munged, slurmctld, slurmd ($host, $cpus CPUs)"
-if [[ ! -s /etc/munge/munge.key ]]; then
+if [[ -n "${ARU_SWEEP_NO_SLURM:-}" ]]; then
+  slurm_ok=0; why="ARU_SWEEP_NO_SLURM is set (testing the fallback)"
+else
+  echo "== starting munged, slurmctld, slurmd ($host, $cpus CPUs)"
+fi
+if ((slurm_ok)) && [[ ! -s /etc/munge/munge.key ]]; then
   (command -v mungekey >/dev/null && mungekey --create --force) || \
     dd if=/dev/urandom of=/etc/munge/munge.key bs=1024 count=1 2>/dev/null
   chmod 400 /etc/munge/munge.key
@@ -86,9 +92,10 @@ fi
 sock=$work/munge/munge.socket
 # munged refuses to run as root without --force (it prefers the munge user); a private socket
 # keeps it apart from any system munged.
-munged --force --socket="$sock" --pid-file="$work/munge/munged.pid" \
-  --log-file="$work/munge/munged.log" --seed-file="$work/munge/munged.seed" 2>"$work/munge/start.err" || {
-  slurm_ok=0; why="munged did not start: $(cat "$work/munge/start.err")"; }
+if ((slurm_ok)) && ! munged --force --socket="$sock" --pid-file="$work/munge/munged.pid" \
+  --log-file="$work/munge/munged.log" --seed-file="$work/munge/munged.seed" 2>"$work/munge/start.err"; then
+  slurm_ok=0; why="munged did not start: $(cat "$work/munge/start.err" || true)"
+fi
 if ((slurm_ok)); then
   pids+=("$(cat "$work/munge/munged.pid")")
   # Slurm's munge plugins find the socket through AuthInfo.

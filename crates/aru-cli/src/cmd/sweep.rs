@@ -438,7 +438,7 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         })
         .unwrap_or(0);
     println!(
-        "sweep {}: {ran} runs done in {wall:.2} s ({jobs} threads, shard {}/{}), {} already complete, {held} held by other processes; {complete} of {} runs of the sweep complete in {}",
+        "sweep {}: {ran} runs done in {wall:.2} s ({jobs} threads, shard {}/{}), {} already complete, {held} left to other processes; {complete} of {} runs of the sweep complete in {}",
         ex.hash,
         shard.index,
         shard.count,
@@ -453,9 +453,9 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
             pending.len()
         ));
     }
-    if held > 0 {
+    if held > 0 && complete < ex.runs.len() {
         eprintln!(
-            "note: {held} runs are claimed by other live processes (DIR/claims; one by `{}`); if those are dead, run again with --steal-claims",
+            "note: {held} runs were claimed by other live processes (DIR/claims; one by `{}`); run again once they end, or with --steal-claims if they are dead",
             holder.into_inner().unwrap_or_default()
         );
     }

@@ -291,11 +291,53 @@ fn claims_of_dead_processes_are_taken_over_and_live_ones_left() {
     .unwrap();
     let out = ok(p, &["sweep", "run", &spec, "--out", "S"]);
     assert!(out.contains("17 runs done"), "{out}");
-    assert!(out.contains("1 held by other processes"), "{out}");
+    assert!(out.contains("1 left to other processes"), "{out}");
     assert!(p.join("S/runs").join(format!("{}.json", ids[0])).exists());
     assert!(!p.join("S/runs").join(format!("{}.json", ids[1])).exists());
     let out = ok(p, &["sweep", "run", &spec, "--out", "S", "--steal-claims"]);
     assert!(out.contains("18 of 18 runs of the sweep complete"), "{out}");
+}
+
+#[test]
+fn two_processes_on_one_directory_share_the_runs() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(
+        p,
+        "t.toml",
+        "seeds = 30\nset = [\"rl.episodes=1500\", \"rl.eval_every=0\"]\n[[axis]]\nkey = \"rl.algo\"\nvalues = [\"q-learning\", \"sarsa\"]\n",
+    );
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_aru"))
+            .args(["sweep", "run", &spec, "--out", "both", "--jobs", "1"])
+            .current_dir(p)
+            .output()
+            .unwrap()
+    };
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(spawn);
+        let b = s.spawn(spawn);
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    let done = |o: &std::process::Output| -> usize {
+        let t = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{t}");
+        t.split(": ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    // Every run done once, by one of the two; nothing left, nothing twice.
+    assert_eq!(done(&a) + done(&b), 60);
+    ok(p, &["sweep", "run", &spec, "--out", "alone", "--jobs", "2"]);
+    assert_eq!(
+        merged(p, &["both"], "both.csv"),
+        merged(p, &["alone"], "alone.csv")
+    );
 }
 
 #[test]
