@@ -36,7 +36,14 @@ cleanup() {
   wait 2>/dev/null || true
 }
 trap cleanup EXIT
-cp examples/sweeps/small.toml "$work/spec.toml"
+# ARU_SWEEP_SPEC=examples/sweeps/study.toml runs the 1,000-run study instead (a few minutes).
+spec_src=${ARU_SWEEP_SPEC:-examples/sweeps/small.toml}
+cp "$spec_src" "$work/spec.toml"
+# A spec's `config` is relative to it: keep the files it names reachable.
+if grep -q '^config' "$spec_src"; then
+  cfg=$(sed -n 's/^config *= *"\(.*\)".*/\1/p' "$spec_src")
+  sed -i "s|^config *=.*|config = \"$(readlink -f "$(dirname "$spec_src")/$cfg")\"|" "$work/spec.toml"
+fi
 cd "$work"
 
 echo "== unsharded sweep"
@@ -117,16 +124,16 @@ fi
 
 if ((slurm_ok)); then
   echo "== aru sweep slurm --shards 3, submit.sh"
-  "$ARU" sweep slurm spec.toml --shards 3 --out cluster
+  "$ARU" sweep slurm spec.toml --shards 3 --out cluster --jobs 1
   ./cluster/submit.sh
-  deadline=$((SECONDS + 150))
+  deadline=$((SECONDS + ${ARU_SWEEP_TIMEOUT_S:-150}))
   while ((SECONDS < deadline)); do
     [[ -z "$(squeue -h 2>/dev/null)" && -s cluster/results.csv ]] && break
     sleep 2
   done
   if [[ ! -s cluster/results.csv ]]; then
     slurm_ok=0
-    why="the jobs did not finish in 150 s: squeue: $(squeue 2>&1 | tr '\n' ' ' || true) logs: $(tail -q -n 5 cluster/logs/* slurm/log/*.log 2>/dev/null | tr '\n' ' ' || true)"
+    why="the jobs did not finish in ${ARU_SWEEP_TIMEOUT_S:-150} s: squeue: $(squeue 2>&1 | tr '\n' ' ' || true) logs: $(tail -q -n 5 cluster/logs/* slurm/log/*.log 2>/dev/null | tr '\n' ' ' || true)"
   else
     echo "== slurm: array and merge jobs done; $(($(wc -l <cluster/results.csv) - 1)) rows in results.csv"
     "$ARU" sweep merge cluster --out cluster.csv --no-times
@@ -146,4 +153,7 @@ if ((!slurm_ok)); then
   echo "== GNU parallel: the merged table equals the unsharded one byte for byte"
 fi
 echo "== sweep cluster test passed in $((SECONDS - start)) s"
-rm -rf "$work"
+cleanup
+trap - EXIT
+cd /
+rm -rf "$work" 2>/dev/null || true
