@@ -24,6 +24,13 @@ use crate::error::user_error;
 /// The marker file that makes a directory an aru output.
 pub const MARKER: &str = ".aru-output";
 
+/// Creates `dir` (and parents) if needed: for directories that grow record by record and
+/// must survive a killed run (`aru sweep run`), which are not output sets.
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))
+}
+
 /// Writes `bytes` to `path` atomically (temp file in the same directory, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let parent = match path.parent() {

@@ -112,9 +112,13 @@ pub struct MergeArgs {
 pub struct ReportArgs {
     /// The sweep directory.
     pub dir: PathBuf,
-    /// Output directory (default DIR/report).
+    /// Output directory (default DIR/report): absent, empty or an earlier aru output,
+    /// replaced whole.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Replace --out even if it is not an aru output (everything in it is removed).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `aru sweep`; the global --config and --set are refused (the spec holds its base).
@@ -643,5 +647,5 @@ fn merge(a: &MergeArgs) -> Result<()> {
 fn report(a: &ReportArgs) -> Result<()> {
     let (ex, recs) = gather(std::slice::from_ref(&a.dir))?;
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("report"));
-    crate::cmd::sweep_report::write(&ex, &recs, &out)
+    crate::cmd::sweep_report::write(&ex, &recs, &out, a.force)
 }

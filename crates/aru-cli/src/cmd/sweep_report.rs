@@ -1,7 +1,7 @@
 //! `aru sweep report`: draws the library's aggregation ([`aru_experiment::sweep_report`]) as
 //! PNG + SVG figures, writes the claims as JSON and everything as one HTML page.
 
-use crate::output::{ensure_dir, write_atomic, write_json};
+use crate::output::{OutputSet, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_experiment::sweep_report::{Verdict, axis_figures, claims};
 use aru_experiment::sweep_spec::{Expanded, RunRecord};
@@ -10,15 +10,17 @@ use aru_report::{
 };
 use std::path::Path;
 
-/// Writes the report of `records` of sweep `ex` into `out`.
-pub fn write(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<()> {
+/// Writes the report of `records` of sweep `ex` into `out`, as one output set (replaced whole;
+/// `force` replaces a directory that is not an aru output).
+pub fn write(ex: &Expanded, records: &[RunRecord], out_dir: &Path, force: bool) -> Result<()> {
     if records.is_empty() {
         return Err(crate::error::user_error(
             format!("sweep {}: no run records yet", ex.hash),
             Some("run `aru sweep run SPEC --out DIR` first".into()),
         ));
     }
-    ensure_dir(out)?;
+    let set = OutputSet::begin(out_dir, "--out", "sweep report", force)?;
+    let out = set.dir().to_path_buf();
     let figs = axis_figures(&ex.axes, records);
     let mut blocks = vec![Block::Paragraph(format!(
         "Sweep {}: {} of {} runs. Each point is the mean over the runs at that axis value \
@@ -116,6 +118,7 @@ pub fn write(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<()> {
         &out.join("claims.json"),
         &serde_json::json!({ "spec_hash": ex.hash, "runs": records.len(), "claims": claim_json, "figures": files }),
     )?;
+    set.commit()?;
     let held = cs.iter().filter(|c| c.verdict == Verdict::Held).count();
     let tested = cs
         .iter()
@@ -126,7 +129,7 @@ pub fn write(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<()> {
         ex.hash,
         files.len(),
         cs.len(),
-        out.join("report.html").display()
+        out_dir.join("report.html").display()
     );
     Ok(())
 }
