@@ -114,8 +114,21 @@ pub fn learning(
         "known model and value vectors",
         mul(mul(states, actions), 5 * 24 + 8).saturating_add(mul(states, 8 * 8)),
     );
+    // The scenario's per-cell tables (rewards, metric, centres), in the world and the two
+    // clones each parallel run flies (learning and evaluation), and the greedy flights; and
+    // the program with its figures. Measured peaks of `aru train` (one run): 126 MB on
+    // 300 x 300 cells, 0.80 GB on 1,000 x 1,000, which this covers (144 MB, 1.2 GB); a test
+    // measures it again.
+    e.push(
+        "scenario tables and flights",
+        mul(mul(states, 192), 1 + 2 * parallel.min(runs).max(1)),
+    );
+    e.push("program, figures and buffers", FIXED_BYTES);
     e
 }
+
+/// What every command needs beyond its data: the program, its figures and I/O buffers.
+pub const FIXED_BYTES: u64 = 32_000_000;
 
 /// The MIMO link simulation of `aru link ber`: every symbol vector of a point held once per
 /// antenna stage.
@@ -127,6 +140,7 @@ pub fn link_ber(valid: &Valid, nt: u64, nu: u64, ncu: u64) -> MemoryEstimate {
         format!("{} symbol vectors x {} antennas", m.symbols, nt + nu + ncu),
         mul(m.symbols as u64, per_symbol),
     );
+    e.push("program, figures and buffers", FIXED_BYTES);
     e
 }
 
@@ -143,6 +157,7 @@ pub fn link_capacity(valid: &Valid) -> MemoryEstimate {
         ),
         mul(mul(m.trials as u64, m.snr_db.len().max(1) as u64), 8),
     );
+    e.push("program and buffers", FIXED_BYTES);
     e
 }
 
@@ -157,6 +172,7 @@ pub fn map(valid: &Valid) -> MemoryEstimate {
         format!("{points} map points (values, CSV text, figure)"),
         mul(points, 8 + 48 + 16),
     );
+    e.push("program, figures and buffers", FIXED_BYTES);
     e
 }
 

@@ -347,6 +347,40 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         .build()
         .context("cannot start the thread pool")?;
     let valid: Vec<Valid> = pool.install(|| check_points(&spec.name, &ex))?;
+    // Memory before any work: every distinct setup is held at once, and `jobs` runs are in
+    // flight (each with its records and Q table), so: the sum over the points' estimates of
+    // one run (an upper bound of the setups, which points share) plus `jobs - 1` more of the
+    // largest.
+    {
+        use aru_experiment::limits::{MemoryEstimate, learning};
+        let per_point: Vec<u64> = valid
+            .iter()
+            .map(|v| {
+                let s = v.spec();
+                learning(v, s.rl.scenario, s.rl.episodes as u64, 1, 1).total()
+            })
+            .collect();
+        let mut by_setup: BTreeMap<String, u64> = BTreeMap::new();
+        for (v, b) in valid.iter().zip(&per_point) {
+            let e = by_setup.entry(setup_key(v)).or_insert(0);
+            *e = (*e).max(*b);
+        }
+        let largest = per_point.iter().copied().max().unwrap_or(0);
+        let mut e = MemoryEstimate::default();
+        e.push(
+            format!("{} distinct setup(s) with one run each", by_setup.len()),
+            by_setup.values().fold(0u64, |a, b| a.saturating_add(*b)),
+        );
+        e.push(
+            format!("{} more run(s) in flight (--jobs)", jobs.saturating_sub(1)),
+            largest.saturating_mul(jobs.saturating_sub(1) as u64),
+        );
+        crate::limits::enforce(
+            &format!("aru sweep run {}", a.spec.display()),
+            &e,
+            "use fewer --jobs, smaller grids or fewer episodes",
+        )?;
+    }
     claim_dir(&a.out, &ex)?;
     let done: std::collections::BTreeSet<String> = read_records(&a.out, &ex.hash)?
         .into_iter()

@@ -303,7 +303,8 @@ struct Mount(PathBuf);
 
 impl Mount {
     fn tmpfs(at: &Path, size: &str) -> Option<Mount> {
-        if unsafe { libc_geteuid() } != 0 {
+        // SAFETY: geteuid has no preconditions.
+        if unsafe { libc::geteuid() } != 0 {
             eprintln!("skipped: mounting a tmpfs needs root");
             return None;
         }
@@ -335,11 +336,6 @@ impl Drop for Mount {
     fn drop(&mut self) {
         let _ = Command::new("umount").arg("-l").arg(&self.0).status();
     }
-}
-
-unsafe extern "C" {
-    #[link_name = "geteuid"]
-    fn libc_geteuid() -> u32;
 }
 
 #[test]
@@ -441,4 +437,78 @@ fn a_read_only_target_is_refused_before_any_work() {
         "{err}"
     );
     assert!(!w.path().join("b").exists(), "nothing was written");
+}
+
+/// The peak resident memory of `aru args` in `dir`, bytes (from `wait4`'s rusage of that
+/// child alone), and whether it succeeded.
+fn peak_rss(dir: &Path, args: &[&str]) -> (u64, bool) {
+    let child = Command::new(env!("CARGO_BIN_EXE_aru"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: rusage is plain data, filled by the kernel; the pid is our own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as i32);
+    (
+        usage.ru_maxrss as u64 * 1024,
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+    )
+}
+
+/// The estimate in a refusal: "would need about X MB" (or GB, kB).
+fn estimate_bytes(err: &str) -> u64 {
+    let rest = err.split("would need about ").nth(1).expect(err);
+    let mut it = rest.split_whitespace();
+    let x: f64 = it.next().unwrap().parse().unwrap();
+    let unit = it.next().unwrap();
+    let scale = match unit {
+        "kB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        "TB" => 1e12,
+        other => panic!("unit {other}"),
+    };
+    (x * scale) as u64
+}
+
+#[test]
+fn memory_estimates_cover_the_measured_peak() {
+    let dir = tmp();
+    for (what, args) in [
+        (
+            "a 300 x 300 grid",
+            vec![
+                "train",
+                "--episodes",
+                "5",
+                "--set",
+                "grid.cells_x=300",
+                "--set",
+                "grid.cells_y=300",
+            ],
+        ),
+        (
+            "20,000 episodes x 4 seeds",
+            vec!["train", "--episodes", "20000", "--seeds", "4"],
+        ),
+        ("a map at 1 m", vec!["map", "--resolution-m", "1"]),
+    ] {
+        let mut refused = args.clone();
+        refused.extend(["--max-memory-mb", "1", "--out", "r"]);
+        let est = estimate_bytes(&fails(dir.path(), &refused));
+        let mut run = args.clone();
+        run.extend(["--out", "o", "--force"]);
+        let (peak, ok) = peak_rss(dir.path(), &run);
+        assert!(ok, "{what}: the run failed");
+        assert!(est >= peak, "{what}: estimated {est} B, peak {peak} B");
+        assert!(
+            est < 20 * peak.max(50_000_000),
+            "{what}: estimate {est} B far above the peak {peak} B"
+        );
+    }
 }
