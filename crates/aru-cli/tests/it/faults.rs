@@ -440,7 +440,8 @@ fn a_read_only_target_is_refused_before_any_work() {
 }
 
 /// The peak resident memory of `aru args` in `dir`, bytes (from `wait4`'s rusage of that
-/// child alone), and whether it succeeded.
+/// child alone), and whether it succeeded. The child is reaped by `wait4` itself.
+#[allow(clippy::zombie_processes)]
 fn peak_rss(dir: &Path, args: &[&str]) -> (u64, bool) {
     let child = Command::new(env!("CARGO_BIN_EXE_aru"))
         .args(args)
