@@ -1,0 +1,707 @@
+//! Scene files: a researcher's own city for aru.
+//!
+//! A scene holds the flyable **area** (any simple polygon; by default the configuration's
+//! rectangle `[0, x_m] x [0, y_m]`), **no-fly zones** (polygons the UAV may not enter),
+//! **buildings** (footprint polygons with a roof height: prisms that block the line of sight,
+//! indexed with an R-tree), and optionally hand-placed **clusters** and **towers** that replace
+//! the generated ones. Coordinates are local metres from the area's origin (x east, y north).
+//!
+//! Two formats, both parsed from memory (this crate does no file I/O):
+//!
+//! * [`Scene::from_geojson`]: a GeoJSON FeatureCollection. Every feature has a string property
+//!   `"kind"`: `"area"`, `"no-fly"` or `"building"` (with a number `"height_m"`) on a Polygon or
+//!   MultiPolygon, `"cluster"` (optional `"tx_power_dbm"`, `"antennas"`, `"height_m"`) or
+//!   `"tower"` (optional `"height_m"`) on a Point.
+//! * [`Scene::from_png`]: a uavSim / uav_data_harvesting mask, one pixel per cell, the first
+//!   row at the north edge: red `#ff0000` a no-fly zone; yellow `#ffff00` a building the UAV
+//!   may not enter (a no-fly zone and a building of the default height); green `#00ff00` a
+//!   building the UAV may fly over (it blocks the line of sight only); blue `#0000ff` a start
+//!   or landing cell (free; kept in [`Scene::landing_cells`] and drawn, A and B still come
+//!   from the configuration); white or black free. Any other colour is an error naming the
+//!   pixel.
+//!
+//! Errors name the feature (its index in the collection, from 0) or the pixel, what is wrong
+//! and, where one is known, a `hint:`.
+//!
+//! Geometry used by the scenarios and the radio:
+//!
+//! * [`Scene::line_of_sight`]: LoS unless the segment between the two antennas passes strictly
+//!   below a building's roof while above its footprint (the R-tree gives the buildings whose
+//!   bounding box meets the segment's, so the cost grows with the buildings near the segment).
+//! * [`Scene::blocked_cells`]: a grid cell is blocked when its **centre** lies outside the area,
+//!   inside a no-fly zone, or inside a building at least as high as the altitude flown.
+
+use geo::{Coord, LineString, Polygon, Validation};
+use rstar::{AABB, RTree, RTreeObject};
+use serde_json::Value;
+use std::fmt;
+
+/// What went wrong in a scene file, and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// Where: a feature index, a pixel, or the file as a whole.
+    pub location: Location,
+    /// What is wrong.
+    pub what: String,
+    /// How to fix it, where known.
+    pub hint: Option<String>,
+}
+
+/// Where in a scene file an error is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Location {
+    /// The file as a whole (bad JSON, not a FeatureCollection, a bad PNG).
+    File,
+    /// A feature, by its index in the collection (from 0).
+    Feature(usize),
+    /// A PNG pixel `(column, row)`, row 0 at the top.
+    Pixel(u32, u32),
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.location {
+            Location::File => {}
+            Location::Feature(i) => write!(f, "feature {i}: ")?,
+            Location::Pixel(x, y) => write!(f, "pixel ({x}, {y}): ")?,
+        }
+        write!(f, "{}", self.what)?;
+        if let Some(h) = &self.hint {
+            write!(f, "; hint: {h}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn err(location: Location, what: impl Into<String>, hint: Option<&str>) -> SceneError {
+    SceneError {
+        location,
+        what: what.into(),
+        hint: hint.map(str::to_string),
+    }
+}
+
+/// A building: a footprint polygon and its roof height.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Building {
+    /// Footprint, m (exterior ring and holes, closed).
+    pub footprint: Polygon<f64>,
+    /// Roof height above the ground, m.
+    pub height_m: f64,
+    /// The feature it came from (the pixel's row-major index for a PNG).
+    pub feature: usize,
+}
+
+/// A hand-placed cluster of IoT nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cluster {
+    /// Position `[x_m, y_m]`.
+    pub xy_m: [f64; 2],
+    /// Antenna height, m (`None`: the configuration's `nodes.height_m`).
+    pub height_m: Option<f64>,
+    /// Transmit power, dBm (`None`: `nodes.tx_power_dbm`).
+    pub tx_power_dbm: Option<f64>,
+    /// Antennas (`None`: `nodes.antennas`).
+    pub antennas: Option<usize>,
+    /// The feature it came from.
+    pub feature: usize,
+}
+
+/// A hand-placed tower.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tower {
+    /// Position `[x_m, y_m]`.
+    pub xy_m: [f64; 2],
+    /// Array height above the ground, m (`None`: `towers.height_m`).
+    pub height_m: Option<f64>,
+    /// The feature it came from.
+    pub feature: usize,
+}
+
+/// A building's bounding box in the R-tree, with the building's index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Boxed {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    index: usize,
+}
+
+impl RTreeObject for Boxed {
+    type Envelope = AABB<[f64; 2]>;
+    fn envelope(&self) -> Self::Envelope {
+        AABB::from_corners(self.lo, self.hi)
+    }
+}
+
+/// A parsed and validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The rectangle of the configuration, `[x_m, y_m]`.
+    pub size_m: [f64; 2],
+    /// The flyable area.
+    pub area: Polygon<f64>,
+    /// Whether the area is the default rectangle (no `"area"` feature).
+    pub area_is_default: bool,
+    /// No-fly zones.
+    pub no_fly: Vec<Polygon<f64>>,
+    /// Buildings.
+    pub buildings: Vec<Building>,
+    /// Hand-placed clusters (empty: the generated ones stay).
+    pub clusters: Vec<Cluster>,
+    /// Hand-placed towers (empty: the configured ones stay).
+    pub towers: Vec<Tower>,
+    /// PNG only: the blue start/landing cells `(column, row from the south)`.
+    pub landing_cells: Vec<[usize; 2]>,
+    index: RTree<Boxed>,
+}
+
+fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon<f64> {
+    Polygon::new(
+        LineString::from(vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]),
+        vec![],
+    )
+}
+
+fn bbox(p: &Polygon<f64>) -> ([f64; 2], [f64; 2]) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for c in p.exterior().coords() {
+        lo = [lo[0].min(c.x), lo[1].min(c.y)];
+        hi = [hi[0].max(c.x), hi[1].max(c.y)];
+    }
+    (lo, hi)
+}
+
+/// Even-odd point in polygon over every ring (holes excluded). Points on an edge may go
+/// either way.
+#[inline]
+pub fn inside(p: &Polygon<f64>, x: f64, y: f64) -> bool {
+    let mut odd = false;
+    for ring in std::iter::once(p.exterior()).chain(p.interiors()) {
+        let c = &ring.0;
+        for w in c.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if (a.y > y) != (b.y > y) && x < a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y) {
+                odd = !odd;
+            }
+        }
+    }
+    odd
+}
+
+/// Whether the segment `a -> b` passes strictly below the roof of `b_` while over its
+/// footprint.
+fn crosses(building: &Building, a: [f64; 3], b: [f64; 3]) -> bool {
+    let h = building.height_m;
+    if a[2] >= h && b[2] >= h {
+        return false;
+    }
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let z = |t: f64| a[2] + t * (b[2] - a[2]);
+    let fp = &building.footprint;
+    if dx == 0.0 && dy == 0.0 {
+        return inside(fp, a[0], a[1]) && a[2].min(b[2]) < h;
+    }
+    // Parameters where the horizontal segment crosses an edge.
+    let mut ts: [f64; 64] = [0.0; 64];
+    let mut n = 0;
+    let mut heap: Vec<f64> = Vec::new();
+    for ring in std::iter::once(fp.exterior()).chain(fp.interiors()) {
+        for w in ring.0.windows(2) {
+            let (p, q) = (w[0], w[1]);
+            let (ex, ey) = (q.x - p.x, q.y - p.y);
+            let den = dx * ey - dy * ex;
+            if den == 0.0 {
+                continue;
+            }
+            let (wx, wy) = (p.x - a[0], p.y - a[1]);
+            let t = (wx * ey - wy * ex) / den;
+            let u = (wx * dy - wy * dx) / den;
+            if t > 0.0 && t < 1.0 && (0.0..=1.0).contains(&u) {
+                if n < ts.len() {
+                    ts[n] = t;
+                    n += 1;
+                } else {
+                    heap.push(t);
+                }
+            }
+        }
+    }
+    let mut all: Vec<f64>;
+    let cuts: &mut [f64] = if heap.is_empty() {
+        &mut ts[..n]
+    } else {
+        all = ts[..n].to_vec();
+        all.extend(heap);
+        &mut all
+    };
+    cuts.sort_unstable_by(f64::total_cmp);
+    let mut t0 = 0.0;
+    for i in 0..=cuts.len() {
+        let t1 = if i < cuts.len() { cuts[i] } else { 1.0 };
+        if t1 > t0 {
+            let tm = 0.5 * (t0 + t1);
+            if inside(fp, a[0] + tm * dx, a[1] + tm * dy) && z(t0).min(z(t1)) < h {
+                return true;
+            }
+        }
+        t0 = t1;
+    }
+    false
+}
+
+fn num(
+    props: &serde_json::Map<String, Value>,
+    key: &str,
+    i: usize,
+) -> Result<Option<f64>, SceneError> {
+    match props.get(key) {
+        None | Some(Value::Null) => Ok(None),
+        Some(Value::Number(n)) => match n.as_f64() {
+            Some(v) if v.is_finite() => Ok(Some(v)),
+            _ => Err(err(
+                Location::Feature(i),
+                format!("\"{key}\" is not a finite number"),
+                None,
+            )),
+        },
+        Some(v) => Err(err(
+            Location::Feature(i),
+            format!("\"{key}\" = {v} is not a number"),
+            None,
+        )),
+    }
+}
+
+fn polygon_of(rings: &[Vec<geojson::Position>], i: usize) -> Result<Polygon<f64>, SceneError> {
+    let ring = |r: &Vec<geojson::Position>| -> Result<LineString<f64>, SceneError> {
+        let mut cs = Vec::with_capacity(r.len());
+        for p in r {
+            if p.len() < 2 {
+                return Err(err(
+                    Location::Feature(i),
+                    "a position has fewer than 2 coordinates",
+                    None,
+                ));
+            }
+            cs.push(Coord { x: p[0], y: p[1] });
+        }
+        Ok(LineString::new(cs))
+    };
+    let Some(ext) = rings.first() else {
+        return Err(err(Location::Feature(i), "a polygon without rings", None));
+    };
+    let mut ext = ring(ext)?;
+    ext.close();
+    let holes = rings[1..].iter().map(ring).collect::<Result<Vec<_>, _>>()?;
+    let p = Polygon::new(ext, holes);
+    if let Some(e) = p.validation_errors().first() {
+        return Err(err(
+            Location::Feature(i),
+            format!("invalid polygon: {e}"),
+            Some("a polygon must be simple: its boundary may not cross or touch itself"),
+        ));
+    }
+    Ok(p)
+}
+
+/// The kinds a feature may have.
+pub const KINDS: [&str; 5] = ["area", "no-fly", "building", "cluster", "tower"];
+
+impl Scene {
+    /// An empty scene over the rectangle `[0, x_m] x [0, y_m]`.
+    pub fn empty(size_m: [f64; 2]) -> Self {
+        Self {
+            size_m,
+            area: rect(0.0, 0.0, size_m[0], size_m[1]),
+            area_is_default: true,
+            no_fly: vec![],
+            buildings: vec![],
+            clusters: vec![],
+            towers: vec![],
+            landing_cells: vec![],
+            index: RTree::new(),
+        }
+    }
+
+    /// Parses and validates a GeoJSON FeatureCollection over the configuration's rectangle
+    /// `size_m = [x_m, y_m]` (see the crate docs for the properties).
+    pub fn from_geojson(text: &str, size_m: [f64; 2]) -> Result<Self, SceneError> {
+        let fc: geojson::FeatureCollection = text.parse().map_err(|e| {
+            err(
+                Location::File,
+                format!("not a GeoJSON FeatureCollection: {e}"),
+                Some("the file must be {\"type\": \"FeatureCollection\", \"features\": [...]}"),
+            )
+        })?;
+        let mut s = Self::empty(size_m);
+        let mut area_feature = None;
+        for (i, f) in fc.features.iter().enumerate() {
+            let empty = serde_json::Map::new();
+            let props = f.properties.as_ref().unwrap_or(&empty);
+            let kind = match props.get("kind") {
+                Some(Value::String(k)) => k.as_str(),
+                _ => {
+                    return Err(err(
+                        Location::Feature(i),
+                        "no string property \"kind\"",
+                        Some(
+                            "give \"kind\": one of \"area\", \"no-fly\", \"building\", \"cluster\", \"tower\"",
+                        ),
+                    ));
+                }
+            };
+            if !KINDS.contains(&kind) {
+                return Err(err(
+                    Location::Feature(i),
+                    format!("unknown kind \"{kind}\""),
+                    Some("one of \"area\", \"no-fly\", \"building\", \"cluster\", \"tower\""),
+                ));
+            }
+            let Some(g) = &f.geometry else {
+                return Err(err(
+                    Location::Feature(i),
+                    format!("a \"{kind}\" without geometry"),
+                    None,
+                ));
+            };
+            use geojson::GeometryValue as G;
+            match kind {
+                "area" | "no-fly" | "building" => {
+                    let polys = match &g.value {
+                        G::Polygon { coordinates } => vec![polygon_of(coordinates, i)?],
+                        G::MultiPolygon { coordinates } => coordinates
+                            .iter()
+                            .map(|c| polygon_of(c, i))
+                            .collect::<Result<_, _>>()?,
+                        _ => {
+                            return Err(err(
+                                Location::Feature(i),
+                                format!("a \"{kind}\" must be a Polygon or MultiPolygon"),
+                                None,
+                            ));
+                        }
+                    };
+                    match kind {
+                        "area" => {
+                            if area_feature.is_some() || polys.len() != 1 {
+                                return Err(err(
+                                    Location::Feature(i),
+                                    "a second area polygon",
+                                    Some("give exactly one \"area\" Polygon"),
+                                ));
+                            }
+                            let (lo, hi) = bbox(&polys[0]);
+                            let tol = 1e-9 * size_m[0].max(size_m[1]);
+                            if lo[0] < -tol
+                                || lo[1] < -tol
+                                || hi[0] > size_m[0] + tol
+                                || hi[1] > size_m[1] + tol
+                            {
+                                return Err(err(
+                                    Location::Feature(i),
+                                    format!(
+                                        "the area reaches outside [0, {}] x [0, {}] m",
+                                        size_m[0], size_m[1]
+                                    ),
+                                    Some("enlarge area.x_m / area.y_m or move the polygon"),
+                                ));
+                            }
+                            area_feature = Some(i);
+                            s.area = polys.into_iter().next().expect("one polygon");
+                            s.area_is_default = false;
+                        }
+                        "no-fly" => s.no_fly.extend(polys),
+                        _ => {
+                            let Some(h) = num(props, "height_m", i)? else {
+                                return Err(err(
+                                    Location::Feature(i),
+                                    "a building without \"height_m\"",
+                                    Some("give its roof height in metres, e.g. \"height_m\": 30"),
+                                ));
+                            };
+                            if h <= 0.0 {
+                                return Err(err(
+                                    Location::Feature(i),
+                                    format!("height_m = {h} is out of range; allowed > 0 m"),
+                                    None,
+                                ));
+                            }
+                            for footprint in polys {
+                                s.buildings.push(Building {
+                                    footprint,
+                                    height_m: h,
+                                    feature: i,
+                                });
+                            }
+                        }
+                    }
+                }
+                _ => {
+                    let G::Point { coordinates } = &g.value else {
+                        return Err(err(
+                            Location::Feature(i),
+                            format!("a \"{kind}\" must be a Point"),
+                            None,
+                        ));
+                    };
+                    if coordinates.len() < 2
+                        || !(coordinates[0].is_finite() && coordinates[1].is_finite())
+                    {
+                        return Err(err(
+                            Location::Feature(i),
+                            "a point needs finite x and y",
+                            None,
+                        ));
+                    }
+                    let xy_m = [coordinates[0], coordinates[1]];
+                    let height_m = num(props, "height_m", i)?;
+                    if kind == "cluster" {
+                        let antennas = match num(props, "antennas", i)? {
+                            None => None,
+                            Some(a) if a >= 1.0 && a.fract() == 0.0 && a <= 1024.0 => {
+                                Some(a as usize)
+                            }
+                            Some(a) => {
+                                return Err(err(
+                                    Location::Feature(i),
+                                    format!(
+                                        "antennas = {a} is out of range; allowed an integer 1 to 1024"
+                                    ),
+                                    None,
+                                ));
+                            }
+                        };
+                        s.clusters.push(Cluster {
+                            xy_m,
+                            height_m,
+                            tx_power_dbm: num(props, "tx_power_dbm", i)?,
+                            antennas,
+                            feature: i,
+                        });
+                    } else {
+                        s.towers.push(Tower {
+                            xy_m,
+                            height_m,
+                            feature: i,
+                        });
+                    }
+                }
+            }
+        }
+        s.finish()?;
+        Ok(s)
+    }
+
+    /// Parses a uavSim PNG mask (see the crate docs), one pixel per cell over the rectangle
+    /// `size_m`; buildings get `building_height_m`.
+    pub fn from_png(
+        bytes: &[u8],
+        size_m: [f64; 2],
+        building_height_m: f64,
+    ) -> Result<Self, SceneError> {
+        let bad =
+            |e: &dyn fmt::Display| err(Location::File, format!("not a readable PNG: {e}"), None);
+        let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
+        dec.set_transformations(png::Transformations::normalize_to_color8());
+        let mut reader = dec.read_info().map_err(|e| bad(&e))?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| err(Location::File, "the PNG is too large", None))?;
+        let mut buf = vec![0; size];
+        let info = reader.next_frame(&mut buf).map_err(|e| bad(&e))?;
+        let channels = match info.color_type {
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+            png::ColorType::Grayscale => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            png::ColorType::Indexed => {
+                return Err(err(
+                    Location::File,
+                    "an indexed PNG that did not expand",
+                    None,
+                ));
+            }
+        };
+        let (w, h) = (info.width as usize, info.height as usize);
+        let (px, py) = (size_m[0] / w as f64, size_m[1] / h as f64);
+        let mut s = Self::empty(size_m);
+        for row in 0..h {
+            for col in 0..w {
+                let o = (row * w + col) * channels;
+                let (r, g, b) = if channels >= 3 {
+                    (buf[o], buf[o + 1], buf[o + 2])
+                } else {
+                    (buf[o], buf[o], buf[o])
+                };
+                let iy = h - 1 - row;
+                let cell = rect(
+                    col as f64 * px,
+                    iy as f64 * py,
+                    (col + 1) as f64 * px,
+                    (iy + 1) as f64 * py,
+                );
+                let feature = row * w + col;
+                match (r, g, b) {
+                    (255, 255, 255) | (0, 0, 0) => {}
+                    (255, 0, 0) => s.no_fly.push(cell),
+                    (255, 255, 0) => {
+                        s.no_fly.push(cell.clone());
+                        s.buildings.push(Building {
+                            footprint: cell,
+                            height_m: building_height_m,
+                            feature,
+                        });
+                    }
+                    (0, 255, 0) => s.buildings.push(Building {
+                        footprint: cell,
+                        height_m: building_height_m,
+                        feature,
+                    }),
+                    (0, 0, 255) => s.landing_cells.push([col, iy]),
+                    _ => {
+                        return Err(err(
+                            Location::Pixel(col as u32, row as u32),
+                            format!("unknown colour #{r:02x}{g:02x}{b:02x}"),
+                            Some(
+                                "uavSim's colours: red #ff0000 no-fly, yellow #ffff00 building, green #00ff00 building flown over, blue #0000ff start/landing, white or black free",
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        s.finish()?;
+        Ok(s)
+    }
+
+    /// Builds the R-tree and checks what involves several features.
+    fn finish(&mut self) -> Result<(), SceneError> {
+        self.index = RTree::bulk_load(
+            self.buildings
+                .iter()
+                .enumerate()
+                .map(|(index, b)| {
+                    let (lo, hi) = bbox(&b.footprint);
+                    Boxed { lo, hi, index }
+                })
+                .collect(),
+        );
+        for c in &self.clusters {
+            let [x, y] = c.xy_m;
+            if !inside(&self.area, x, y) {
+                return Err(err(
+                    Location::Feature(c.feature),
+                    format!("the cluster at ({x}, {y}) m lies outside the area"),
+                    None,
+                ));
+            }
+            if let Some(b) = self.building_at(x, y) {
+                return Err(err(
+                    Location::Feature(c.feature),
+                    format!(
+                        "the cluster at ({x}, {y}) m lies inside the building of feature {}",
+                        b.feature
+                    ),
+                    Some("move the cluster to the street"),
+                ));
+            }
+        }
+        for t in &self.towers {
+            let [x, y] = t.xy_m;
+            if let Some(b) = self.building_at(x, y)
+                && t.height_m.is_none_or(|h| h <= b.height_m)
+            {
+                return Err(err(
+                    Location::Feature(t.feature),
+                    format!(
+                        "the tower at ({x}, {y}) m stands inside the building of feature {} ({} m high) without a \"height_m\" above its roof",
+                        b.feature, b.height_m
+                    ),
+                    Some("give the tower a height_m above the roof (a mast on the roof)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The tallest building whose footprint holds `(x, y)`, if any.
+    pub fn building_at(&self, x: f64, y: f64) -> Option<&Building> {
+        self.index
+            .locate_in_envelope_intersecting(AABB::from_point([x, y]))
+            .map(|b| &self.buildings[b.index])
+            .filter(|b| inside(&b.footprint, x, y))
+            .max_by(|a, b| a.height_m.total_cmp(&b.height_m))
+    }
+
+    /// Whether a UAV at `(x, y)` and `altitude_m` is somewhere it may not be: outside the area,
+    /// in a no-fly zone, or inside a building at least as high.
+    pub fn is_blocked(&self, x: f64, y: f64, altitude_m: f64) -> bool {
+        !inside(&self.area, x, y)
+            || self.no_fly.iter().any(|p| inside(p, x, y))
+            || self
+                .building_at(x, y)
+                .is_some_and(|b| b.height_m >= altitude_m)
+    }
+
+    /// The blocked cells of an `nx x ny` grid over the rectangle at `altitude_m`, row-major
+    /// from the origin (`iy * nx + ix`): a cell is blocked when its centre is (see
+    /// [`Scene::is_blocked`]).
+    pub fn blocked_cells(&self, nx: usize, ny: usize, altitude_m: f64) -> Vec<bool> {
+        let (cx, cy) = (self.size_m[0] / nx as f64, self.size_m[1] / ny as f64);
+        let mut out = Vec::with_capacity(nx * ny);
+        for iy in 0..ny {
+            for ix in 0..nx {
+                out.push(self.is_blocked(
+                    (ix as f64 + 0.5) * cx,
+                    (iy as f64 + 0.5) * cy,
+                    altitude_m,
+                ));
+            }
+        }
+        out
+    }
+
+    /// The buildings that could block a segment between the two points: those whose bounding
+    /// box meets the segment's and whose roof is above the lower end.
+    pub fn candidates(&self, a: [f64; 3], b: [f64; 3]) -> impl Iterator<Item = usize> + '_ {
+        let env = AABB::from_corners(
+            [a[0].min(b[0]), a[1].min(b[1])],
+            [a[0].max(b[0]), a[1].max(b[1])],
+        );
+        let low = a[2].min(b[2]);
+        self.index
+            .locate_in_envelope_intersecting(env)
+            .map(|b| b.index)
+            .filter(move |&i| self.buildings[i].height_m > low)
+    }
+
+    /// Whether building `i` blocks the segment `a -> b`.
+    #[inline]
+    pub fn blocks(&self, i: usize, a: [f64; 3], b: [f64; 3]) -> bool {
+        crosses(&self.buildings[i], a, b)
+    }
+
+    /// Line of sight between `a` and `b` (`[x_m, y_m, z_m]` each): true unless the segment
+    /// passes strictly below a building's roof while over its footprint.
+    pub fn line_of_sight(&self, a: [f64; 3], b: [f64; 3]) -> bool {
+        !self
+            .candidates(a, b)
+            .any(|i| crosses(&self.buildings[i], a, b))
+    }
+
+    /// Number of buildings.
+    pub fn num_buildings(&self) -> usize {
+        self.buildings.len()
+    }
+
+    /// The tallest roof, m (0 without buildings).
+    pub fn max_height_m(&self) -> f64 {
+        self.buildings
+            .iter()
+            .map(|b| b.height_m)
+            .fold(0.0, f64::max)
+    }
+}
