@@ -232,6 +232,17 @@ impl A2gModel {
         // 20 log10(k d) = 20 log10 k + 10 log10(d^2): no square root for the distance.
         self.fspl_at_1m_db + 10.0 * (l2 + dh * dh).log10() + self.env.excess_db(p)
     }
+
+    /// The same mean path loss with the LoS state known (a scene's geometric line of sight):
+    /// `P_LoS` is 1 or 0, so the loss is the free-space loss plus `eta_LoS` or `eta_NLoS`.
+    #[inline]
+    pub fn path_loss_given_los_db(&self, air: [f64; 3], ground: [f64; 3], los: bool) -> f64 {
+        let dx = air[0] - ground[0];
+        let dy = air[1] - ground[1];
+        let dh = air[2] - ground[2];
+        let p = if los { 1.0 } else { 0.0 };
+        self.fspl_at_1m_db + 10.0 * (dx * dx + dy * dy + dh * dh).log10() + self.env.excess_db(p)
+    }
 }
 
 #[cfg(test)]

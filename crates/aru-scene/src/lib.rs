@@ -678,6 +678,20 @@ impl Scene {
             .filter(move |&i| self.buildings[i].height_m > low)
     }
 
+    /// The buildings whose bounding box meets the box `lo..hi` and whose roof is above
+    /// `low_z_m`: every building that can block a segment inside that box whose lower end is
+    /// at `low_z_m` or higher.
+    pub fn candidates_in(&self, lo: [f64; 2], hi: [f64; 2], low_z_m: f64) -> Vec<u32> {
+        let mut v: Vec<u32> = self
+            .index
+            .locate_in_envelope_intersecting(AABB::from_corners(lo, hi))
+            .map(|b| b.index as u32)
+            .filter(|&i| self.buildings[i as usize].height_m > low_z_m)
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
     /// Whether building `i` blocks the segment `a -> b`.
     #[inline]
     pub fn blocks(&self, i: usize, a: [f64; 3], b: [f64; 3]) -> bool {

@@ -38,6 +38,26 @@ pub enum ScenarioError {
         /// The cell.
         start: [usize; 2],
     },
+    /// A or B lies in a blocked cell of the scene file.
+    #[error(
+        "{which} cell {cell:?} is blocked: its centre lies outside the area, in a no-fly zone or in a building as high as the flight; hint: move grid.{which} or the zone"
+    )]
+    Blocked {
+        /// `start` or `goal`.
+        which: &'static str,
+        /// The cell.
+        cell: [usize; 2],
+    },
+    /// No flight from A reaches B around the blocked cells.
+    #[error(
+        "goal cell {goal:?} cannot be reached from start cell {start:?}: the blocked cells of the scene file cut it off; hint: open a gap in the no-fly zones or move grid.goal"
+    )]
+    Unreachable {
+        /// A.
+        start: [usize; 2],
+        /// B.
+        goal: [usize; 2],
+    },
     /// The metric cannot serve as a per-step reward.
     #[error(
         "metric `{0}` cannot be a reward (it is NaN where infeasible); use access-pl, fronthaul-pl, sinr or e2e-rate"
@@ -251,6 +271,21 @@ pub(crate) struct CellMetric {
     /// between clones (they are read-only): N copies of an environment stepped side by side,
     /// as the Python vector env does, read one set of tables instead of N.
     pub(crate) tables: std::sync::Arc<[PathLossTable]>,
+    /// With geometric LoS: per (cell, level) the buildings that can block a link from the
+    /// served cluster to any position the cell draws (see [`GeoCandidates`]).
+    pub(crate) geo: Option<std::sync::Arc<GeoCandidates>>,
+}
+
+/// The per-cell table of geometric LoS: for cell `c` at level `l` (index `c * levels + l`)
+/// the buildings `ids[offsets[k]..offsets[k + 1]]` whose bounding box meets the box spanned by
+/// the served cluster and the cell's draw box, with a roof above the lower end. A step tests
+/// only those (most cells: none), so the LoS is exact and costs what the buildings near the
+/// cell cost.
+#[derive(Debug, Clone)]
+pub(crate) struct GeoCandidates {
+    levels: usize,
+    offsets: Vec<u32>,
+    ids: Vec<u32>,
 }
 
 impl CellMetric {
@@ -273,7 +308,35 @@ impl CellMetric {
                 }
             }
         }
-        let (tabulated, tables) = if path_loss_table && !subregion.is_empty() {
+        let geo = match scene.city() {
+            Some(city) if scene.geometric_los() && !subregion.is_empty() => {
+                let mut offsets = vec![0u32];
+                let mut ids = Vec::new();
+                for (cell, &s) in subregion.iter().enumerate() {
+                    let (ix, iy) = (cell % grid.nx, cell / grid.nx);
+                    for &h in heights_m {
+                        if s != NO_SUBREGION {
+                            let c = scene.layout.served_cluster_m(s);
+                            let (x0, x1) = (grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX));
+                            let (y0, y1) = (grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX));
+                            ids.extend(city.candidates_in(
+                                [x0.min(c[0]), y0.min(c[1])],
+                                [x1.max(c[0]), y1.max(c[1])],
+                                h.min(c[2]),
+                            ));
+                        }
+                        offsets.push(ids.len() as u32);
+                    }
+                }
+                Some(std::sync::Arc::new(GeoCandidates {
+                    levels: heights_m.len(),
+                    offsets,
+                    ids,
+                }))
+            }
+            _ => None,
+        };
+        let (tabulated, tables) = if path_loss_table && !subregion.is_empty() && geo.is_none() {
             Self::tabulate(scene, grid, &subregion, heights_m)
         } else {
             (Vec::new(), Vec::new())
@@ -283,6 +346,7 @@ impl CellMetric {
             subregion: subregion.into(),
             tabulated: tabulated.into(),
             tables: tables.into(),
+            geo,
         }
     }
 
@@ -301,7 +365,7 @@ impl CellMetric {
                 continue;
             }
             let (ix, iy) = (cell % grid.nx, cell / grid.nx);
-            let c = scene.layout.clusters_m[s];
+            let c = scene.layout.served_cluster_m(s);
             let far = |lo: f64, hi: f64, at: f64| (lo - at).abs().max((hi - at).abs());
             let dx = far(grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX), c[0]);
             let dy = far(grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX), c[1]);
@@ -347,7 +411,7 @@ impl CellMetric {
                     first_table: NO_TABLE,
                 },
                 _ => {
-                    let c = scene.layout.clusters_m[s];
+                    let c = scene.layout.served_cluster_m(s);
                     TabulatedCell {
                         cluster_xy_m: [c[0], c[1]],
                         first_table: first[k],
@@ -371,9 +435,18 @@ impl CellMetric {
         if let Some(&s) = self.subregion.get(cell)
             && s != NO_SUBREGION
         {
+            if let (Some(g), Some(city)) = (&self.geo, scene.city()) {
+                let c = scene.layout.served_cluster_m(s);
+                let k = cell * g.levels + level;
+                let ids = &g.ids[g.offsets[k] as usize..g.offsets[k + 1] as usize];
+                let los = ids.iter().all(|&b| !city.blocks(b as usize, position, c));
+                return scene
+                    .access_model(s)
+                    .path_loss_given_los_db(position, c, los);
+            }
             scene
                 .access_model(s)
-                .path_loss_db(position, scene.layout.clusters_m[s])
+                .path_loss_db(position, scene.layout.served_cluster_m(s))
         } else {
             scene.metric(self.metric, position)
         }

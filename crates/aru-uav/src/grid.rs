@@ -8,7 +8,14 @@
 //!   [`GridWorld::cell_of`] convert; [`GridWorld::cell_centre_m`] gives the centre in metres.
 //! * **Actions**: [`NORTH`] = 0 (+y), [`SOUTH`] = 1 (-y), [`EAST`] = 2 (+x), [`WEST`] = 3 (-x),
 //!   and with several altitude levels (the 3-D option) [`UP`] = 4, [`DOWN`] = 5. A move into
-//!   the boundary (or an action number out of range) leaves the UAV in place.
+//!   the boundary, into a blocked cell (or an action number out of range) leaves the UAV in
+//!   place: a bump.
+//! * **Blocked cells** (a scene file, [`Scene::city`]): a cell is blocked at a level when its
+//!   centre lies outside the area, in a no-fly zone, or in a building at least as high as the
+//!   level ([`aru_scene::Scene::blocked_cells`]). A and B must be free and B reachable from A.
+//!   Every distance to B (the penalty rule's "closer", the shortest flight) is then the BFS
+//!   distance over the free cells, which is the Manhattan distance without blocked cells. The
+//!   known model is built from the same transition function, so DP's optimum stays exact.
 //! * **Position and reward**: every step draws the UAV's horizontal position uniformly in its
 //!   new cell, within `min(cell/2, serve_offset_m)` of the centre on each axis (at 5 x 5 over
 //!   400 m: the paper's `[-40, 40]`), at the level's altitude, and the reward is
@@ -20,8 +27,8 @@
 //!   access model at the level's altitude (within [`PathLossTable::MAX_ERROR_DB`] dB, no
 //!   transcendental call). Either way a step makes the same two draws.
 //! * **Penalty rule** (when on): the reward is `-1` unless the step reaches a cell not yet
-//!   visited in this episode, or one strictly closer to B in horizontal Manhattan distance (in
-//!   cells). In 3-D a visited cell is a `(cell, level)` state, but the distance ignores levels:
+//!   visited in this episode, or one strictly closer to B in horizontal distance (in cells,
+//!   BFS around blocked cells). In 3-D a visited cell is a `(cell, level)` state, but the distance ignores levels:
 //!   an up/down move is never "closer", only possibly new. Visits are per-state epoch stamps,
 //!   so the rule costs O(1) per step and nothing per episode.
 //! * **Ends**: terminated on reaching B's cell (at any level in 3-D); truncated (not
@@ -159,6 +166,48 @@ pub struct GridWorld {
     visited: Vec<u32>,
     position_m: [f64; 3],
     metric_value: f64,
+    /// Per state: the cell may not be entered (the scene file's no-fly zones, area, tall
+    /// buildings); all false without a scene file.
+    blocked: Vec<bool>,
+    /// Per state: the fewest horizontal moves over free cells to B's cell at the same level
+    /// (`u32::MAX` where none); Manhattan without blocked cells.
+    dist: Vec<u32>,
+    /// The fewest steps from A to B.
+    shortest: usize,
+}
+
+/// Fewest horizontal moves over the free cells of one `nx x ny` level to `goal`, by BFS
+/// (`u32::MAX` for blocked or cut-off cells).
+fn bfs_level(nx: usize, ny: usize, blocked: &[bool], goal: [usize; 2]) -> Vec<u32> {
+    let mut d = vec![u32::MAX; nx * ny];
+    let g = goal[1] * nx + goal[0];
+    if blocked[g] {
+        return d;
+    }
+    d[g] = 0;
+    let mut queue = std::collections::VecDeque::from([g]);
+    while let Some(c) = queue.pop_front() {
+        let (ix, iy) = (c % nx, c / nx);
+        let mut visit = |n: usize| {
+            if !blocked[n] && d[n] == u32::MAX {
+                d[n] = d[c] + 1;
+                queue.push_back(n);
+            }
+        };
+        if ix + 1 < nx {
+            visit(c + 1);
+        }
+        if ix > 0 {
+            visit(c - 1);
+        }
+        if iy + 1 < ny {
+            visit(c + nx);
+        }
+        if iy > 0 {
+            visit(c - nx);
+        }
+    }
+    d
 }
 
 impl GridWorld {
@@ -250,7 +299,34 @@ impl GridWorld {
             &spec.altitudes_m,
             spec.path_loss_table,
         );
+        let blocked: Vec<bool> = match scene.city() {
+            Some(c) => spec
+                .altitudes_m
+                .iter()
+                .flat_map(|&h| c.blocked_cells(nx, ny, h))
+                .collect(),
+            None => vec![false; n],
+        };
+        if blocked[start] {
+            return Err(ScenarioError::Blocked {
+                which: "start",
+                cell: spec.start,
+            });
+        }
+        let goal_cell = spec.goal[1] * nx + spec.goal[0];
+        if (0..levels).all(|l| blocked[l * nx * ny + goal_cell]) {
+            return Err(ScenarioError::Blocked {
+                which: "goal",
+                cell: spec.goal,
+            });
+        }
+        let dist: Vec<u32> = (0..levels)
+            .flat_map(|l| bfs_level(nx, ny, &blocked[l * nx * ny..(l + 1) * nx * ny], spec.goal))
+            .collect();
         let mut w = Self {
+            blocked,
+            dist,
+            shortest: 0,
             scene: scene.clone(),
             spec: spec.clone(),
             grid,
@@ -274,8 +350,39 @@ impl GridWorld {
             position_m: [0.0; 3],
             metric_value: f64::NAN,
         };
+        w.shortest = w.steps_to_goal().ok_or(ScenarioError::Unreachable {
+            start: spec.start,
+            goal: spec.goal,
+        })?;
         w.reset_at(start);
         Ok(w)
+    }
+
+    /// The fewest steps from A to B's cell over every action (level changes included), by
+    /// BFS on the transition function itself; `None` when B cannot be reached.
+    fn steps_to_goal(&self) -> Option<usize> {
+        let n = self.visited.len();
+        let mut d = vec![usize::MAX; n];
+        d[self.start] = 0;
+        let mut queue = std::collections::VecDeque::from([self.start]);
+        while let Some(s) = queue.pop_front() {
+            if self.is_goal(s) {
+                return Some(d[s]);
+            }
+            for a in 0..self.num_actions {
+                let s2 = self.next_state(s, a);
+                if d[s2] == usize::MAX {
+                    d[s2] = d[s] + 1;
+                    queue.push_back(s2);
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether a state's cell may not be entered (scene file).
+    pub fn is_blocked(&self, state: usize) -> bool {
+        self.blocked[state % self.blocked.len()]
     }
 
     /// The checked parameters.
@@ -351,10 +458,11 @@ impl GridWorld {
         self.grid.centre_m(ix, iy, self.spec.altitudes_m[l])
     }
 
-    /// Horizontal Manhattan distance from a state's cell to B, in cells.
+    /// The fewest horizontal moves over free cells from a state's cell to B at the same level,
+    /// in cells (BFS; the horizontal Manhattan distance without a scene file; `u32::MAX` as
+    /// `usize` where B cannot be reached at that level).
     pub fn distance_to_goal(&self, state: usize) -> usize {
-        let (ix, iy, _) = self.cell_of(state);
-        ix.abs_diff(self.spec.goal[0]) + iy.abs_diff(self.spec.goal[1])
+        self.dist[state % self.dist.len()] as usize
     }
 
     /// The expected metric of every state (midpoint rule), in state order.
@@ -397,6 +505,22 @@ impl GridWorld {
 
     #[inline]
     fn moved(&self, ix: usize, iy: usize, l: usize, action: usize) -> (usize, usize, usize) {
+        let to = self.moved_ignoring_blocks(ix, iy, l, action);
+        if self.blocked[(to.2 * self.grid.ny + to.1) * self.grid.nx + to.0] {
+            (ix, iy, l)
+        } else {
+            to
+        }
+    }
+
+    #[inline]
+    fn moved_ignoring_blocks(
+        &self,
+        ix: usize,
+        iy: usize,
+        l: usize,
+        action: usize,
+    ) -> (usize, usize, usize) {
         match action {
             NORTH if iy + 1 < self.grid.ny => (ix, iy + 1, l),
             SOUTH if iy > 0 => (ix, iy - 1, l),
@@ -685,9 +809,9 @@ impl Env for GridWorld {
             .cell_metric
             .at(&self.scene, iy * self.grid.nx + ix, l, pos);
         let [gx, gy] = self.spec.goal;
-        let d_old = self.ix.abs_diff(gx) + self.iy.abs_diff(gy);
-        let d_new = ix.abs_diff(gx) + iy.abs_diff(gy);
-        let terminated = d_new == 0;
+        let d_old = self.dist[self.state];
+        let d_new = self.dist[s];
+        let terminated = ix == gx && iy == gy;
         let reward = match self.spec.rule {
             RewardRule::Markov => {
                 let cost = if s == self.state {
@@ -759,7 +883,7 @@ impl crate::scenario::Scenario for GridWorld {
         self.grid.centre_m(gx, gy, self.spec.altitudes_m[0])
     }
     fn shortest_steps(&self) -> usize {
-        self.distance_to_goal(self.start)
+        self.shortest
     }
     fn expected_metric(&self) -> &[f64] {
         &self.expected_metric

@@ -144,6 +144,11 @@ pub struct Layout {
     pub clusters_m: Vec<[f64; 3]>,
     /// Tower positions `[x_m, y_m, z_m]`.
     pub towers_m: Vec<[f64; 3]>,
+    /// The cluster serving each sub-region (row-major): the sub-region's own cluster for a
+    /// generated layout, the nearest hand-placed one to its centre for [`Layout::place`].
+    pub serving: Vec<usize>,
+    /// The sub-region of each cluster (whose access model its links use).
+    pub cluster_subregion: Vec<usize>,
 }
 
 impl Layout {
@@ -179,9 +184,43 @@ impl Layout {
             subregion_y_m: spec.subregion_y_m,
             nx,
             ny,
+            serving: (0..nx * ny).collect(),
+            cluster_subregion: (0..nx * ny).collect(),
             clusters_m,
             towers_m,
         }
+    }
+
+    /// Replaces the clusters (when `clusters_m` is not empty) and the towers (when `towers_m`
+    /// is not empty) by hand-placed ones: each sub-region is then served by the cluster
+    /// nearest to its centre (the lowest index on a tie), and each cluster's links use the
+    /// access model of the sub-region it stands in.
+    pub fn place(&mut self, clusters_m: Vec<[f64; 3]>, towers_m: Vec<[f64; 3]>) {
+        if !clusters_m.is_empty() {
+            self.cluster_subregion = clusters_m
+                .iter()
+                .map(|c| self.subregion_at(c[0], c[1]))
+                .collect();
+            self.serving = (0..self.subregions())
+                .map(|s| {
+                    let [x, y] = self.subregion_centre(s);
+                    let d2 = |c: &[f64; 3]| (c[0] - x).powi(2) + (c[1] - y).powi(2);
+                    (0..clusters_m.len())
+                        .min_by(|&a, &b| d2(&clusters_m[a]).total_cmp(&d2(&clusters_m[b])))
+                        .expect("at least one cluster")
+                })
+                .collect();
+            self.clusters_m = clusters_m;
+        }
+        if !towers_m.is_empty() {
+            self.towers_m = towers_m;
+        }
+    }
+
+    /// The position of the cluster serving sub-region `s`.
+    #[inline]
+    pub fn served_cluster_m(&self, s: usize) -> [f64; 3] {
+        self.clusters_m[self.serving[s]]
     }
 
     /// Number of sub-regions.

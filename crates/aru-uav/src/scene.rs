@@ -174,7 +174,6 @@ pub struct Scene {
     access: Vec<A2gModel>,
     fronthaul: A2gModel,
     noise_mw: f64,
-    node_tx_power_dbm: f64,
     uav_tx_power_dbm: f64,
     noise_dbm: f64,
     array_gain_db: f64,
@@ -183,6 +182,12 @@ pub struct Scene {
     fronthaul_map: Option<Arc<FronthaulRateMap>>,
     interference: AccessInterference,
     objective: ObjectiveForm,
+    /// Each cluster's transmit power, dBm.
+    tx_dbm: Vec<f64>,
+    /// The scene file's geometry (no-fly zones, buildings, area), shared by the clones.
+    city: Option<Arc<aru_scene::Scene>>,
+    /// LoS per link from the city's buildings instead of the LoS probability.
+    geometric_los: bool,
 }
 
 impl Scene {
@@ -197,17 +202,73 @@ impl Scene {
         };
         let noise_dbm = thermal_noise_dbm(spec.bandwidth_hz, spec.noise_figure_db);
         Self {
-            layout,
             access,
             fronthaul: spec.fronthaul,
             noise_mw: 10f64.powf(noise_dbm / 10.0),
-            node_tx_power_dbm: spec.node_tx_power_dbm,
             uav_tx_power_dbm: spec.uav_tx_power_dbm,
             noise_dbm,
             array_gain_db: linear_to_db(spec.tower_antennas.max(1) as f64),
             fronthaul_map: None,
             interference: spec.access_interference,
             objective: spec.objective,
+            tx_dbm: vec![spec.node_tx_power_dbm; layout.clusters_m.len()],
+            city: None,
+            geometric_los: false,
+            layout,
+        }
+    }
+
+    /// Replaces the generated clusters (and their transmit powers, one per cluster) and the
+    /// towers by hand-placed ones where given (see [`Layout::place`]).
+    pub fn place(
+        &mut self,
+        clusters_m: Vec<[f64; 3]>,
+        tx_power_dbm: Vec<f64>,
+        towers_m: Vec<[f64; 3]>,
+    ) {
+        if !clusters_m.is_empty() {
+            assert_eq!(
+                clusters_m.len(),
+                tx_power_dbm.len(),
+                "one power per cluster"
+            );
+            self.tx_dbm = tx_power_dbm;
+        }
+        self.layout.place(clusters_m, towers_m);
+    }
+
+    /// Attaches a scene file's geometry; with `geometric_los`, every link's LoS state comes
+    /// from its buildings ([`aru_scene::Scene::line_of_sight`]): `P_LoS` is 1 or 0 in the same
+    /// mean path loss formula.
+    pub fn set_city(&mut self, city: Arc<aru_scene::Scene>, geometric_los: bool) {
+        self.city = Some(city);
+        self.geometric_los = geometric_los;
+    }
+
+    /// The scene file's geometry, if any.
+    pub fn city(&self) -> Option<&aru_scene::Scene> {
+        self.city.as_deref()
+    }
+
+    /// Whether links take their LoS state from the city's buildings.
+    pub fn geometric_los(&self) -> bool {
+        self.geometric_los && self.city.is_some()
+    }
+
+    /// Each cluster's transmit power, dBm.
+    pub fn cluster_tx_power_dbm(&self) -> &[f64] {
+        &self.tx_dbm
+    }
+
+    /// The path loss of one link under `model`: geometric LoS from the city, or the model's
+    /// LoS probability.
+    #[inline]
+    pub fn link_pl_db(&self, model: &A2gModel, air: [f64; 3], ground: [f64; 3]) -> f64 {
+        match &self.city {
+            Some(city) if self.geometric_los => {
+                model.path_loss_given_los_db(air, ground, city.line_of_sight(air, ground))
+            }
+            _ => model.path_loss_db(air, ground),
         }
     }
 
@@ -244,7 +305,7 @@ impl Scene {
     #[inline]
     pub fn access_pl_db(&self, uav: [f64; 3]) -> f64 {
         let s = self.layout.subregion_at(uav[0], uav[1]);
-        self.access[s].path_loss_db(uav, self.layout.clusters_m[s])
+        self.link_pl_db(&self.access[s], uav, self.layout.served_cluster_m(s))
     }
 
     /// Access SINR at the UAV in dB, with every other cluster as interference.
@@ -256,15 +317,17 @@ impl Scene {
     #[inline]
     fn sinr_linear(&self, uav: [f64; 3]) -> f64 {
         let s = self.layout.subregion_at(uav[0], uav[1]);
+        let served = self.layout.serving[s];
         if self.interference == AccessInterference::Orthogonal {
-            let p = 10f64.powf((self.node_tx_power_dbm - self.access_pl_db(uav)) / 10.0);
+            let p = 10f64.powf((self.tx_dbm[served] - self.access_pl_db(uav)) / 10.0);
             return p / self.noise_mw;
         }
         let mut signal = 0.0;
         let mut interference = 0.0;
-        for (i, (c, m)) in self.layout.clusters_m.iter().zip(&self.access).enumerate() {
-            let p = 10f64.powf((self.node_tx_power_dbm - m.path_loss_db(uav, *c)) / 10.0);
-            if i == s {
+        for (i, c) in self.layout.clusters_m.iter().enumerate() {
+            let m = &self.access[self.layout.cluster_subregion[i]];
+            let p = 10f64.powf((self.tx_dbm[i] - self.link_pl_db(m, uav, *c)) / 10.0);
+            if i == served {
                 signal = p;
             } else {
                 interference += p;
@@ -278,7 +341,7 @@ impl Scene {
     pub fn fronthaul(&self, uav: [f64; 3]) -> (usize, f64) {
         let mut best = (0, f64::INFINITY);
         for (j, t) in self.layout.towers_m.iter().enumerate() {
-            let pl = self.fronthaul.path_loss_db(uav, *t);
+            let pl = self.link_pl_db(&self.fronthaul, uav, *t);
             if pl < best.1 {
                 best = (j, pl);
             }
