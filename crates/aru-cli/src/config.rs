@@ -23,7 +23,52 @@ pub fn base(file: Option<&Path>, sets: &[String]) -> Result<Builder> {
     for s in sets {
         b.set_arg(s);
     }
+    scene_file(&mut b)?;
     Ok(b)
+}
+
+/// Reads the file `scene.file` names, if any, and gives its bytes to the builder. A relative
+/// path is relative to the configuration file that set the key, or to the current directory
+/// when `--set` (or anything else) set it; the key is then set to the resolved path, with its
+/// origin kept, so a configuration saved beside results finds the same file.
+pub fn scene_file(b: &mut Builder) -> Result<()> {
+    let Some(Value::String(raw)) = b.table().get("scene").and_then(|t| t.get("file")).cloned()
+    else {
+        return Ok(());
+    };
+    if raw.is_empty() {
+        return Ok(());
+    }
+    let origin = b.origin("scene.file");
+    let given = Path::new(&raw);
+    let path = match &origin {
+        Origin::File { name, .. } if given.is_relative() => Path::new(name)
+            .parent()
+            .map(|d| d.join(given))
+            .unwrap_or_else(|| given.to_path_buf()),
+        _ => given.to_path_buf(),
+    };
+    let bytes = std::fs::read(&path).map_err(|e| {
+        crate::error::user_error(
+            format!(
+                "scene.file = {raw:?} ({origin}): cannot read {}: {e}",
+                path.display()
+            ),
+            Some(
+                "a relative path is relative to the configuration file that sets it (the current directory for --set)"
+                    .into(),
+            ),
+        )
+    })?;
+    let shown = path.display().to_string();
+    let absolute = std::path::absolute(&path).unwrap_or(path);
+    b.set(
+        "scene.file",
+        Value::String(absolute.display().to_string()),
+        origin,
+    );
+    b.scene_file_bytes(&shown, bytes);
+    Ok(())
 }
 
 /// Reads a configuration saved beside results (`aru eval`): that file, then `--set`.
@@ -35,6 +80,7 @@ pub fn saved(path: &Path, sets: &[String]) -> Result<Builder> {
     for s in sets {
         b.set_arg(s);
     }
+    scene_file(&mut b)?;
     Ok(b)
 }
 

@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use aru_experiment::Trajectory;
 use aru_experiment::map::sample;
 use aru_experiment::stats::mean_band;
-use aru_report::{Figure, Heatmap, LineChart, Marker, Overlays, Series};
+use aru_report::{Figure, Heatmap, LineChart, Marker, Overlays, Series, Zone, ZoneKind};
 use aru_rl::EpisodeRecord;
 use aru_uav::scene::{Metric, ObjectiveForm, Scene};
 
@@ -17,8 +17,36 @@ pub fn scene_overlays(scene: &Scene) -> Overlays {
         grid_y_m: (0..=l.ny).map(|i| i as f64 * l.subregion_y_m).collect(),
         clusters_m: l.clusters_m.iter().map(|c| [c[0], c[1]]).collect(),
         towers_m: l.towers_m.iter().map(|t| [t[0], t[1]]).collect(),
+        zones: scene.city().map(city_zones).unwrap_or_default(),
         ..Overlays::default()
     }
+}
+
+/// The polygons of a scene file: buildings shaded by height, no-fly zones, and the area's
+/// outline when it is not the configuration's rectangle.
+pub fn city_zones(city: &aru_scene::Scene) -> Vec<Zone> {
+    let ring = |p: &geo::Polygon<f64>| p.exterior().coords().map(|c| [c.x, c.y]).collect();
+    let mut z: Vec<Zone> = city
+        .buildings
+        .iter()
+        .map(|b| Zone {
+            ring_m: ring(&b.footprint),
+            kind: ZoneKind::Building {
+                height_m: b.height_m,
+            },
+        })
+        .collect();
+    z.extend(city.no_fly.iter().map(|p| Zone {
+        ring_m: ring(p),
+        kind: ZoneKind::NoFly,
+    }));
+    if !city.area_is_default {
+        z.push(Zone {
+            ring_m: ring(&city.area),
+            kind: ZoneKind::Area,
+        });
+    }
+    z
 }
 
 /// Colour-bar label of a metric, with units.

@@ -51,6 +51,14 @@ pub(crate) fn num(v: f64) -> String {
 }
 
 impl Checker {
+    fn push_hint(&mut self, key: &str, message: String, hint: &str) {
+        self.out.push(Violation {
+            key: key.into(),
+            message,
+            hint: Some(hint.into()),
+        });
+    }
+
     fn push(&mut self, key: &str, message: String) {
         self.out.push(Violation {
             key: key.into(),
@@ -123,6 +131,40 @@ fn in_range(v: f64, lo: f64, hi: f64, unit: &str) -> Option<String> {
     })
 }
 
+/// Whether `goal` can be reached from `start` over the free cells (4-neighbour BFS).
+fn reachable(nx: usize, ny: usize, blocked: &[bool], start: [usize; 2], goal: [usize; 2]) -> bool {
+    let mut seen = vec![false; nx * ny];
+    let s = start[1] * nx + start[0];
+    seen[s] = true;
+    let mut stack = vec![s];
+    while let Some(c) = stack.pop() {
+        if c == goal[1] * nx + goal[0] {
+            return true;
+        }
+        let (ix, iy) = (c % nx, c / nx);
+        let mut n = Vec::with_capacity(4);
+        if ix + 1 < nx {
+            n.push(c + 1);
+        }
+        if ix > 0 {
+            n.push(c - 1);
+        }
+        if iy + 1 < ny {
+            n.push(c + nx);
+        }
+        if iy > 0 {
+            n.push(c - nx);
+        }
+        for m in n {
+            if !blocked[m] && !seen[m] {
+                seen[m] = true;
+                stack.push(m);
+            }
+        }
+    }
+    false
+}
+
 /// Resolves a possibly negative index (`-1` = last) into `0..n`.
 pub fn resolve_index(i: i64, n: usize) -> Option<usize> {
     let n = i64::try_from(n).ok()?;
@@ -139,6 +181,23 @@ pub struct Valid {
     goal: [usize; 2],
     /// Scenario 2's A and B, resolved lateral positions.
     updown_ends: [usize; 2],
+    /// The parsed scene file, when `scene.file` is set (attached by `Builder::build`).
+    city: Option<City>,
+}
+
+/// A parsed scene file and the name it was read under.
+#[derive(Debug, Clone)]
+pub struct City {
+    /// The file's name as shown in messages (its resolved path).
+    pub name: String,
+    /// The scene.
+    pub scene: std::sync::Arc<aru_scene::Scene>,
+}
+
+impl PartialEq for City {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && std::sync::Arc::ptr_eq(&self.scene, &other.scene)
+    }
 }
 
 impl Spec {
@@ -518,6 +577,37 @@ impl Spec {
             );
         }
         check_mimo(&mut c, s);
+        c.range(
+            "scene.building_height_m",
+            s.scene.building_height_m,
+            0.0,
+            1.0e4,
+            " m",
+        );
+        if s.radio.los_model == LosChoice::Geometric {
+            if s.scene.file.is_empty() {
+                c.push_hint(
+                    "radio.los_model",
+                    "\"geometric\" decides the LoS from the buildings of a scene file, and scene.file is empty".into(),
+                    "set scene.file (e.g. examples/scenes/city.geojson) or use radio.los_model = \"corrected\"",
+                );
+            }
+            if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
+                c.push_hint(
+                    "radio.los_model",
+                    "\"geometric\" is not supported with radio.fronthaul_model = \"mimo-ergodic\" (its rate map draws the LoS from the probability)".into(),
+                    "use radio.fronthaul_model = \"scalar\"",
+                );
+            }
+        }
+        if !s.scene.file.is_empty() && s.rl.scenario == ScenarioKind::Updown {
+            c.push_hint(
+                "scene.file",
+                "scene files are supported by the gridworld only, not by rl.scenario = \"updown\""
+                    .into(),
+                "use rl.scenario = \"grid\", or clear scene.file",
+            );
+        }
         if c.out.is_empty() {
             // The libraries' own checks, which the rules above imply; a failure here would be
             // a rule missing above, reported rather than left to fail later.
@@ -549,6 +639,7 @@ impl Spec {
                 start,
                 goal,
                 updown_ends: [us, ug],
+                city: None,
             })
         } else {
             Err(c.out)
@@ -777,6 +868,56 @@ fn duration(s: f64) -> String {
 }
 
 impl Valid {
+    /// The parsed scene file, when `scene.file` is set.
+    pub fn city(&self) -> Option<&City> {
+        self.city.as_ref()
+    }
+
+    /// Attaches the parsed scene file and checks what needs it: geometric LoS needs buildings;
+    /// A and B must be free and (in 2-D) B reachable from A around the blocked cells.
+    pub(crate) fn attach_city(&mut self, city: City) -> Vec<Violation> {
+        let mut c = Checker { out: Vec::new() };
+        let sc = &city.scene;
+        let s = &self.spec;
+        if s.radio.los_model == LosChoice::Geometric && sc.num_buildings() == 0 {
+            c.push_hint(
+                "radio.los_model",
+                format!("\"geometric\" needs buildings, and {} has none", city.name),
+                "add \"building\" features to the scene file or use radio.los_model = \"corrected\"",
+            );
+        }
+        let g = self.grid_spec();
+        if g.altitudes_m.len() == 1 {
+            let (nx, ny) = (g.cells_x, g.cells_y);
+            let blocked = sc.blocked_cells(nx, ny, g.altitudes_m[0]);
+            let at = |cell: [usize; 2]| blocked[cell[1] * nx + cell[0]];
+            for (key, cell) in [("grid.start", g.start), ("grid.goal", g.goal)] {
+                if at(cell) {
+                    c.push_hint(
+                        key,
+                        format!(
+                            "cell {cell:?} is blocked in {}: its centre lies outside the area, in a no-fly zone or in a building as high as the flight",
+                            city.name
+                        ),
+                        "move it to a free cell, or move the zone",
+                    );
+                }
+            }
+            if c.out.is_empty() && !reachable(nx, ny, &blocked, g.start, g.goal) {
+                c.push_hint(
+                    "grid.goal",
+                    format!(
+                        "cell {:?} cannot be reached from grid.start {:?} around the blocked cells of {}",
+                        g.goal, g.start, city.name
+                    ),
+                    "open a gap in the no-fly zones or move grid.goal",
+                );
+            }
+        }
+        self.city = Some(city);
+        c.out
+    }
+
     /// The checked configuration.
     pub fn spec(&self) -> &Spec {
         &self.spec
@@ -827,7 +968,8 @@ impl Valid {
     /// The radio parameters of the scene.
     pub fn scene_spec(&self) -> SceneSpec {
         let r = &self.spec.radio;
-        let model = |name| A2gModel::new(self.environment(name), r.fc_hz, r.los_model);
+        let model =
+            |name| A2gModel::new(self.environment(name), r.fc_hz, r.los_model.probabilistic());
         SceneSpec {
             layout: self.layout_spec(),
             access: model(r.access_environment),

@@ -135,6 +135,8 @@ pub struct Builder {
     table: Table,
     origins: BTreeMap<String, Origin>,
     problems: Vec<Problem>,
+    /// The bytes of the file `scene.file` names, with the name to show (its resolved path).
+    scene_bytes: Option<(String, std::sync::Arc<[u8]>)>,
 }
 
 impl Default for Builder {
@@ -163,6 +165,63 @@ impl Builder {
             defaults,
             origins: BTreeMap::new(),
             problems,
+            scene_bytes: None,
+        }
+    }
+
+    /// Gives the contents of the file `scene.file` names (this library reads no file: the
+    /// caller resolves the path and reads it), shown as `name` in messages. A name ending in
+    /// `.png` (any case) is read as a uavSim PNG mask, anything else as GeoJSON.
+    pub fn scene_file_bytes(&mut self, name: &str, bytes: Vec<u8>) -> &mut Self {
+        self.scene_bytes = Some((name.to_string(), bytes.into()));
+        self
+    }
+
+    /// Parses the scene file of a checked configuration and attaches it.
+    fn attach_scene(&self, valid: &mut Valid) -> Vec<Problem> {
+        let s = valid.spec();
+        if s.scene.file.is_empty() {
+            return Vec::new();
+        }
+        let problem = |message: String, hint: Option<String>| Problem {
+            origin: Some(self.origin("scene.file")),
+            key: Some("scene.file".into()),
+            message,
+            hint,
+        };
+        let Some((name, bytes)) = &self.scene_bytes else {
+            return vec![problem(
+                format!("{}: the file was not read", s.scene.file),
+                Some("the caller must pass its contents with Builder::scene_file_bytes".into()),
+            )];
+        };
+        let size = [s.area.x_m, s.area.y_m];
+        let parsed = if name.to_ascii_lowercase().ends_with(".png") {
+            aru_scene::Scene::from_png(bytes, size, s.scene.building_height_m)
+        } else {
+            match std::str::from_utf8(bytes) {
+                Ok(text) => aru_scene::Scene::from_geojson(text, size),
+                Err(e) => Err(aru_scene::SceneError {
+                    location: aru_scene::Location::File,
+                    what: format!("not UTF-8 text ({e}), so not GeoJSON"),
+                    hint: Some("a PNG mask must be named *.png".into()),
+                }),
+            }
+        };
+        match parsed {
+            Err(e) => {
+                let hint = e.hint.clone();
+                let what = aru_scene::SceneError { hint: None, ..e };
+                vec![problem(format!("{name}: {what}"), hint)]
+            }
+            Ok(scene) => valid
+                .attach_city(crate::check::City {
+                    name: name.clone(),
+                    scene: std::sync::Arc::new(scene),
+                })
+                .into_iter()
+                .map(|v| self.locate(v))
+                .collect(),
         }
     }
 
@@ -356,7 +415,16 @@ impl Builder {
             return Err(ConfigError { problems });
         };
         match spec.check() {
-            Ok(valid) if problems.is_empty() => Ok(valid),
+            Ok(mut valid) if problems.is_empty() => {
+                let scene_problems = self.attach_scene(&mut valid);
+                if scene_problems.is_empty() {
+                    Ok(valid)
+                } else {
+                    Err(ConfigError {
+                        problems: scene_problems,
+                    })
+                }
+            }
             Ok(_) => Err(ConfigError { problems }),
             Err(violations) => {
                 problems.extend(violations.into_iter().map(|v| self.locate(v)));

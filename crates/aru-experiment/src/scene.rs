@@ -36,6 +36,33 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
         &valid.scene_spec(),
         &mut stream_rng(s.nodes.layout_seed, Stream::Layout),
     );
+    if let Some(city) = valid.city() {
+        let c = &city.scene;
+        scene.place(
+            c.clusters
+                .iter()
+                .map(|k| [k.xy_m[0], k.xy_m[1], k.height_m.unwrap_or(s.nodes.height_m)])
+                .collect(),
+            c.clusters
+                .iter()
+                .map(|k| k.tx_power_dbm.unwrap_or(s.nodes.tx_power_dbm))
+                .collect(),
+            c.towers
+                .iter()
+                .map(|t| {
+                    [
+                        t.xy_m[0],
+                        t.xy_m[1],
+                        t.height_m.unwrap_or(s.towers.height_m),
+                    ]
+                })
+                .collect(),
+        );
+        scene.set_city(
+            city.scene.clone(),
+            s.radio.los_model == crate::spec::LosChoice::Geometric,
+        );
+    }
     if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
         let map = FronthaulRateMap::build(&fronthaul_map_spec(valid, &scene), s.mimo.seed)
             .map_err(ExperimentError::Fronthaul)?;

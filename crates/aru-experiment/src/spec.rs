@@ -45,6 +45,43 @@ pub struct Spec {
     pub energy: PowerModel,
     /// `[mimo]`.
     pub mimo: MimoSpec,
+    /// `[scene]`.
+    pub scene: SceneSection,
+}
+
+/// `[scene]`: a scene file (no-fly zones, buildings, the flyable area, hand-placed clusters
+/// and towers; the `aru-scene` crate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSection {
+    /// Path of a `.geojson` (or `.json`) FeatureCollection or a uavSim `.png` mask; empty for
+    /// none. The caller reads it (see `Builder::scene_file_bytes`).
+    pub file: String,
+    /// Roof height of a PNG mask's buildings, m.
+    pub building_height_m: f64,
+}
+
+/// How each link's line of sight is decided (`radio.los_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LosChoice {
+    /// Al-Hourani's LoS probability, corrected form.
+    Corrected,
+    /// The paper's printed (typo) LoS probability.
+    PaperLiteral,
+    /// LoS or NLoS per link from the scene file's buildings (`P_LoS` in {0, 1}).
+    Geometric,
+}
+
+impl LosChoice {
+    /// The probability formula: the chosen one, or for `geometric` the corrected one, used
+    /// only where no scene decides (the MIMO link studies' random geometry).
+    pub fn probabilistic(self) -> LosModel {
+        match self {
+            Self::PaperLiteral => LosModel::PaperLiteral,
+            Self::Corrected | Self::Geometric => LosModel::Corrected,
+        }
+    }
 }
 
 /// `[area]`: the area flown over and its sub-regions.
@@ -134,8 +171,8 @@ pub struct RadioSpec {
     pub bandwidth_hz: f64,
     /// Receiver noise figure, dB.
     pub noise_figure_db: f64,
-    /// LoS probability formula.
-    pub los_model: LosModel,
+    /// LoS probability formula, or geometric LoS from the scene file.
+    pub los_model: LosChoice,
     /// Environment of the access links.
     pub access_environment: EnvironmentName,
     /// Environment of the fronthaul link.

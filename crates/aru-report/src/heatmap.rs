@@ -238,6 +238,14 @@ impl<'m, 'a> Prepared<'m, 'a> {
         check_points("clusters_m", &o.clusters_m)?;
         check_points("towers_m", &o.towers_m)?;
         check_points("path_m", &o.path_m)?;
+        for (i, z) in o.zones.iter().enumerate() {
+            if z.ring_m
+                .iter()
+                .any(|p| !(p[0].is_finite() && p[1].is_finite()))
+            {
+                return Err(bad(WHAT, format!("overlays.zones[{i}] is not finite")));
+            }
+        }
         if let Some(i) = o
             .markers
             .iter()
@@ -542,6 +550,75 @@ impl Prepared<'_, '_> {
         out
     }
 
+    /// Buildings (grey, from light for the lowest to near-black for the tallest), no-fly zones
+    /// (translucent red, hatched outline), then the area's outline.
+    fn draw_zones<DB: DrawingBackend>(
+        &self,
+        area: &PlotArea<DB>,
+        lw: u32,
+    ) -> Result<(), ReportError> {
+        let o = &self.map.overlays;
+        let tallest = o
+            .zones
+            .iter()
+            .filter_map(|z| match z.kind {
+                crate::ZoneKind::Building { height_m } => Some(height_m),
+                _ => None,
+            })
+            .fold(0.0f64, f64::max);
+        let ring = |z: &crate::Zone| -> Vec<(f64, f64)> {
+            z.ring_m.iter().map(|p| (p[0], p[1])).collect()
+        };
+        for z in &o.zones {
+            if let crate::ZoneKind::Building { height_m } = z.kind {
+                let f = if tallest > 0.0 {
+                    (height_m / tallest).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let g = (215.0 - 175.0 * f).round() as u8;
+                let pts = ring(z);
+                area.draw(&Polygon::new(
+                    pts.clone(),
+                    RGBColor(g, g, g).mix(0.4).filled(),
+                ))
+                .map_err(draw_err)?;
+                let mut outline = pts;
+                if let Some(&p) = outline.first() {
+                    outline.push(p);
+                }
+                area.draw(&PathElement::new(outline, BLACK.mix(0.6).stroke_width(1)))
+                    .map_err(draw_err)?;
+            }
+        }
+        for z in o.zones.iter().filter(|z| z.kind == crate::ZoneKind::NoFly) {
+            let pts = ring(z);
+            area.draw(&Polygon::new(
+                pts.clone(),
+                RGBColor(0xE0, 0x20, 0x20).mix(0.45).filled(),
+            ))
+            .map_err(draw_err)?;
+            let mut outline = pts;
+            if let Some(&p) = outline.first() {
+                outline.push(p);
+            }
+            area.draw(&PathElement::new(
+                outline,
+                RGBColor(0xB0, 0x00, 0x00).stroke_width(2 * lw),
+            ))
+            .map_err(draw_err)?;
+        }
+        for z in o.zones.iter().filter(|z| z.kind == crate::ZoneKind::Area) {
+            let mut outline = ring(z);
+            if let Some(&p) = outline.first() {
+                outline.push(p);
+            }
+            area.draw(&PathElement::new(outline, BLACK.stroke_width(3 * lw)))
+                .map_err(draw_err)?;
+        }
+        Ok(())
+    }
+
     fn draw_overlays<DB: DrawingBackend>(
         &self,
         area: &PlotArea<DB>,
@@ -551,6 +628,7 @@ impl Prepared<'_, '_> {
         let o = &self.map.overlays;
         let (ex0, ex1) = (self.ex[0], self.ex[self.ex.len() - 1]);
         let (ey0, ey1) = (self.ey[0], self.ey[self.ey.len() - 1]);
+        self.draw_zones(area, lw)?;
         let grid = WHITE.mix(0.85).stroke_width(lw);
         for &gx in &o.grid_x_m {
             area.draw(&PathElement::new(vec![(gx, ey0), (gx, ey1)], grid))
@@ -720,6 +798,16 @@ impl Prepared<'_, '_> {
         if self.has_nan {
             legend.push(("no value", 6));
         }
+        use crate::ZoneKind as Z;
+        if o.zones.iter().any(|z| matches!(z.kind, Z::Building { .. })) {
+            legend.push(("buildings (dark: tall)", 7));
+        }
+        if o.zones.iter().any(|z| z.kind == Z::NoFly) {
+            legend.push(("no-fly zones", 8));
+        }
+        if o.zones.iter().any(|z| z.kind == Z::Area) {
+            legend.push(("flyable area", 9));
+        }
         let row_h = ((sz.small * 1.5) as i32).max(2 * Symbols::new(sz).tower_s + 6);
         let legend_h = if legend.is_empty() {
             0
@@ -824,6 +912,33 @@ impl Prepared<'_, '_> {
                     .map_err(draw_err),
                 4 => sym.start(side, c),
                 5 => sym.end(side, c),
+                7 => side
+                    .draw(
+                        &(e + Rectangle::new(
+                            [(-hw, -hh), (hw, hh)],
+                            RGBColor(110, 110, 110).filled(),
+                        ) + Rectangle::new([(-hw, -hh), (hw, hh)], BLACK.stroke_width(1))),
+                    )
+                    .map_err(draw_err),
+                8 => side
+                    .draw(
+                        &(e + Rectangle::new(
+                            [(-hw, -hh), (hw, hh)],
+                            RGBColor(0xE0, 0x20, 0x20).mix(0.45).filled(),
+                        ) + Rectangle::new(
+                            [(-hw, -hh), (hw, hh)],
+                            RGBColor(0xB0, 0, 0).stroke_width(2 * lw),
+                        )),
+                    )
+                    .map_err(draw_err),
+                9 => side
+                    .draw(
+                        &(e + PathElement::new(
+                            vec![(-hw, 0), (hw, 0)],
+                            BLACK.stroke_width(3 * lw),
+                        )),
+                    )
+                    .map_err(draw_err),
                 _ => side
                     .draw(
                         &(e + Rectangle::new([(-hw, -hh), (hw, hh)], NAN_COLOR.filled())

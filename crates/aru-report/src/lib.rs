@@ -84,6 +84,32 @@ pub struct Overlays {
     pub path_m: Vec<[f64; 2]>,
     /// Labelled markers.
     pub markers: Vec<Marker>,
+    /// Polygons of a scene file: buildings (grey, darker = taller), no-fly zones (red), the
+    /// flyable area's outline; drawn under the other overlays.
+    pub zones: Vec<Zone>,
+}
+
+/// A polygon drawn over a heat map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Zone {
+    /// The outer ring `[x_m, y_m]` (closed or not).
+    pub ring_m: Vec<[f64; 2]>,
+    /// What it is.
+    pub kind: ZoneKind,
+}
+
+/// What a [`Zone`] is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ZoneKind {
+    /// A building, shaded by its height relative to the tallest drawn.
+    Building {
+        /// Roof height, m.
+        height_m: f64,
+    },
+    /// A no-fly zone.
+    NoFly,
+    /// The flyable area's outline.
+    Area,
 }
 
 /// A heat map of `values[iy * xs.len() + ix]` at `(xs[ix], ys[iy])` (cell centres). NaN

@@ -60,7 +60,7 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
     let model = A2gModel::new(
         valid.environment(r.access_environment),
         r.fc_hz,
-        r.los_model,
+        r.los_model.probabilistic(),
     );
     print_json(&model.evaluate(args.uav, args.ground))
 }
