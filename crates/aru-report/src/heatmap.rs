@@ -800,7 +800,7 @@ impl Prepared<'_, '_> {
         }
         use crate::ZoneKind as Z;
         if o.zones.iter().any(|z| matches!(z.kind, Z::Building { .. })) {
-            legend.push(("buildings (dark: tall)", 7));
+            legend.push(("buildings", 7));
         }
         if o.zones.iter().any(|z| z.kind == Z::NoFly) {
             legend.push(("no-fly zones", 8));

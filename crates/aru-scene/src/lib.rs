@@ -692,6 +692,12 @@ impl Scene {
         v
     }
 
+    /// The bounding box `[x_lo, y_lo, x_hi, y_hi]` of building `i`'s footprint, m.
+    pub fn bounding_box(&self, i: usize) -> [f64; 4] {
+        let (lo, hi) = bbox(&self.buildings[i].footprint);
+        [lo[0], lo[1], hi[0], hi[1]]
+    }
+
     /// Whether building `i` blocks the segment `a -> b`.
     #[inline]
     pub fn blocks(&self, i: usize, a: [f64; 3], b: [f64; 3]) -> bool {

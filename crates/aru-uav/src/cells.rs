@@ -286,6 +286,9 @@ pub(crate) struct GeoCandidates {
     levels: usize,
     offsets: Vec<u32>,
     ids: Vec<u32>,
+    /// Each building's bounding box `[x_lo, y_lo, x_hi, y_hi]`, by building index: a step
+    /// skips a candidate whose box misses the segment's.
+    boxes: Vec<[f64; 4]>,
 }
 
 impl CellMetric {
@@ -332,12 +335,33 @@ impl CellMetric {
                     levels: heights_m.len(),
                     offsets,
                     ids,
+                    boxes: (0..city.num_buildings())
+                        .map(|i| city.bounding_box(i))
+                        .collect(),
                 }))
             }
             _ => None,
         };
-        let (tabulated, tables) = if path_loss_table && !subregion.is_empty() && geo.is_none() {
-            Self::tabulate(scene, grid, &subregion, heights_m)
+        let (tabulated, tables) = if path_loss_table && !subregion.is_empty() {
+            // With geometric LoS the tables hold the free-space part alone (an environment
+            // without excess loss); a step adds eta_LoS or eta_NLoS.
+            let free_space = geo.is_some();
+            Self::tabulate(scene, grid, &subregion, heights_m, |s| {
+                let m = *scene.access_model(s);
+                if free_space {
+                    A2gModel::new(
+                        aru_radio::Environment {
+                            eta_los_db: 0.0,
+                            eta_nlos_db: 0.0,
+                            ..m.env
+                        },
+                        m.fc_hz,
+                        m.los,
+                    )
+                } else {
+                    m
+                }
+            })
         } else {
             (Vec::new(), Vec::new())
         };
@@ -357,6 +381,7 @@ impl CellMetric {
         grid: &CellGrid,
         subregion: &[usize],
         heights_m: &[f64],
+        model_of: impl Fn(usize) -> A2gModel,
     ) -> (Vec<TabulatedCell>, Vec<PathLossTable>) {
         let mut classes: Vec<(A2gModel, f64, f64)> = Vec::new();
         let mut class_of = vec![usize::MAX; subregion.len()];
@@ -370,7 +395,7 @@ impl CellMetric {
             let dx = far(grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX), c[0]);
             let dy = far(grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX), c[1]);
             let reach_m = (dx * dx + dy * dy).sqrt();
-            let model = *scene.access_model(s);
+            let model = model_of(s);
             let k = match classes.iter().position(|e| e.0 == model && e.1 == c[2]) {
                 Some(k) => k,
                 None => {
@@ -425,6 +450,39 @@ impl CellMetric {
     /// The metric at `position`, drawn in cell `cell = iy * nx + ix` at altitude level `level`.
     #[inline]
     pub fn at(&self, scene: &Scene, cell: usize, level: usize, position: [f64; 3]) -> f64 {
+        if let (Some(g), Some(city), Some(&s)) = (&self.geo, scene.city(), self.subregion.get(cell))
+            && s != NO_SUBREGION
+        {
+            let c = scene.layout.served_cluster_m(s);
+            let k = cell * g.levels + level;
+            let ids = &g.ids[g.offsets[k] as usize..g.offsets[k + 1] as usize];
+            let (x0, x1) = (position[0].min(c[0]), position[0].max(c[0]));
+            let (y0, y1) = (position[1].min(c[1]), position[1].max(c[1]));
+            let los = ids.iter().all(|&b| {
+                let bb = g.boxes[b as usize];
+                bb[0] > x1
+                    || bb[2] < x0
+                    || bb[1] > y1
+                    || bb[3] < y0
+                    || !city.blocks(b as usize, position, c)
+            });
+            let m = scene.access_model(s);
+            if let Some(t) = self.tabulated.get(cell)
+                && t.first_table != NO_TABLE
+            {
+                let dx = position[0] - c[0];
+                let dy = position[1] - c[1];
+                let eta = if los {
+                    m.env.eta_los_db
+                } else {
+                    m.env.eta_nlos_db
+                };
+                return self.tables[t.first_table as usize + level]
+                    .path_loss_db_sq(dx * dx + dy * dy)
+                    + eta;
+            }
+            return m.path_loss_given_los_db(position, c, los);
+        }
         if let Some(t) = self.tabulated.get(cell)
             && t.first_table != NO_TABLE
         {
@@ -435,15 +493,6 @@ impl CellMetric {
         if let Some(&s) = self.subregion.get(cell)
             && s != NO_SUBREGION
         {
-            if let (Some(g), Some(city)) = (&self.geo, scene.city()) {
-                let c = scene.layout.served_cluster_m(s);
-                let k = cell * g.levels + level;
-                let ids = &g.ids[g.offsets[k] as usize..g.offsets[k + 1] as usize];
-                let los = ids.iter().all(|&b| !city.blocks(b as usize, position, c));
-                return scene
-                    .access_model(s)
-                    .path_loss_given_los_db(position, c, los);
-            }
             scene
                 .access_model(s)
                 .path_loss_db(position, scene.layout.served_cluster_m(s))

@@ -253,25 +253,34 @@ fn the_gridworld_steps_see_the_same_geometric_loss_as_the_scene() {
     }
     // Clusters sit at sub-region centres (40 + 80 k): in the streets (8..22 are buildings).
     let s = with_city(&fc(&feats), true);
-    let mut spec = GridSpec::paper(60.0);
-    spec.cells_x = 10;
-    spec.cells_y = 10;
-    let mut w = GridWorld::new(&s, &spec).unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-    let (mut nlos, mut n) = (0, 0);
-    for k in 0..4000 {
-        if k % 50 == 0 {
-            w.reset_at(k % 100);
+    for table in [false, true] {
+        let mut spec = GridSpec::paper(60.0);
+        spec.cells_x = 10;
+        spec.cells_y = 10;
+        spec.path_loss_table = table;
+        let mut w = GridWorld::new(&s, &spec).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let (mut nlos, mut n) = (0, 0);
+        for k in 0..4000 {
+            if k % 50 == 0 {
+                w.reset_at(k % 100);
+            }
+            let st = w.step(k % 4, &mut rng);
+            let p = w.position_m();
+            if table {
+                // The free-space part from the table: within its bound of the formula.
+                let e = (w.last_metric() - s.access_pl_db(p)).abs();
+                assert!(e <= aru_radio::PathLossTable::MAX_ERROR_DB, "{e} at {p:?}");
+            } else {
+                assert_eq!(w.last_metric(), s.access_pl_db(p), "bit-identical at {p:?}");
+            }
+            let c = s.layout.served_cluster_m(s.layout.subregion_at(p[0], p[1]));
+            if !s.city().unwrap().line_of_sight(p, c) {
+                nlos += 1;
+            }
+            n += 1;
+            let _ = st;
         }
-        let st = w.step(k % 4, &mut rng);
-        let p = w.position_m();
-        assert_eq!(w.last_metric(), s.access_pl_db(p), "bit-identical at {p:?}");
-        let c = s.layout.served_cluster_m(s.layout.subregion_at(p[0], p[1]));
-        if !s.city().unwrap().line_of_sight(p, c) {
-            nlos += 1;
-        }
-        n += 1;
-        let _ = st;
+        assert!(nlos > n / 20 && nlos < n, "{nlos} of {n} in shadow");
     }
-    assert!(nlos > n / 20 && nlos < n, "{nlos} of {n} in shadow");
 }
