@@ -8,4 +8,5 @@ mod map;
 mod mdp;
 mod pathloss;
 mod readme;
+mod scene;
 mod train;
