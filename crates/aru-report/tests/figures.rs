@@ -91,6 +91,20 @@ fn full_overlays() -> Overlays {
                 label: "B".into(),
             },
         ],
+        zones: vec![
+            aru_report::Zone {
+                ring_m: vec![[120.0, 120.0], [180.0, 120.0], [180.0, 180.0], [120.0, 180.0]],
+                kind: aru_report::ZoneKind::Building { height_m: 30.0 },
+            },
+            aru_report::Zone {
+                ring_m: vec![[200.0, 0.0], [240.0, 0.0], [240.0, 100.0], [200.0, 100.0]],
+                kind: aru_report::ZoneKind::NoFly,
+            },
+            aru_report::Zone {
+                ring_m: vec![[0.0, 0.0], [300.0, 0.0], [300.0, 300.0], [0.0, 300.0]],
+                kind: aru_report::ZoneKind::Area,
+            },
+        ],
     }
 }
 
