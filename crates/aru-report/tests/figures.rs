@@ -93,7 +93,12 @@ fn full_overlays() -> Overlays {
         ],
         zones: vec![
             aru_report::Zone {
-                ring_m: vec![[120.0, 120.0], [180.0, 120.0], [180.0, 180.0], [120.0, 180.0]],
+                ring_m: vec![
+                    [120.0, 120.0],
+                    [180.0, 120.0],
+                    [180.0, 180.0],
+                    [120.0, 180.0],
+                ],
                 kind: aru_report::ZoneKind::Building { height_m: 30.0 },
             },
             aru_report::Zone {
