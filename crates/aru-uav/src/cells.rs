@@ -38,6 +38,26 @@ pub enum ScenarioError {
         /// The cell.
         start: [usize; 2],
     },
+    /// A or B lies in a blocked cell of the scene file.
+    #[error(
+        "{which} cell {cell:?} is blocked: its centre lies outside the area, in a no-fly zone or in a building as high as the flight; hint: move grid.{which} or the zone"
+    )]
+    Blocked {
+        /// `start` or `goal`.
+        which: &'static str,
+        /// The cell.
+        cell: [usize; 2],
+    },
+    /// No flight from A reaches B around the blocked cells.
+    #[error(
+        "goal cell {goal:?} cannot be reached from start cell {start:?}: the blocked cells of the scene file cut it off; hint: open a gap in the no-fly zones or move grid.goal"
+    )]
+    Unreachable {
+        /// A.
+        start: [usize; 2],
+        /// B.
+        goal: [usize; 2],
+    },
     /// The metric cannot serve as a per-step reward.
     #[error(
         "metric `{0}` cannot be a reward (it is NaN where infeasible); use access-pl, fronthaul-pl, sinr or e2e-rate"
@@ -251,6 +271,24 @@ pub(crate) struct CellMetric {
     /// between clones (they are read-only): N copies of an environment stepped side by side,
     /// as the Python vector env does, read one set of tables instead of N.
     pub(crate) tables: std::sync::Arc<[PathLossTable]>,
+    /// With geometric LoS: per (cell, level) the buildings that can block a link from the
+    /// served cluster to any position the cell draws (see [`GeoCandidates`]).
+    pub(crate) geo: Option<std::sync::Arc<GeoCandidates>>,
+}
+
+/// The per-cell table of geometric LoS: for cell `c` at level `l` (index `c * levels + l`)
+/// the buildings `ids[offsets[k]..offsets[k + 1]]` whose bounding box meets the box spanned by
+/// the served cluster and the cell's draw box, with a roof above the lower end. A step tests
+/// only those (most cells: none), so the LoS is exact and costs what the buildings near the
+/// cell cost.
+#[derive(Debug, Clone)]
+pub(crate) struct GeoCandidates {
+    levels: usize,
+    offsets: Vec<u32>,
+    ids: Vec<u32>,
+    /// Each building's bounding box `[x_lo, y_lo, x_hi, y_hi]`, by building index: a step
+    /// skips a candidate whose box misses the segment's.
+    boxes: Vec<[f64; 4]>,
 }
 
 impl CellMetric {
@@ -273,8 +311,57 @@ impl CellMetric {
                 }
             }
         }
+        let geo = match scene.city() {
+            Some(city) if scene.geometric_los() && !subregion.is_empty() => {
+                let mut offsets = vec![0u32];
+                let mut ids = Vec::new();
+                for (cell, &s) in subregion.iter().enumerate() {
+                    let (ix, iy) = (cell % grid.nx, cell / grid.nx);
+                    for &h in heights_m {
+                        if s != NO_SUBREGION {
+                            let c = scene.layout.served_cluster_m(s);
+                            let (x0, x1) = (grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX));
+                            let (y0, y1) = (grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX));
+                            ids.extend(city.candidates_in(
+                                [x0.min(c[0]), y0.min(c[1])],
+                                [x1.max(c[0]), y1.max(c[1])],
+                                h.min(c[2]),
+                            ));
+                        }
+                        offsets.push(ids.len() as u32);
+                    }
+                }
+                Some(std::sync::Arc::new(GeoCandidates {
+                    levels: heights_m.len(),
+                    offsets,
+                    ids,
+                    boxes: (0..city.num_buildings())
+                        .map(|i| city.bounding_box(i))
+                        .collect(),
+                }))
+            }
+            _ => None,
+        };
         let (tabulated, tables) = if path_loss_table && !subregion.is_empty() {
-            Self::tabulate(scene, grid, &subregion, heights_m)
+            // With geometric LoS the tables hold the free-space part alone (an environment
+            // without excess loss); a step adds eta_LoS or eta_NLoS.
+            let free_space = geo.is_some();
+            Self::tabulate(scene, grid, &subregion, heights_m, |s| {
+                let m = *scene.access_model(s);
+                if free_space {
+                    A2gModel::new(
+                        aru_radio::Environment {
+                            eta_los_db: 0.0,
+                            eta_nlos_db: 0.0,
+                            ..m.env
+                        },
+                        m.fc_hz,
+                        m.los,
+                    )
+                } else {
+                    m
+                }
+            })
         } else {
             (Vec::new(), Vec::new())
         };
@@ -283,6 +370,7 @@ impl CellMetric {
             subregion: subregion.into(),
             tabulated: tabulated.into(),
             tables: tables.into(),
+            geo,
         }
     }
 
@@ -293,6 +381,7 @@ impl CellMetric {
         grid: &CellGrid,
         subregion: &[usize],
         heights_m: &[f64],
+        model_of: impl Fn(usize) -> A2gModel,
     ) -> (Vec<TabulatedCell>, Vec<PathLossTable>) {
         let mut classes: Vec<(A2gModel, f64, f64)> = Vec::new();
         let mut class_of = vec![usize::MAX; subregion.len()];
@@ -301,12 +390,12 @@ impl CellMetric {
                 continue;
             }
             let (ix, iy) = (cell % grid.nx, cell / grid.nx);
-            let c = scene.layout.clusters_m[s];
+            let c = scene.layout.served_cluster_m(s);
             let far = |lo: f64, hi: f64, at: f64| (lo - at).abs().max((hi - at).abs());
             let dx = far(grid.x_at(ix, 0.0), grid.x_at(ix, U_MAX), c[0]);
             let dy = far(grid.y_at(iy, 0.0), grid.y_at(iy, U_MAX), c[1]);
             let reach_m = (dx * dx + dy * dy).sqrt();
-            let model = *scene.access_model(s);
+            let model = model_of(s);
             let k = match classes.iter().position(|e| e.0 == model && e.1 == c[2]) {
                 Some(k) => k,
                 None => {
@@ -347,7 +436,7 @@ impl CellMetric {
                     first_table: NO_TABLE,
                 },
                 _ => {
-                    let c = scene.layout.clusters_m[s];
+                    let c = scene.layout.served_cluster_m(s);
                     TabulatedCell {
                         cluster_xy_m: [c[0], c[1]],
                         first_table: first[k],
@@ -361,6 +450,39 @@ impl CellMetric {
     /// The metric at `position`, drawn in cell `cell = iy * nx + ix` at altitude level `level`.
     #[inline]
     pub fn at(&self, scene: &Scene, cell: usize, level: usize, position: [f64; 3]) -> f64 {
+        if let (Some(g), Some(city), Some(&s)) = (&self.geo, scene.city(), self.subregion.get(cell))
+            && s != NO_SUBREGION
+        {
+            let c = scene.layout.served_cluster_m(s);
+            let k = cell * g.levels + level;
+            let ids = &g.ids[g.offsets[k] as usize..g.offsets[k + 1] as usize];
+            let (x0, x1) = (position[0].min(c[0]), position[0].max(c[0]));
+            let (y0, y1) = (position[1].min(c[1]), position[1].max(c[1]));
+            let los = ids.iter().all(|&b| {
+                let bb = g.boxes[b as usize];
+                bb[0] > x1
+                    || bb[2] < x0
+                    || bb[1] > y1
+                    || bb[3] < y0
+                    || !city.blocks(b as usize, position, c)
+            });
+            let m = scene.access_model(s);
+            if let Some(t) = self.tabulated.get(cell)
+                && t.first_table != NO_TABLE
+            {
+                let dx = position[0] - c[0];
+                let dy = position[1] - c[1];
+                let eta = if los {
+                    m.env.eta_los_db
+                } else {
+                    m.env.eta_nlos_db
+                };
+                return self.tables[t.first_table as usize + level]
+                    .path_loss_db_sq(dx * dx + dy * dy)
+                    + eta;
+            }
+            return m.path_loss_given_los_db(position, c, los);
+        }
         if let Some(t) = self.tabulated.get(cell)
             && t.first_table != NO_TABLE
         {
@@ -373,7 +495,7 @@ impl CellMetric {
         {
             scene
                 .access_model(s)
-                .path_loss_db(position, scene.layout.clusters_m[s])
+                .path_loss_db(position, scene.layout.served_cluster_m(s))
         } else {
             scene.metric(self.metric, position)
         }

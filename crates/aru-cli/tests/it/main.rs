@@ -9,5 +9,6 @@ mod map;
 mod mdp;
 mod pathloss;
 mod readme;
+mod scene;
 mod sweep;
 mod train;
