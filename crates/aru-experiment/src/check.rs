@@ -192,6 +192,14 @@ pub struct City {
     pub name: String,
     /// The scene.
     pub scene: std::sync::Arc<aru_scene::Scene>,
+    /// FNV-1a 64 of the file's bytes, 16 hex digits: the configuration's fingerprint covers
+    /// the scene's content, not only its path.
+    pub content_hash: String,
+}
+
+/// FNV-1a 64 of `bytes` ([`crate::sweep_spec::fnv1a`]), 16 hex digits.
+pub fn fnv1a_hex(bytes: &[u8]) -> String {
+    format!("{:016x}", crate::sweep_spec::fnv1a(bytes))
 }
 
 impl PartialEq for City {
@@ -979,19 +987,23 @@ impl Valid {
         if let Ok(t) = toml::Table::try_from(&self.spec) {
             walk("", &toml::Value::Table(t), &mut out);
         }
+        if let Some(city) = &self.city {
+            out.insert(
+                "scene.file (content, FNV-1a)".into(),
+                format!("\"{}\"", city.content_hash),
+            );
+        }
         out
     }
 
     /// A fingerprint of the configuration: FNV-1a 64 of its canonical TOML, 16 hex digits.
     pub fn hash(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for (k, v) in self.flat() {
-            for b in k.bytes().chain([b'=']).chain(v.bytes()).chain([b'\n']) {
-                h ^= u64::from(b);
-                h = h.wrapping_mul(0x0100_0000_01b3);
-            }
-        }
-        format!("{h:016x}")
+        let text: String = self
+            .flat()
+            .iter()
+            .map(|(k, v)| format!("{k}={v}\n"))
+            .collect();
+        fnv1a_hex(text.as_bytes())
     }
 
     /// The access environment of an environment name.

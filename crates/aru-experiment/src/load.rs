@@ -218,6 +218,7 @@ impl Builder {
                 .attach_city(crate::check::City {
                     name: name.clone(),
                     scene: std::sync::Arc::new(scene),
+                    content_hash: crate::check::fnv1a_hex(bytes),
                 })
                 .into_iter()
                 .map(|v| self.locate(v))

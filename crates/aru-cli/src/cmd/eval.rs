@@ -115,7 +115,7 @@ pub fn run(
                 let more = diff.len().saturating_sub(6);
                 return Err(user_error(
                     format!(
-                        "{} was edited after training: {} key{} differ{} from the configuration recorded in --q {shown}: {}{}",
+                        "{} (with the scene file it names) was edited after training: {} key{} differ{} from the configuration recorded in --q {shown}: {}{}",
                         cfg_path.display(),
                         diff.len(),
                         if diff.len() == 1 { "" } else { "s" },

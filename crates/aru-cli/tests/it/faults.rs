@@ -513,3 +513,79 @@ fn memory_estimates_cover_the_measured_peak() {
         );
     }
 }
+
+#[test]
+fn meaning_is_checked_edited_configs_and_scenes_non_finite_numbers_and_one_sample_errors() {
+    let dir = tmp();
+    ok(dir.path(), &["train", "--episodes", "30", "--out", "t"]);
+    ok(dir.path(), &["eval", "--q", "t/q_table.json"]);
+    let cfg = dir.path().join("t/config.toml");
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    let edited = text
+        .replace("cells_x = 5", "cells_x = 6")
+        .replace("p_slip = 0.1", "p_slip = 0.2");
+    assert_ne!(edited, text);
+    std::fs::write(&cfg, edited).unwrap();
+    let err = fails(dir.path(), &["eval", "--q", "t/q_table.json"]);
+    assert!(
+        err.contains("2 keys differ")
+            && err.contains("grid.cells_x (trained 5, now 6)")
+            && err.contains("updown.p_slip (trained 0.1, now 0.2)"),
+        "{err}"
+    );
+    // A scene file edited after training is named too, though config.toml is unchanged.
+    let scenes = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/scenes");
+    for f in ["corridor.toml", "corridor.geojson"] {
+        std::fs::copy(format!("{scenes}/{f}"), dir.path().join(f)).unwrap();
+    }
+    ok(
+        dir.path(),
+        &[
+            "train",
+            "--config",
+            "corridor.toml",
+            "--algo",
+            "mdp",
+            "--episodes",
+            "5",
+            "--out",
+            "c",
+        ],
+    );
+    ok(dir.path(), &["eval", "--q", "c/q_table.json"]);
+    let g = dir.path().join("corridor.geojson");
+    let text = std::fs::read_to_string(&g).unwrap();
+    std::fs::write(&g, format!("{text}\n")).unwrap();
+    let err = fails(dir.path(), &["eval", "--q", "c/q_table.json"]);
+    assert!(err.contains("scene.file (content"), "{err}");
+
+    // No non-finite number with exit 0: far coordinates are refused, readable.
+    let err = fails(
+        dir.path(),
+        &["pathloss", "--uav", "0,0,1e300", "--ground", "0,0,0"],
+    );
+    assert!(
+        err.contains("1e300") && err.contains("allowed -1e6 to 1e6"),
+        "{err}"
+    );
+    let err = fails(
+        dir.path(),
+        &["map", "--resolution-m", "1e308", "--out", "m"],
+    );
+    assert!(
+        err.contains("--resolution-m 1e308") && !err.contains("0000000000"),
+        "{err}"
+    );
+    // One draw estimates no error.
+    let out: serde_json::Value =
+        serde_json::from_str(&ok(dir.path(), &["link", "capacity", "--trials", "1"])).unwrap();
+    for row in out["rows"].as_array().unwrap() {
+        assert!(
+            row["std_error"].is_null() && row["outage_ci95"].is_null(),
+            "{row}"
+        );
+    }
+    let out: serde_json::Value =
+        serde_json::from_str(&ok(dir.path(), &["link", "capacity", "--trials", "200"])).unwrap();
+    assert!(out["rows"][0]["std_error"].as_f64().unwrap() > 0.0);
+}
