@@ -22,6 +22,9 @@ pub const DEFAULT_TOML: &str = include_str!("default.toml");
 /// 10,000 episodes), which `aru reproduce` runs beside Table I's.
 pub const TUNED_TOML: &str = include_str!("../../../configs/tuned.toml");
 
+/// `examples/scenes/city.geojson`, embedded: the block city of `aru reproduce`'s city part.
+pub const CITY_GEOJSON: &str = include_str!("../../../examples/scenes/city.geojson");
+
 /// Where a key's value came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Origin {

@@ -756,6 +756,28 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
         Origin::other("aru reproduce"),
     );
 
+    // The block city (examples/scenes/city.geojson, embedded): 100 buildings of 14 to 120 m,
+    // a no-fly zone across the middle, a tower on a roof and 25 clusters placed by hand; a
+    // 10 x 10 grid at 100 m, so that the tallest buildings are obstacles too.
+    let mut city = tuned.clone();
+    {
+        let o = || Origin::other("aru reproduce (city scene)");
+        city.set("scene.file", string("examples/scenes/city.geojson"), o());
+        city.scene_file_bytes(
+            "examples/scenes/city.geojson (embedded)",
+            crate::load::CITY_GEOJSON.as_bytes().to_vec(),
+        );
+        for (k, v) in [
+            ("grid.cells_x", int(10)),
+            ("grid.cells_y", int(10)),
+            ("grid.start", cell(0, 0)),
+            ("grid.goal", cell(-1, -1)),
+            ("uav.altitude_m", Value::Float(100.0)),
+        ] {
+            city.set(k, v, o());
+        }
+    }
+
     struct Def {
         name: &'static str,
         what: &'static str,
@@ -858,10 +880,31 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
             axis: one("rl.scenario", vec![string("updown")]),
             labels: vec!["scenario 2".into()],
         },
+        Def {
+            name: "city",
+            what: "The block city of examples/scenes/city.geojson (100 buildings of 14 to 120 m, a no-fly zone over x 160-240 m, y 80-320 m, a tower on a roof, 25 clusters placed by hand) on a 10 x 10 grid at 100 m with the tuned settings: cells in the zone or in a building at least 100 m tall cannot be entered (a move into one is a bump), distances are shortest paths on the free cells, and the exact optimum is DP's on that model. With geometric LoS each link is LoS unless a building's prism cuts it; with the probabilistic (corrected) model the buildings only block cells.",
+            settings: Settings::Tuned,
+            methods: vec![
+                MethodKind::Mdp,
+                MethodKind::QLearning,
+                MethodKind::ExpectedSarsa,
+                MethodKind::Sarsa,
+            ],
+            axis: one(
+                "radio.los_model",
+                vec![string("geometric"), string("corrected")],
+            ),
+            labels: vec![
+                "geometric LoS".into(),
+                "probabilistic LoS (corrected)".into(),
+            ],
+        },
     ];
     let mut parts = Vec::new();
     for d in defs {
-        let b = if d.settings == Settings::Tuned {
+        let b = if d.name == "city" {
+            &city
+        } else if d.settings == Settings::Tuned {
             &tuned
         } else {
             &table1

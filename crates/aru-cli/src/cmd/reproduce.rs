@@ -289,6 +289,41 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         fig7.push((m, save(&name, f)?));
     }
 
+    // The city scene: each method's greedy trajectory (first seed) over the access path
+    // loss at the flight altitude, with the no-fly zone, the buildings and the tower drawn.
+    let mut city_figs = Vec::new();
+    if let Some(city) = study.part("city") {
+        for (v, label) in city.labels.iter().enumerate() {
+            let setup = city.setup(v);
+            let g = setup.world.goal_centre_m();
+            for &m in &city.methods {
+                let runs = city.runs(v, m);
+                let Some(r) = runs.first() else { continue };
+                let title = format!(
+                    "City, {label}: {} greedy trajectory, {} steps{}",
+                    m.name(),
+                    r.trajectory.steps,
+                    if r.trajectory.reached_goal {
+                        ""
+                    } else {
+                        " (did not reach B)"
+                    }
+                );
+                let altitude = r.trajectory.points_m.first().map_or(100.0, |p| p[2]);
+                let f = trajectory_map(
+                    setup.world.scene(),
+                    aru_uav::scene::Metric::AccessPl,
+                    altitude,
+                    &title,
+                    &r.trajectory,
+                    [g[0], g[1]],
+                )?;
+                let los = if v == 0 { "geometric" } else { "probabilistic" };
+                city_figs.push(save(&format!("city_{los}_{}", m.name()), f)?);
+            }
+        }
+    }
+
     // Size studies: median relative gap with quartile whiskers (never below zero).
     let mut size_figs = Vec::new();
     for name in ["size-tuned", "size-table-i"] {
@@ -600,6 +635,24 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         }
         for v in &p.variants {
             s.push(stats_table(p, v));
+        }
+        rep.push(Block::Section(s));
+    }
+
+    if let Some(p) = part_out("city") {
+        let mut s = Section::new("Bring your own city: the block city scene");
+        s.push(Block::paragraph(p.what));
+        for v in &p.variants {
+            s.push(stats_table(p, v));
+        }
+        for i in &city_figs {
+            s.push(png_fig(
+                format!(
+                    "{}: access path loss at the flight altitude (the shadows of the buildings under geometric LoS); no-fly zone in red, buildings shaded by height, the tower and the clusters from the file.",
+                    figs[*i].0
+                ),
+                f(*i),
+            ));
         }
         rep.push(Block::Section(s));
     }
