@@ -103,3 +103,16 @@ def test_a_key_arriving_later_passes_through_unchanged():
     # and a key added to default.toml later (as grid.landing_bonus was) needs no change here.
     with pytest.raises(aru.ConfigError, match="did you mean `grid.landing_bonus`"):
         aru.UavEnv(config={"grid.landing_bonu": 1.0})
+
+
+SCENES = __import__("pathlib").Path(__file__).resolve().parents[2] / "examples" / "scenes"
+
+
+def test_a_scene_file_is_read_relative_to_its_toml_and_blocks_cells(tmp_path):
+    # corridor.toml names corridor.geojson relative to itself: a 5 x 5 grid whose wall forces
+    # a 12-move detour (examples/scenes).
+    env = aru.UavEnv(config=SCENES / "corridor.toml")
+    assert env.config["scene"]["file"].endswith("corridor.geojson")
+    assert env.num_states == 25
+    with pytest.raises(ValueError, match="scene.file"):
+        aru.UavEnv(config={"scene.file": str(tmp_path / "missing.geojson")})

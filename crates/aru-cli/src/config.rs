@@ -32,21 +32,8 @@ pub fn base(file: Option<&Path>, sets: &[String]) -> Result<Builder> {
 /// when `--set` (or anything else) set it; the key is then set to the resolved path, with its
 /// origin kept, so a configuration saved beside results finds the same file.
 pub fn scene_file(b: &mut Builder) -> Result<()> {
-    let Some(Value::String(raw)) = b.table().get("scene").and_then(|t| t.get("file")).cloned()
-    else {
+    let Some((raw, path, origin)) = b.scene_file_request() else {
         return Ok(());
-    };
-    if raw.is_empty() {
-        return Ok(());
-    }
-    let origin = b.origin("scene.file");
-    let given = Path::new(&raw);
-    let path = match &origin {
-        Origin::File { name, .. } if given.is_relative() => Path::new(name)
-            .parent()
-            .map(|d| d.join(given))
-            .unwrap_or_else(|| given.to_path_buf()),
-        _ => given.to_path_buf(),
     };
     let bytes = std::fs::read(&path).map_err(|e| {
         crate::error::user_error(

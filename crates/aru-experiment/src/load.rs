@@ -180,6 +180,30 @@ impl Builder {
         self
     }
 
+    /// The scene file the layers name, for the front end to read: `(the value as typed, the
+    /// path to read, the key's origin)`. A relative path is relative to the configuration file
+    /// that set the key, or to the current directory when anything else set it. `None` when
+    /// `scene.file` is empty. No file is touched here.
+    pub fn scene_file_request(&self) -> Option<(String, std::path::PathBuf, Origin)> {
+        let Some(Value::String(raw)) = self.table.get("scene").and_then(|t| t.get("file"))
+        else {
+            return None;
+        };
+        if raw.is_empty() {
+            return None;
+        }
+        let origin = self.origin("scene.file");
+        let given = std::path::Path::new(raw);
+        let path = match &origin {
+            Origin::File { name, .. } if given.is_relative() => std::path::Path::new(name)
+                .parent()
+                .map(|d| d.join(given))
+                .unwrap_or_else(|| given.to_path_buf()),
+            _ => given.to_path_buf(),
+        };
+        Some((raw.clone(), path, origin))
+    }
+
     /// Parses the scene file of a checked configuration and attaches it.
     fn attach_scene(&self, valid: &mut Valid) -> Vec<Problem> {
         let s = valid.spec();

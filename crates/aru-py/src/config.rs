@@ -54,8 +54,29 @@ pub fn fix(b: &mut Builder, key: &str, value: Value, label: String) {
     b.set(key, value, Origin::other(label));
 }
 
-/// Checks the layers: the valid configuration, or every problem as one [`ConfigError`].
+/// Checks the layers: the valid configuration, or every problem as one [`ConfigError`]. The
+/// scene file `scene.file` names, if any, is read here (the binding reads the files the user
+/// names; the libraries never do I/O), relative to the TOML file that set the key or to the
+/// current directory.
 pub fn build(b: &Builder) -> PyResult<Valid> {
+    let mut b = b.clone();
+    if let Some((raw, path, origin)) = b.scene_file_request() {
+        let bytes = std::fs::read(&path).map_err(|e| {
+            ConfigError::new_err(format!(
+                "config key `scene.file` = {raw:?} ({origin}): cannot read {}: {e}\nhint: a \
+                 relative path is relative to the configuration file that sets it (the current \
+                 directory for a dict entry)",
+                path.display()
+            ))
+        })?;
+        let absolute = std::path::absolute(&path).unwrap_or(path);
+        b.set(
+            "scene.file",
+            Value::String(absolute.display().to_string()),
+            origin,
+        );
+        b.scene_file_bytes(&absolute.display().to_string(), bytes);
+    }
     b.build()
         .map_err(|e| config_error(&e.to_string(), e.hint()))
 }
