@@ -99,10 +99,19 @@ pub fn learning(
 ) -> MemoryEstimate {
     let (states, actions) = states_actions(valid, scenario);
     let mut e = MemoryEstimate::default();
-    // Twice the records: the vector that holds them doubles its capacity as it grows.
+    // The records a run keeps (every k-th beyond 10^6, and the last window), twice: the
+    // vector that holds them doubles its capacity as it grows.
+    let kept = {
+        let n = usize::try_from(episodes).unwrap_or(usize::MAX);
+        let every = crate::method::record_every(n) as u64;
+        episodes
+            .div_ceil(every)
+            .saturating_add(valid.spec().rl.window as u64)
+            .min(episodes)
+    };
     e.push(
-        format!("per-episode records ({runs} run(s) x {episodes} episodes)"),
-        mul(mul(mul(runs, episodes), EPISODE_RECORD_BYTES), 2),
+        format!("per-episode records ({runs} run(s) x {kept} kept of {episodes} episodes)"),
+        mul(mul(mul(runs, kept), EPISODE_RECORD_BYTES), 2),
     );
     e.push(
         format!("Q tables ({states} states x {actions} actions)"),

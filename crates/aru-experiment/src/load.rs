@@ -185,8 +185,7 @@ impl Builder {
     /// that set the key, or to the current directory when anything else set it. `None` when
     /// `scene.file` is empty. No file is touched here.
     pub fn scene_file_request(&self) -> Option<(String, std::path::PathBuf, Origin)> {
-        let Some(Value::String(raw)) = self.table.get("scene").and_then(|t| t.get("file"))
-        else {
+        let Some(Value::String(raw)) = self.table.get("scene").and_then(|t| t.get("file")) else {
             return None;
         };
         if raw.is_empty() {

@@ -10,7 +10,7 @@ use crate::run::Setup;
 use crate::spec::MethodKind;
 use crate::world::World;
 use aru_rl::dp::{DpOptions, value_iteration};
-use aru_rl::learn::{EpisodeRecord, LearnConfig, learn_observed, q0_ratio};
+use aru_rl::learn::{EpisodeRecord, LearnConfig, learn_thinned, q0_ratio};
 use aru_rl::{Algorithm, Env};
 use aru_uav::scenario::Scenario;
 use std::ops::ControlFlow;
@@ -58,6 +58,16 @@ pub fn method(kind: MethodKind) -> Box<dyn Method> {
     }
 }
 
+/// Per-episode records kept per run at most (plus the last `rl.window`): a longer run keeps
+/// every k-th episode's record ([`record_every`]), so memory stays bounded (10^6 records are
+/// 112 MB); learning and the tail statistics over the last `rl.window` episodes are exact.
+pub const MAX_RECORDS_PER_RUN: usize = 1_000_000;
+
+/// The k of a run of `episodes`: 1 up to [`MAX_RECORDS_PER_RUN`] episodes.
+pub fn record_every(episodes: usize) -> usize {
+    episodes.div_ceil(MAX_RECORDS_PER_RUN).max(1)
+}
+
 /// A tabular learner of `aru-rl`.
 #[derive(Debug, Clone, Copy)]
 pub struct Tabular(pub Algorithm);
@@ -79,11 +89,12 @@ impl Method for Tabular {
             algorithm: self.0,
             ..setup.learn
         };
-        let every = setup.eval_every;
         let t0 = Instant::now();
-        let out = learn_observed(world, &cfg, rng, |r, q| {
+        let every = record_every(cfg.episodes);
+        let eval_every = setup.eval_every;
+        let out = learn_thinned(world, &cfg, every, rng, |r, q| {
             tick();
-            if every > 0 && (r.episode + 1) % every == 0 {
+            if eval_every > 0 && (r.episode + 1) % eval_every == 0 {
                 checkpoint(r.episode + 1, q);
             }
             ControlFlow::Continue(())
@@ -150,7 +161,8 @@ pub fn fly_episodes(
     let n = setup.learn.episodes;
     let w = setup.learn.window;
     let max_steps = Scenario::max_steps(world);
-    let mut records = Vec::with_capacity(n);
+    let every = record_every(n);
+    let mut records = Vec::with_capacity(n.div_ceil(every).saturating_add(w).min(n));
     let mut window = vec![0.0f64; w];
     let mut window_disc = vec![0.0f64; w];
     let mut sum = 0.0;
@@ -194,6 +206,10 @@ pub fn fly_episodes(
         window_disc[slot] = gd;
         let running_ar = sum / (episode + 1).min(w) as f64;
         let running_ar_discounted = sum_disc / (episode + 1).min(w) as f64;
+        if !aru_rl::learn::keeps_record(episode, n, every, w) {
+            tick();
+            continue;
+        }
         records.push(EpisodeRecord {
             episode,
             start_state,

@@ -303,6 +303,31 @@ pub fn learn_observed<E, R, F>(
     env: &mut E,
     cfg: &LearnConfig,
     rng: &mut R,
+    observer: F,
+) -> Result<LearnOutcome, LearnError>
+where
+    E: Env + ?Sized,
+    R: Rng + ?Sized,
+    F: FnMut(&EpisodeRecord, &QTable) -> ControlFlow<()>,
+{
+    learn_thinned(env, cfg, 1, rng, observer)
+}
+
+/// Whether episode `ep` of `episodes` is kept when every `every`-th record is: the episodes
+/// `0, every, 2 every, ...` and the last `window` (so that every tail statistic over the last
+/// `window` episodes is exact).
+pub fn keeps_record(ep: usize, episodes: usize, every: usize, window: usize) -> bool {
+    every <= 1 || ep.is_multiple_of(every) || ep.saturating_add(window) >= episodes
+}
+
+/// [`learn_observed`] keeping only every `record_every`-th episode's record and the last
+/// `cfg.window` ([`keeps_record`]), so that memory stays bounded on long runs; learning, the
+/// observer (called on every episode) and the Q table are exactly those of the full run.
+pub fn learn_thinned<E, R, F>(
+    env: &mut E,
+    cfg: &LearnConfig,
+    record_every: usize,
+    rng: &mut R,
     mut observer: F,
 ) -> Result<LearnOutcome, LearnError>
 where
@@ -328,7 +353,9 @@ where
     } else {
         (QTable::new(0, na, 0.0), QTable::new(0, na, 0.0))
     };
-    let mut records = Vec::with_capacity(cfg.episodes.min(1 << 20));
+    let every = record_every.max(1);
+    let kept = (cfg.episodes.div_ceil(every)).saturating_add(cfg.window);
+    let mut records = Vec::with_capacity(kept.min(cfg.episodes).min(1 << 20));
     let mut window = vec![0.0f64; cfg.window];
     let mut window_disc = vec![0.0f64; cfg.window];
     let mut steps_total: u64 = 0;
@@ -383,9 +410,15 @@ where
             alpha,
             epsilon: eps,
         };
-        records.push(rec);
+        let keep = keeps_record(ep, cfg.episodes, every, cfg.window);
+        if keep {
+            records.push(rec);
+        }
         if observer(&rec, &q).is_break() {
             stopped_early = ep + 1 < cfg.episodes;
+            if !keep {
+                records.push(rec);
+            }
             break;
         }
     }
@@ -634,5 +667,52 @@ pub fn select_gamma(runs: &[(f64, &[EpisodeRecord])], window: usize, delta: f64)
     GammaSelection {
         candidates,
         selected,
+    }
+}
+
+#[cfg(test)]
+mod thinning_tests {
+    use super::*;
+    use crate::gallery;
+    use rand::SeedableRng;
+
+    #[test]
+    fn thinned_records_are_the_full_runs_records_at_the_kept_episodes() {
+        let mut cfg = LearnConfig::new(Algorithm::QLearning, 1000);
+        cfg.window = 7;
+        let run = |every: usize| {
+            let mut env = gallery::gridworld(4, 5).unwrap();
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+            let mut seen = 0usize;
+            let out = learn_thinned(&mut env, &cfg, every, &mut rng, |_, _| {
+                seen += 1;
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+            (out, seen)
+        };
+        let (full, seen_full) = run(1);
+        let (thin, seen_thin) = run(64);
+        assert_eq!(
+            (seen_full, seen_thin),
+            (1000, 1000),
+            "the observer sees every episode"
+        );
+        assert_eq!(full.q, thin.q, "learning is untouched");
+        assert_eq!(full.episodes.len(), 1000);
+        let want: Vec<&EpisodeRecord> = full
+            .episodes
+            .iter()
+            .filter(|r| r.episode % 64 == 0 || r.episode >= 1000 - 7)
+            .collect();
+        assert_eq!(want.len(), 16 + 7);
+        assert_eq!(thin.episodes.len(), want.len());
+        for (a, b) in thin.episodes.iter().zip(want) {
+            assert_eq!(a, b);
+        }
+        assert_eq!(
+            final_ratio(&thin.episodes, cfg.window),
+            final_ratio(&full.episodes, cfg.window)
+        );
     }
 }

@@ -103,6 +103,9 @@ struct Summary {
     steps_per_second: f64,
     /// Time spent learning, summed over runs, s.
     learning_time_s: f64,
+    /// `episodes.csv` and the learning curve hold every k-th episode (and the last
+    /// `rl.window`) when a run has more than 10^6 episodes; 1 otherwise.
+    episode_records_every: usize,
     /// The whole command, from the checked configuration to the results (before the files), s.
     wall_time_s: f64,
     final_avg_reward: f64,
@@ -289,6 +292,15 @@ pub fn write_outputs(
         return Err(anyhow::anyhow!("no run to write"));
     };
     let rl = &valid.spec().rl;
+    let every = aru_experiment::method::record_every(rl.episodes);
+    if every > 1 {
+        eprintln!(
+            "note: {} episodes per run: episodes.csv and the learning curve keep every {every}th episode and the last {} (rl.window), at most {} records per run; the tail statistics are exact",
+            rl.episodes,
+            rl.window,
+            aru_experiment::method::MAX_RECORDS_PER_RUN
+        );
+    }
     let optimum = best_known(setup, &runs.iter().collect::<Vec<_>>());
     let mut per_run: Vec<RunSummary> = runs.iter().map(|r| run_summary(setup, r)).collect();
     let target = (optimum.kind == OptimumKind::Exact).then_some(optimum.value);
@@ -327,6 +339,7 @@ pub fn write_outputs(
             0.0
         },
         learning_time_s: wall,
+        episode_records_every: aru_experiment::method::record_every(rl.episodes),
         wall_time_s: started.elapsed().as_secs_f64(),
         final_avg_reward: f.final_avg_reward,
         final_ratio: f.final_ratio,
@@ -377,7 +390,8 @@ pub fn write_outputs(
     write_atomic(&out.join("config.toml"), valid.to_toml().as_bytes())?;
 
     let recs: Vec<&[aru_rl::EpisodeRecord]> = runs.iter().map(|r| r.episodes.as_slice()).collect();
-    let sm = smoothing(rl.episodes);
+    // Over the records kept (every k-th episode on long runs).
+    let sm = smoothing(first.episodes.len());
     let name = rl.algo.name();
     let title = format!(
         "{name} on {}: average reward per episode",
