@@ -91,7 +91,20 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code.clamp(0, 255) as u8);
         }
     };
-    match run(cli) {
+    let result = run(cli);
+    // ARU_REPORT_PEAK_MEMORY=1: the process's peak resident memory on stderr (what the memory
+    // estimates are tested against; the kernel's per-process high-water mark, which a parent's
+    // wait4 cannot give: it inherits the parent's own peak across fork and exec).
+    if std::env::var_os("ARU_REPORT_PEAK_MEMORY").is_some()
+        && let Ok(status) = std::fs::read_to_string("/proc/self/status")
+        && let Some(line) = status.lines().find(|l| l.starts_with("VmHWM:"))
+    {
+        eprintln!(
+            "aru: peak resident memory {}",
+            line.trim_start_matches("VmHWM:").trim()
+        );
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if error::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {

@@ -439,26 +439,23 @@ fn a_read_only_target_is_refused_before_any_work() {
     assert!(!w.path().join("b").exists(), "nothing was written");
 }
 
-/// The peak resident memory of `aru args` in `dir`, bytes (from `wait4`'s rusage of that
-/// child alone), and whether it succeeded. The child is reaped by `wait4` itself.
-#[allow(clippy::zombie_processes)]
+/// The peak resident memory of `aru args` in `dir`, bytes, as the process itself reports it
+/// (`ARU_REPORT_PEAK_MEMORY`: its own VmHWM; a parent's `wait4` would inherit the test
+/// harness's peak across fork and exec), and whether it succeeded.
 fn peak_rss(dir: &Path, args: &[&str]) -> (u64, bool) {
-    let child = Command::new(env!("CARGO_BIN_EXE_aru"))
+    let out = Command::new(env!("CARGO_BIN_EXE_aru"))
         .args(args)
         .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
+        .env("ARU_REPORT_PEAK_MEMORY", "1")
+        .output()
         .unwrap();
-    let mut status = 0;
-    // SAFETY: rusage is plain data, filled by the kernel; the pid is our own child.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    let pid = unsafe { libc::wait4(child.id() as i32, &mut status, 0, &mut usage) };
-    assert_eq!(pid, child.id() as i32);
-    (
-        usage.ru_maxrss as u64 * 1024,
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
-    )
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err
+        .lines()
+        .find_map(|l| l.strip_prefix("aru: peak resident memory "))
+        .unwrap_or_else(|| panic!("no peak reported: {err}"));
+    let kb: u64 = line.trim_end_matches(" kB").trim().parse().unwrap();
+    (kb * 1024, out.status.success())
 }
 
 /// The estimate in a refusal: "would need about X MB" (or GB, kB).
