@@ -101,6 +101,20 @@ fn greedy_figure(part: &StudyPart, v: usize, out: &VariantOut, title: &str) -> R
     )
 }
 
+/// "PREFIX METHOD greedy trajectory, N steps", marked when the flight did not reach B.
+fn greedy_title(prefix: &str, m: MethodKind, t: &aru_experiment::Trajectory) -> String {
+    format!(
+        "{prefix} {} greedy trajectory, {} steps{}",
+        m.name(),
+        t.steps,
+        if t.reached_goal {
+            ""
+        } else {
+            " (did not reach B)"
+        }
+    )
+}
+
 /// Runs `aru reproduce`.
 pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     let mut study = {
@@ -263,16 +277,7 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     for &m in &main.methods {
         let runs = main.runs(0, m);
         let r = runs.first().context("no run of the main part")?;
-        let title = format!(
-            "Fig. 7: {} greedy trajectory, {} steps{}",
-            m.name(),
-            r.trajectory.steps,
-            if r.trajectory.reached_goal {
-                ""
-            } else {
-                " (did not reach B)"
-            }
-        );
+        let title = greedy_title("Fig. 7:", m, &r.trajectory);
         let f = trajectory_map(
             setup0.world.scene(),
             metric,
@@ -299,17 +304,9 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
             for &m in &city.methods {
                 let runs = city.runs(v, m);
                 let Some(r) = runs.first() else { continue };
-                let title = format!(
-                    "City, {label}: {} greedy trajectory, {} steps{}",
-                    m.name(),
-                    r.trajectory.steps,
-                    if r.trajectory.reached_goal {
-                        ""
-                    } else {
-                        " (did not reach B)"
-                    }
-                );
-                let altitude = r.trajectory.points_m.first().map_or(100.0, |p| p[2]);
+                let title = greedy_title(&format!("City, {label}:"), m, &r.trajectory);
+                // The flight level of the part (its first point: the start cell's centre).
+                let altitude = setup.world.centre_m(setup.world.start_state())[2];
                 let f = trajectory_map(
                     setup.world.scene(),
                     aru_uav::scene::Metric::AccessPl,
