@@ -52,6 +52,10 @@ pub enum ExperimentError {
     /// A saved policy that cannot be used.
     #[error("{0}")]
     Policy(String),
+
+    /// A sweep specification refused.
+    #[error(transparent)]
+    Spec(#[from] crate::sweep_spec::SpecError),
 }
 
 /// The configuration key that sets the field of a scenario error, as ` (config key `k`)`.

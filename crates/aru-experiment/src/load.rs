@@ -180,6 +180,11 @@ impl Builder {
         self
     }
 
+    /// Whether the scene file's contents were passed ([`Builder::scene_file_bytes`]).
+    pub fn has_scene_bytes(&self) -> bool {
+        self.scene_bytes.is_some()
+    }
+
     /// The scene file the layers name, for the front end to read: `(the value as typed, the
     /// path to read, the key's origin)`. A relative path is relative to the configuration file
     /// that set the key, or to the current directory when anything else set it. `None` when

@@ -17,6 +17,7 @@ use crate::scene::build_scene;
 use crate::spec::{MethodKind, Spec};
 use crate::stats::{Rate, Split, Spread, convergence, rate, split, spread, tail_mean};
 use crate::sweep::{Plan, Sweep, SweepAxis};
+use crate::sweep_spec::{Expanded, RunRecord, SweepRun, SweepSpec, expand, point_values};
 use crate::world::World;
 use aru_radio::EnvironmentName;
 use aru_rl::Env;
@@ -25,6 +26,7 @@ use aru_uav::grid::{EAST, NORTH, SOUTH, WEST};
 use aru_uav::scenario::{Optimum, OptimumKind, Scenario};
 use aru_uav::scene::Metric;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use toml::Value;
 
 /// The methods of the paper's study (Table I settings).
@@ -571,6 +573,9 @@ pub struct StudyPart {
     pub labels: Vec<String>,
     /// Its checked points and shared setups.
     pub plan: Plan,
+    /// The part as `aru sweep` expands it: resolved spec, hash, run ids (same points, in the
+    /// same order, as `plan`).
+    pub sweep: Expanded,
     /// Its runs' outputs once run, in the plan's order.
     pub outputs: Vec<RunOutput>,
 }
@@ -636,6 +641,40 @@ impl StudyPart {
     /// Number of variants.
     pub fn variants(&self) -> usize {
         self.labels.len()
+    }
+
+    /// The sweep records of the part's runs, in run-id order: what `aru sweep run` writes for
+    /// the part's built-in specification (the same ids, seeds, values and numbers; the
+    /// wall-clock fields aside). Empty before the part has run.
+    pub fn records(&self) -> Vec<RunRecord> {
+        // The plan's runs are point-major, each point's seeds in order: the seed index is the
+        // position within the point.
+        let per_point = self.plan.runs.len() / self.plan.configs.len().max(1);
+        let mut by_run: BTreeMap<(usize, usize), &SweepRun> = BTreeMap::new();
+        for r in &self.sweep.runs {
+            by_run.insert((r.point, r.seed_index), r);
+        }
+        let mut out: Vec<RunRecord> = self
+            .plan
+            .runs
+            .iter()
+            .zip(&self.outputs)
+            .enumerate()
+            .filter_map(|(i, (&(p, seed), o))| {
+                let run = by_run.get(&(p, i % per_point.max(1)))?;
+                debug_assert_eq!(run.seed, seed);
+                Some(RunRecord::new(
+                    &self.sweep.hash,
+                    run,
+                    point_values(&self.sweep.points[p]),
+                    &self.plan.configs[p],
+                    self.plan.setup(p),
+                    o,
+                ))
+            })
+            .collect();
+        out.sort_by(|a, b| a.run_id.cmp(&b.run_id));
+        out
     }
 }
 
@@ -710,10 +749,78 @@ fn radio_environment_map(spec: &Spec) -> Value {
 /// over the best cell pays more than landing, to 4.
 pub const PARETO_WEIGHTS: [f64; 9] = [0.8, 0.85, 0.9, 0.95, 1.0, 1.25, 1.5, 2.0, 4.0];
 
-/// Plans the study over `base` (the defaults with the user's `--config` and `--set`): every
-/// point of every part built and checked, nothing run yet.
-pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError> {
-    let started = std::time::Instant::now();
+/// One learning part of the study as a sweep specification: what `aru sweep run
+/// reproduce:NAME` runs and what `aru reproduce` runs, through the same expansion
+/// ([`crate::sweep_spec::expand`]), run ids, seeds and records.
+pub struct BuiltinPart {
+    /// The part's name.
+    pub name: &'static str,
+    /// What it shows, in words.
+    pub what: &'static str,
+    /// Its settings.
+    pub settings: Settings,
+    /// Its methods, in the order of the sweep's last axis.
+    pub methods: Vec<MethodKind>,
+    /// A label per variant (step of the first axis).
+    pub labels: Vec<String>,
+    /// The sweep: the seed (`rl.seed`), the seeds per point (`reproduce.seeds`), the part's
+    /// axis, then `rl.algo`.
+    pub spec: SweepSpec,
+    /// The part's base configuration: the study's base with the part's settings.
+    pub base: Builder,
+}
+
+/// Prefix of the built-in sweep specifications of `aru reproduce`, and of `--quick`'s.
+pub const BUILTIN_PREFIX: &str = "reproduce:";
+/// Prefix of the built-in specifications of `aru reproduce --quick`.
+pub const BUILTIN_QUICK_PREFIX: &str = "reproduce-quick:";
+
+/// The name of part `part`'s built-in sweep specification.
+pub fn builtin_name(part: &str, quick: bool) -> String {
+    if quick {
+        format!("{BUILTIN_QUICK_PREFIX}{part}")
+    } else {
+        format!("{BUILTIN_PREFIX}{part}")
+    }
+}
+
+/// The names of the built-in sweep specifications (`reproduce:PART`, then
+/// `reproduce-quick:PART`), over the embedded defaults.
+pub fn builtin_names() -> Vec<String> {
+    let parts = builtin_parts(&Builder::new(), false)
+        .map(|ps| ps.iter().map(|p| p.name).collect::<Vec<_>>())
+        .unwrap_or_default();
+    [false, true]
+        .iter()
+        .flat_map(|&q| parts.iter().map(move |p| builtin_name(p, q)))
+        .collect()
+}
+
+/// The built-in sweep specification `name` (`reproduce:PART` or `reproduce-quick:PART`) over
+/// the embedded defaults; `None` if `name` has neither prefix; an error naming the parts if
+/// the part is unknown.
+pub fn builtin(name: &str) -> Option<Result<BuiltinPart, String>> {
+    let (quick, part) = if let Some(p) = name.strip_prefix(BUILTIN_QUICK_PREFIX) {
+        (true, p)
+    } else {
+        (false, name.strip_prefix(BUILTIN_PREFIX)?)
+    };
+    let parts = match builtin_parts(&Builder::new(), quick) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(format!("the embedded defaults: {e}"))),
+    };
+    let names: Vec<&str> = parts.iter().map(|p| p.name).collect();
+    Some(parts.into_iter().find(|p| p.name == part).ok_or_else(|| {
+        format!(
+            "no built-in sweep `{name}`: the parts of aru reproduce are {}",
+            names.join(", ")
+        )
+    }))
+}
+
+/// The learning parts of the study over `base` (the defaults with the user's `--config` and
+/// `--set`), as sweep specifications; nothing is built or run.
+pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, ExperimentError> {
     let valid = base.build()?;
     let s = valid.spec();
     let rp = &s.reproduce;
@@ -734,7 +841,6 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
             rp.table_i_grid_sizes.clone(),
         )
     };
-    let seeds: Vec<u64> = (0..nseeds as u64).map(|k| s.rl.seed + k).collect();
     let (ep_key, tuned_key) = if quick {
         ("reproduce.quick_episodes", "reproduce.quick_tuned_episodes")
     } else {
@@ -909,20 +1015,63 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
         } else {
             &table1
         };
-        let sweep = Sweep {
-            axes: vec![
-                d.axis,
-                SweepAxis::one("rl.algo", d.methods.iter().map(|m| string(m.name()))),
-            ],
-            seeds: seeds.clone(),
-        };
-        parts.push(StudyPart {
+        parts.push(BuiltinPart {
             name: d.name,
             what: d.what,
             settings: d.settings,
+            spec: SweepSpec {
+                name: builtin_name(d.name, quick),
+                seed: s.rl.seed,
+                seeds: nseeds,
+                config: None,
+                set: Vec::new(),
+                base: None,
+                axes: vec![
+                    d.axis,
+                    SweepAxis::one("rl.algo", d.methods.iter().map(|m| string(m.name()))),
+                ],
+            },
             methods: d.methods,
             labels: d.labels,
-            plan: Plan::new(b, &sweep, &format!("reproduce study ({})", d.name))?,
+            base: b.clone(),
+        });
+    }
+    Ok(parts)
+}
+
+/// Plans the study over `base` (the defaults with the user's `--config` and `--set`): every
+/// point of every part built and checked, nothing run yet. The learning parts are the
+/// built-in sweep specifications of [`builtin_parts`], expanded as `aru sweep` expands them.
+pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError> {
+    let started = std::time::Instant::now();
+    let valid = base.build()?;
+    let s = valid.spec();
+    let rp = &s.reproduce;
+    let (episodes, tuned_episodes, nseeds) = if quick {
+        (rp.quick_episodes, rp.quick_tuned_episodes, rp.quick_seeds)
+    } else {
+        (rp.episodes, rp.tuned_episodes, rp.seeds)
+    };
+    // The sweep's seeds: run k of every point has seed rl.seed + k (as `aru sweep`).
+    let seeds: Vec<u64> = (0..nseeds as u64)
+        .map(|k| s.rl.seed.wrapping_add(k))
+        .collect();
+    let mut parts = Vec::new();
+    for bp in builtin_parts(base, quick)? {
+        let ex = expand(&bp.spec, bp.base.clone())?;
+        let sweep = Sweep {
+            axes: bp.spec.axes.clone(),
+            seeds: seeds.clone(),
+        };
+        let plan = Plan::new(&bp.base, &sweep, &format!("reproduce study ({})", bp.name))?;
+        parts.push(StudyPart {
+            name: bp.name,
+            what: bp.what,
+            settings: bp.settings,
+            methods: bp.methods,
+            labels: bp.labels,
+            plan,
+            sweep: ex,
             outputs: Vec::new(),
         });
     }

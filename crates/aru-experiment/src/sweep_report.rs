@@ -192,6 +192,8 @@ pub enum Verdict {
 /// A claim of the paper tested on the sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClaimResult {
+    /// The claim's id, the same as in `aru reproduce`'s results.json.
+    pub id: &'static str,
     /// The claim, as the paper makes it.
     pub claim: &'static str,
     /// The rule that decides it.
@@ -248,8 +250,9 @@ fn fmt_map(m: &BTreeMap<&str, f64>) -> String {
         .join(", ")
 }
 
-fn nt(claim: &'static str, rule: &'static str, why: String) -> ClaimResult {
+fn nt(id: &'static str, claim: &'static str, rule: &'static str, why: String) -> ClaimResult {
     ClaimResult {
+        id,
         claim,
         rule,
         verdict: Verdict::NotTestable,
@@ -292,7 +295,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
     let c1 = "MDP does better on small grids and in less time";
     let r1 = "on the smallest grid of the size axis (pooled over the other axes and seeds): MDP's median exact expected return is at least every learner's, and its median time to a policy is below every learner's";
     if !has("mdp") || learners.is_empty() || sizes.len() < 2 {
-        out.push(nt(c1, r1, "needs rl.algo with mdp and a learner, and a grid-size axis (grid.cells_x) of two or more sizes".into()));
+        out.push(nt("mdp-small", c1, r1, "needs rl.algo with mdp and a learner, and a grid-size axis (grid.cells_x) of two or more sizes".into()));
     } else {
         let rs = at_size(sizes[0]);
         let ret = by_method(&rs, |r| r.expected_return);
@@ -303,6 +306,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
             .iter()
             .all(|l| g(&ret, "mdp") >= g(&ret, l) - 1e-9 && g(&time, "mdp") < g(&time, l));
         out.push(ClaimResult {
+            id: "mdp-small",
             claim: c1,
             rule: r1,
             verdict: verdict(ok),
@@ -320,6 +324,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
     let r2 = "on the largest grid of the size axis: SARSA's median exact expected return is at least every other learner's, and its median greedy flight (steps) is longer than Q-learning's";
     if !has("sarsa") || !has("q-learning") || sizes.len() < 2 {
         out.push(nt(
+            "sarsa-large",
             c2,
             r2,
             "needs rl.algo with sarsa and q-learning, and a grid-size axis of two or more sizes"
@@ -336,6 +341,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
             .all(|l| g(&ret, "sarsa") >= g(&ret, l) - 1e-9)
             && g(&steps, "sarsa") > g(&steps, "q-learning");
         out.push(ClaimResult {
+            id: "sarsa-large",
             claim: c2,
             rule: r2,
             verdict: verdict(ok),
@@ -357,7 +363,12 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         .filter(|r| r.method != "mdp" && r.scenario == "grid")
         .collect();
     if lr.is_empty() {
-        out.push(nt(c3, r3, "no learner run on the grid scenario".into()));
+        out.push(nt(
+            "shortest-path",
+            c3,
+            r3,
+            "no learner run on the grid scenario".into(),
+        ));
     } else {
         let k = lr
             .iter()
@@ -365,6 +376,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
             .count();
         let f = k as f64 / lr.len() as f64;
         out.push(ClaimResult {
+            id: "shortest-path",
             claim: c3,
             rule: r3,
             verdict: verdict(f >= 0.95),
@@ -380,11 +392,17 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
     let c4 = "MDP's average reward is almost constant";
     let r4 = "MDP's median standard deviation of the per-episode average reward is below half of every learner's (MDP flies a fixed greedy policy while the learners explore: a confound, named)";
     if !has("mdp") || learners.is_empty() {
-        out.push(nt(c4, r4, "needs rl.algo with mdp and a learner".into()));
+        out.push(nt(
+            "mdp-constant",
+            c4,
+            r4,
+            "needs rl.algo with mdp and a learner".into(),
+        ));
     } else {
         let sd = by_method(&all, |r| r.avg_reward_std);
         let ok = learners.iter().all(|l| sd["mdp"] < 0.5 * sd[*l]);
         out.push(ClaimResult {
+            id: "mdp-constant",
             claim: c4,
             rule: r4,
             verdict: verdict(ok),
@@ -397,6 +415,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
     let r5 = "median first episode with the consistent ratio (eq. 9) <= rl.delta (runs that never reach it count as their episode count): MDP's is the smallest and SARSA's the largest of the methods run";
     if !has("mdp") || !has("sarsa") || learners.len() < 2 {
         out.push(nt(
+            "delta-first",
             c5,
             r5,
             "needs rl.algo with mdp, sarsa and another learner".into(),
@@ -407,6 +426,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
         let max = ep.values().copied().fold(f64::NEG_INFINITY, f64::max);
         let ok = ep["mdp"] <= min && ep["sarsa"] >= max && ep["mdp"] < ep["sarsa"];
         out.push(ClaimResult {
+            id: "delta-first",
             claim: c5,
             rule: r5,
             verdict: verdict(ok),
@@ -441,6 +461,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
             let i = form("inverse-sigmoid");
             let ok = s.iter().all(|(m, g)| i.get(m).is_some_and(|gi| *gi > *g));
             out.push(ClaimResult {
+                id: "inverse-sigmoid",
                 claim: c6,
                 rule: r6,
                 verdict: verdict(ok),
@@ -452,6 +473,7 @@ pub fn claims(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<ClaimResult> {
             });
         }
         _ => out.push(nt(
+            "inverse-sigmoid",
             c6,
             r6,
             "needs an axis grid.reward with \"sigmoid\" and \"inverse-sigmoid\"".into(),

@@ -13,8 +13,8 @@ use crate::output::{OutputSet, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_experiment::stats::{mean_band_points, smoothing};
 use aru_experiment::study::{
-    ClaimOut, MethodStats, PartOut, Results, StudyPart, VariantOut, Verdict as StudyVerdict, f3,
-    kn, mq, plan_study, sp,
+    ClaimOut, MethodStats, PartOut, Results, StudyPart, VariantOut, Verdict as StudyVerdict,
+    builtin_name, f3, kn, mq, plan_study, sp,
 };
 use aru_experiment::{Builder, MethodKind};
 use aru_report::{Block, Claim, Report, ReportFigure, Section, Series, Table, Verdict};
@@ -725,6 +725,58 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
             nc.altitude_m, w.p[0], w.p[1], w.q[0], w.q[1], w.f_p, w.f_q, w.f_mid, 0.5 * (w.f_p + w.f_q)
         ),
         None => "No witness found on this grid.".into(),
+    }));
+    rep.push(Block::Section(s));
+
+    // The learning parts as the sweeps they are: each part is the built-in specification
+    // `reproduce:PART` (`reproduce-quick:PART` with --quick), expanded, run and recorded as
+    // `aru sweep` does; sweeps/PART holds its resolved spec, its table (as `aru sweep merge
+    // --no-times`) and its `aru sweep report`.
+    let sweep_rows: Vec<Vec<String>> = {
+        use rayon::prelude::*;
+        study
+            .parts
+            .par_iter()
+            .map(|p| -> Result<Vec<String>> {
+                let d = out(&format!("sweeps/{}", p.name));
+                std::fs::create_dir_all(&d)
+                    .with_context(|| format!("cannot create {}", d.display()))?;
+                let recs = p.records();
+                write_atomic(&d.join("sweep.toml"), p.sweep.resolved.as_bytes())?;
+                write_atomic(
+                    &d.join("runs.csv"),
+                    aru_experiment::sweep_spec::merge_csv(&p.sweep.columns, &recs, false)
+                        .as_bytes(),
+                )?;
+                crate::cmd::sweep_report::write_into(&p.sweep, &recs, &d)?;
+                Ok(vec![
+                    p.name.to_string(),
+                    builtin_name(p.name, study.quick),
+                    p.sweep.hash.clone(),
+                    recs.len().to_string(),
+                    format!("sweeps/{}/report.html", p.name),
+                ])
+            })
+            .collect::<Result<_>>()?
+    };
+    let mut s = Section::new("The study as sweeps");
+    s.push(Block::paragraph(format!(
+        "Each learning part above is a built-in sweep specification, expanded, run and recorded by the engine of aru sweep: the same run ids, seeds (rl.seed plus the seed index, common to every point) and records. sweeps/PART/ holds the resolved specification (sweep.toml), the table of its runs (runs.csv, as aru sweep merge --no-times writes it) and its aru sweep report (report.html, figures of each metric against the part's axis per method with Student-t 95% bands, and the claims by the sweep's generic rules; the claims above use the study's rules on its tables). To run a part alone, larger or on a cluster: aru sweep run {0} --out DIR (add --shard K/N), or aru sweep slurm {0} --shards N --out DIR; aru sweep spec {0} prints it to edit as your own sweep. With the embedded defaults the records equal these tables; a --config or --set given to aru reproduce changes the base, so the hash differs.",
+        builtin_name("PART", study.quick)
+    )));
+    s.push(Block::Table(Table {
+        caption: Some("The parts as sweeps.".into()),
+        header: [
+            "part",
+            "built-in specification",
+            "sweep hash",
+            "runs",
+            "sweep report",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect(),
+        rows: sweep_rows,
     }));
     rep.push(Block::Section(s));
 

@@ -14,6 +14,7 @@ use crate::output::{ensure_dir, write_atomic};
 use anyhow::{Context, Result};
 use aru_experiment::method::method;
 use aru_experiment::run::{Setup, run_one};
+use aru_experiment::study::{builtin_name, builtin_parts};
 use aru_experiment::sweep::setup_key;
 use aru_experiment::sweep_spec::{
     Expanded, RunRecord, Shard, SpecError, SweepSpec, check_points, expand, merge_csv,
@@ -46,12 +47,26 @@ pub enum SweepAction {
     Merge(MergeArgs),
     /// Figures of every metric against every axis per method, and the paper's claims.
     Report(ReportArgs),
+    /// Print a specification as resolved (every key of its base configuration), e.g. a
+    /// built-in part of `aru reproduce` to edit and run as your own sweep.
+    Spec(SpecArgs),
+    /// List the built-in specifications: the parts of `aru reproduce` (and of --quick).
+    List,
+}
+
+/// Arguments of `aru sweep spec`.
+#[derive(Debug, clap::Args)]
+pub struct SpecArgs {
+    /// A sweep specification file, or a built-in one (`reproduce:PART`,
+    /// `reproduce-quick:PART`; see `aru sweep list`).
+    pub spec: PathBuf,
 }
 
 /// Arguments of `aru sweep run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// The sweep specification (TOML).
+    /// The sweep specification (TOML), or a built-in one: `reproduce:PART` or
+    /// `reproduce-quick:PART` (the parts of `aru reproduce`; see `aru sweep list`).
     pub spec: PathBuf,
     /// Sweep directory: sweep.toml, runs/<id>.json, claims/.
     #[arg(long, value_name = "DIR")]
@@ -70,7 +85,7 @@ pub struct RunArgs {
 /// Arguments of `aru sweep slurm`.
 #[derive(Debug, clap::Args)]
 pub struct SlurmArgs {
-    /// The sweep specification (TOML).
+    /// The sweep specification (TOML), or a built-in one (`reproduce:PART`).
     pub spec: PathBuf,
     /// Array tasks (shards).
     #[arg(long, value_name = "N")]
@@ -134,15 +149,106 @@ pub fn run(args: &SweepArgs, config: Option<&Path>, sets: &[String]) -> Result<(
         SweepAction::Slurm(a) => slurm(a),
         SweepAction::Merge(a) => merge(a),
         SweepAction::Report(a) => report(a),
+        SweepAction::Spec(a) => {
+            let (_, ex) = load(&a.spec)?;
+            print!("{}", ex.resolved);
+            Ok(())
+        }
+        SweepAction::List => {
+            for p in builtin_parts(&aru_experiment::Builder::new(), false)? {
+                let runs: usize = p.spec.seeds
+                    * p.spec
+                        .axes
+                        .iter()
+                        .map(|a| a.values.len())
+                        .product::<usize>();
+                println!(
+                    "{:<28} {:<28} {:>5} runs ({:>4} with --quick's)  {}",
+                    builtin_name(p.name, false),
+                    builtin_name(p.name, true),
+                    runs,
+                    builtin_parts(&aru_experiment::Builder::new(), true)?
+                        .iter()
+                        .find(|q| q.name == p.name)
+                        .map_or(0, |q| {
+                            q.spec.seeds
+                                * q.spec
+                                    .axes
+                                    .iter()
+                                    .map(|a| a.values.len())
+                                    .product::<usize>()
+                        }),
+                    short_what(p.what)
+                );
+            }
+            Ok(())
+        }
     }
+}
+
+/// The first clause of a part's description.
+fn short_what(what: &str) -> &str {
+    let mut end = what.len();
+    for sep in [". ", " (", ": "] {
+        if let Some(i) = what.find(sep) {
+            end = end.min(i);
+        }
+    }
+    what[..end].trim_end_matches('.')
+}
+
+/// The built-in specification `name` refers to, if any.
+fn builtin_spec(path: &Path) -> Option<Result<(SweepSpec, Expanded)>> {
+    let name = path.to_str()?;
+    let bp = match aru_experiment::study::builtin(name)? {
+        Ok(bp) => bp,
+        Err(m) => {
+            return Some(Err(user_error(
+                m,
+                Some("`aru sweep list` lists the built-in specifications".into()),
+            )));
+        }
+    };
+    Some(
+        expand(&bp.spec, bp.base)
+            .map(|ex| (bp.spec, ex))
+            .map_err(spec_error),
+    )
+}
+
+/// Reads the scene file the base configuration of `ex` names (relative to the spec, or to the
+/// file that set it), unless it is embedded (the built-in specifications). The key keeps its
+/// value, so the spec hash does not depend on where the sweep runs.
+fn read_scene(ex: &mut Expanded) -> Result<()> {
+    if ex.base.has_scene_bytes() {
+        return Ok(());
+    }
+    let Some((raw, path, origin)) = ex.base.scene_file_request() else {
+        return Ok(());
+    };
+    let bytes = std::fs::read(&path).map_err(|e| {
+        user_error(
+            format!(
+                "scene.file = {raw:?} ({origin}): cannot read {}: {e}",
+                path.display()
+            ),
+            Some("in a sweep spec a relative path is relative to the spec's directory".into()),
+        )
+    })?;
+    ex.base.scene_file_bytes(&path.display().to_string(), bytes);
+    Ok(())
 }
 
 fn spec_error(e: SpecError) -> anyhow::Error {
     user_error(e.message, e.hint)
 }
 
-/// Reads, parses and expands the spec at `path` (its `config` relative to its directory).
+/// Reads, parses and expands the spec at `path` (its `config` relative to its directory), or
+/// the built-in specification `path` names (`reproduce:PART`, `reproduce-quick:PART`).
 pub fn load(path: &Path) -> Result<(SweepSpec, Expanded)> {
+    if let Some(b) = builtin_spec(path) {
+        return b;
+    }
     let text = std::fs::read_to_string(path).map_err(|e| {
         user_error(
             format!("sweep spec {}: cannot read: {e}", path.display()),
@@ -341,7 +447,8 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    let (spec, ex) = load(&a.spec)?;
+    let (spec, mut ex) = load(&a.spec)?;
+    read_scene(&mut ex)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -515,13 +622,19 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
     if a.jobs == 0 {
         return Err(user_error("--jobs 0: at least 1 CPU per task", None));
     }
-    let (spec, ex) = load(&a.spec)?;
+    let (spec, mut ex) = load(&a.spec)?;
+    read_scene(&mut ex)?;
     check_points(&spec.name, &ex)?;
     claim_dir(&a.out, &ex)?;
     ensure_dir(&a.out.join("logs"))?;
     let aru = std::env::current_exe().context("cannot find the aru binary's path")?;
-    let spec_abs = std::fs::canonicalize(&a.spec)
-        .with_context(|| format!("cannot resolve {}", a.spec.display()))?;
+    // A built-in specification is passed on by name; a file by its absolute path.
+    let spec_abs = if builtin_spec(&a.spec).is_some() {
+        a.spec.clone()
+    } else {
+        std::fs::canonicalize(&a.spec)
+            .with_context(|| format!("cannot resolve {}", a.spec.display()))?
+    };
     let dir = std::fs::canonicalize(&a.out)
         .with_context(|| format!("cannot resolve {}", a.out.display()))?;
     let q = |p: &Path| sh_quote(&p.display().to_string());

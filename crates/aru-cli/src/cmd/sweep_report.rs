@@ -20,7 +20,15 @@ pub fn write(ex: &Expanded, records: &[RunRecord], out_dir: &Path, force: bool) 
         ));
     }
     let set = OutputSet::begin(out_dir, "--out", "sweep report", force)?;
-    let out = set.dir().to_path_buf();
+    let summary = write_into(ex, records, set.dir())?;
+    set.commit()?;
+    println!("{summary}: {}", out_dir.join("report.html").display());
+    Ok(())
+}
+
+/// Writes the report of `records` into the directory `out` (which exists): the figures, the
+/// claims and `report.html`. Returns a one-line summary.
+pub fn write_into(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<String> {
     let figs = axis_figures(&ex.axes, records);
     let mut blocks = vec![Block::Paragraph(format!(
         "Sweep {}: {} of {} runs. Each point is the mean over the runs at that axis value \
@@ -75,6 +83,7 @@ pub fn write(ex: &Expanded, records: &[RunRecord], out_dir: &Path, force: bool) 
         .iter()
         .map(|c| {
             serde_json::json!({
+                "id": c.id,
                 "claim": c.claim,
                 "rule": c.rule,
                 "verdict": match c.verdict {
@@ -118,18 +127,15 @@ pub fn write(ex: &Expanded, records: &[RunRecord], out_dir: &Path, force: bool) 
         &out.join("claims.json"),
         &serde_json::json!({ "spec_hash": ex.hash, "runs": records.len(), "claims": claim_json, "figures": files }),
     )?;
-    set.commit()?;
     let held = cs.iter().filter(|c| c.verdict == Verdict::Held).count();
     let tested = cs
         .iter()
         .filter(|c| c.verdict != Verdict::NotTestable)
         .count();
-    println!(
-        "sweep {}: {} figures, {tested} of {} claims testable ({held} held): {}",
+    Ok(format!(
+        "sweep {}: {} figures, {tested} of {} claims testable ({held} held)",
         ex.hash,
         files.len(),
         cs.len(),
-        out_dir.join("report.html").display()
-    );
-    Ok(())
+    ))
 }

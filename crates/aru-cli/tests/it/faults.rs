@@ -8,18 +8,23 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Every file of a directory (not recursive) with its bytes.
+/// Every file of a directory with its bytes, by its path relative to `dir` (recursive:
+/// `reproduce` writes `sweeps/PART/...`).
 fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            (
-                e.file_name().into_string().unwrap(),
-                std::fs::read(e.path()).unwrap(),
-            )
-        })
-        .collect()
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                let rel = p.strip_prefix(root).unwrap().to_str().unwrap().to_string();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
 }
 
 /// The hidden leftovers of killed runs beside `out`.
@@ -44,11 +49,13 @@ fn is_complete(set: &BTreeMap<String, Vec<u8>>) -> bool {
         .iter()
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
-    let present: Vec<String> = set
+    // The marker lists the top-level entries.
+    let mut present: Vec<String> = set
         .keys()
         .filter(|k| *k != ".aru-output")
-        .cloned()
+        .map(|k| k.split('/').next().unwrap().to_string())
         .collect();
+    present.dedup();
     listed == present
 }
 

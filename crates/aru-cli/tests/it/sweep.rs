@@ -404,3 +404,82 @@ fn the_slurm_scripts_and_the_report_are_written() {
         assert!(p.join("S/report").join(f).is_file(), "{f}");
     }
 }
+
+/// `aru reproduce` is its built-in sweeps: each part's table in sweeps/PART equals, byte for
+/// byte, what `aru sweep run reproduce-quick:PART` and `aru sweep merge --no-times` give (the
+/// same spec hash, run ids, seeds and numbers; the records cross JSON, so a float that did
+/// not read back exactly would show); the printed spec, saved as a file beside the city's
+/// scene, is the same sweep.
+#[test]
+fn reproduce_parts_are_the_builtin_sweeps_byte_for_byte() {
+    let d = tmp();
+    let p = d.path();
+    ok(p, &["reproduce", "--quick", "--out", "r"]);
+    for part in ["city", "paper-rule", "updown"] {
+        let name = format!("reproduce-quick:{part}");
+        let out = format!("s-{part}");
+        ok(p, &["sweep", "run", &name, "--out", &out, "--jobs", "2"]);
+        let table = merged(p, &[&out], &format!("{part}.csv"));
+        let from_reproduce =
+            std::fs::read_to_string(p.join(format!("r/sweeps/{part}/runs.csv"))).unwrap();
+        assert_eq!(table, from_reproduce, "{part}: the tables differ");
+        assert!(table.lines().count() > 6, "{part}: {table}");
+        assert_eq!(
+            std::fs::read_to_string(p.join(format!("{out}/sweep.toml"))).unwrap(),
+            std::fs::read_to_string(p.join(format!("r/sweeps/{part}/sweep.toml"))).unwrap(),
+            "{part}: the resolved specs differ"
+        );
+    }
+    // The printed spec as the user's own file: its scene.file is relative to the spec.
+    let spec = ok(p, &["sweep", "spec", "reproduce-quick:city"]);
+    assert!(
+        spec.contains("file = \"examples/scenes/city.geojson\""),
+        "{spec}"
+    );
+    std::fs::create_dir_all(p.join("mine/examples/scenes")).unwrap();
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/scenes/city.geojson"
+        ),
+        p.join("mine/examples/scenes/city.geojson"),
+    )
+    .unwrap();
+    std::fs::write(p.join("mine/city.toml"), &spec).unwrap();
+    ok(p, &["sweep", "run", "mine/city.toml", "--out", "s-mine"]);
+    assert_eq!(
+        merged(p, &["s-mine"], "mine.csv"),
+        std::fs::read_to_string(p.join("r/sweeps/city/runs.csv")).unwrap()
+    );
+    // Without the scene beside it, the spec is refused naming the key and the path.
+    std::fs::write(p.join("lost.toml"), &spec).unwrap();
+    let err = fails(p, &["sweep", "run", "lost.toml", "--out", "s-lost"]);
+    assert!(
+        err.contains("scene.file") && err.contains("examples/scenes/city.geojson"),
+        "{err}"
+    );
+    // An unknown part names the parts.
+    let err = fails(p, &["sweep", "run", "reproduce:nope", "--out", "x"]);
+    assert!(err.contains("size-tuned") && err.contains("hint:"), "{err}");
+    // The list names every part with both names.
+    let list = ok(p, &["sweep", "list"]);
+    for part in [
+        "main",
+        "gamma",
+        "size-table-i",
+        "size-tuned",
+        "literal",
+        "paper-rule",
+        "updown",
+        "city",
+    ] {
+        assert!(list.contains(&format!("reproduce:{part} ")), "{list}");
+        assert!(list.contains(&format!("reproduce-quick:{part} ")), "{list}");
+    }
+    // The report's sweep claims carry the study's claim ids.
+    let c: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(p.join("r/sweeps/city/claims.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(c["claims"][0]["id"], "mdp-small");
+}
