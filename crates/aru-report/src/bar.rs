@@ -9,8 +9,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::colormap::series_color;
 use crate::font::FAMILY;
 use crate::render::{
-    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, nice_ticks, pad_range,
-    render,
+    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, fmt_tick_in,
+    nice_ticks, pad_range, render,
 };
 use crate::{Figure, ReportError};
 
@@ -189,7 +189,8 @@ impl Plot for Prepared<'_, '_> {
         let mut chart = builder
             .build_cartesian_2d(0.0..n as f64, self.y_range.0..self.y_range.1)
             .map_err(draw_err)?;
-        let fy = |v: &f64| fmt_tick(*v);
+        let y_span = self.y_range.1 - self.y_range.0;
+        let fy = |v: &f64| fmt_tick_in(*v, y_span);
         chart
             .configure_mesh()
             .disable_x_mesh()

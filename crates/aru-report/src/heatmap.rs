@@ -16,7 +16,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::colormap::{NAN_COLOR, viridis};
 use crate::font::FAMILY;
 use crate::render::{
-    PLACEHOLDER, Plot, Sizes, Target, bad, check_size, draw_err, fmt_tick, pad_range, render,
+    PLACEHOLDER, Plot, Sizes, Target, bad, check_size, draw_err, fmt_tick, fmt_tick_in, pad_range,
+    render,
 };
 use crate::{Figure, Heatmap, ReportError};
 
@@ -399,7 +400,12 @@ impl Plot for Prepared<'_, '_> {
                 self.y_range.0..self.y_range.1,
             )
             .map_err(draw_err)?;
-        let fmt = |v: &f64| fmt_tick(*v);
+        let spans = (
+            self.x_range.1 - self.x_range.0,
+            self.y_range.1 - self.y_range.0,
+        );
+        let fmt_x = |v: &f64| fmt_tick_in(*v, spans.0);
+        let fmt = |v: &f64| fmt_tick_in(*v, spans.1);
         chart
             .configure_mesh()
             .disable_x_mesh()
@@ -410,7 +416,7 @@ impl Plot for Prepared<'_, '_> {
             .y_labels(7)
             .label_style(tick_font.clone())
             .axis_desc_style(label_font.clone())
-            .x_label_formatter(&fmt)
+            .x_label_formatter(&fmt_x)
             .y_label_formatter(&fmt)
             .draw()
             .map_err(draw_err)?;

@@ -13,8 +13,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::colormap::series_color;
 use crate::font::FAMILY;
 use crate::render::{
-    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, nice_ticks, pad_range,
-    render,
+    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, fmt_tick_in,
+    nice_ticks, pad_range, render,
 };
 use crate::{Figure, LineChart, ReportError};
 
@@ -330,9 +330,13 @@ impl Plot for Prepared<'_, '_> {
                 self.y_range.0..self.y_range.1,
             )
             .map_err(draw_err)?;
-        let fx = |v: &f64| fmt_tick(*v);
+        let (x_span, y_span) = (
+            self.x_range.1 - self.x_range.0,
+            self.y_range.1 - self.y_range.0,
+        );
+        let fx = |v: &f64| fmt_tick_in(*v, x_span);
         let fy_log = |v: &f64| fmt_tick(10f64.powf(*v));
-        let fy_lin = |v: &f64| fmt_tick(*v);
+        let fy_lin = |v: &f64| fmt_tick_in(*v, y_span);
         {
             let mut mesh = chart.configure_mesh();
             mesh.x_desc(c.x_label)

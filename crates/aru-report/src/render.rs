@@ -233,6 +233,12 @@ pub(crate) fn nice_ticks(lo: f64, hi: f64, max_n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// A tick label on an axis spanning `span`: a value within a billionth of the span of zero is
+/// zero (a tick stepped to -1.1e-16 prints as 0, not in exponent form).
+pub(crate) fn fmt_tick_in(v: f64, span: f64) -> String {
+    fmt_tick(if v.abs() <= span.abs() * 1e-9 { 0.0 } else { v })
+}
+
 /// A tick label: few digits, no float noise (0.30000000000000004 prints as 0.3).
 pub(crate) fn fmt_tick(v: f64) -> String {
     if !v.is_finite() {
@@ -268,6 +274,9 @@ mod tests {
         assert_eq!(fmt_tick(2500000.0), "2.5e6");
         assert_eq!(fmt_tick(0.0), "0");
         assert_eq!(fmt_tick(125.5), "125.5");
+        // A tick stepped near zero on a wide axis is zero; a small value on a small axis is not.
+        assert_eq!(fmt_tick_in(-1.1102230246251565e-16, 1.4), "0");
+        assert_eq!(fmt_tick_in(1e-5, 4e-5), "1e-5");
     }
 
     #[test]

@@ -40,8 +40,12 @@ pub fn write_into(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<St
     let mut files = Vec::new();
     let mut fig_blocks = Vec::new();
     for f in &figs {
-        let axis_name = ex.axes[f.axis].keys.join("+");
-        let title = format!("{} against {}", f.metric_label, axis_name);
+        let keys = &ex.axes[f.axis].keys;
+        let title = if keys.len() > 1 {
+            format!("{} against {} (zipped)", f.metric_label, keys[0])
+        } else {
+            format!("{} against {}", f.metric_label, keys[0])
+        };
         let series: Vec<Series> = f
             .curves
             .iter()
@@ -69,7 +73,12 @@ pub fn write_into(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<St
             600,
         )
         .with_context(|| format!("cannot draw `{title}`"))?;
-        let stem = format!("{}_vs_{}", f.metric, axis_name.replace(['.', '+'], "_"));
+        // Named by the axis's first key (a key is on one axis only).
+        let stem = format!(
+            "{}_vs_{}",
+            f.metric,
+            ex.axes[f.axis].keys[0].replace('.', "_")
+        );
         write_atomic(&out.join(format!("{stem}.png")), &fig.png)?;
         write_atomic(&out.join(format!("{stem}.svg")), fig.svg.as_bytes())?;
         files.push(stem.clone());

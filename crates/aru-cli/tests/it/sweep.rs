@@ -398,8 +398,8 @@ fn the_slurm_scripts_and_the_report_are_written() {
     assert_eq!(cs[5]["verdict"], "not testable with this sweep");
     for f in [
         "report.html",
-        "greedy_return_vs_grid_cells_x_grid_cells_y.png",
-        "success_vs_grid_cells_x_grid_cells_y.svg",
+        "greedy_return_vs_grid_cells_x.png",
+        "success_vs_grid_cells_x.svg",
     ] {
         assert!(p.join("S/report").join(f).is_file(), "{f}");
     }
