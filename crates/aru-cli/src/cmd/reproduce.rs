@@ -732,12 +732,12 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     // `reproduce:PART` (`reproduce-quick:PART` with --quick), expanded, run and recorded as
     // `aru sweep` does; sweeps/PART holds its resolved spec, its table (as `aru sweep merge
     // --no-times`) and its `aru sweep report`.
-    let sweep_rows: Vec<Vec<String>> = {
+    let swept: Vec<(Vec<String>, Vec<aru_experiment::sweep_report::ClaimResult>)> = {
         use rayon::prelude::*;
         study
             .parts
             .par_iter()
-            .map(|p| -> Result<Vec<String>> {
+            .map(|p| -> Result<_> {
                 let d = out(&format!("sweeps/{}", p.name));
                 std::fs::create_dir_all(&d)
                     .with_context(|| format!("cannot create {}", d.display()))?;
@@ -749,16 +749,50 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
                         .as_bytes(),
                 )?;
                 crate::cmd::sweep_report::write_into(&p.sweep, &recs, &d)?;
-                Ok(vec![
+                let row = vec![
                     p.name.to_string(),
                     builtin_name(p.name, study.quick),
                     p.sweep.hash.clone(),
                     recs.len().to_string(),
                     format!("sweeps/{}/report.html", p.name),
-                ])
+                ];
+                Ok((
+                    row,
+                    aru_experiment::sweep_report::claims(&p.sweep.axes, &recs),
+                ))
             })
             .collect::<Result<_>>()?
     };
+    let verdict_word = |v: aru_experiment::sweep_report::Verdict| match v {
+        aru_experiment::sweep_report::Verdict::Held => "held",
+        aru_experiment::sweep_report::Verdict::DidNotHold => "did not hold",
+        aru_experiment::sweep_report::Verdict::NotTestable => "-",
+    };
+    let claim_ids: Vec<&str> = swept
+        .first()
+        .map(|(_, cs)| cs.iter().map(|c| c.id).collect())
+        .unwrap_or_default();
+    let per_part_rows: Vec<Vec<String>> = claim_ids
+        .iter()
+        .enumerate()
+        .map(|(i, id)| {
+            let mut row = vec![
+                id.to_string(),
+                results
+                    .claims
+                    .iter()
+                    .find(|c| c.id == *id)
+                    .map_or("-".into(), |c| c.verdict.name().to_string()),
+            ];
+            row.extend(swept.iter().map(|(_, cs)| {
+                cs.get(i)
+                    .map_or("-", |c| verdict_word(c.verdict))
+                    .to_string()
+            }));
+            row
+        })
+        .collect();
+    let sweep_rows: Vec<Vec<String>> = swept.iter().map(|(r, _)| r.clone()).collect();
     let mut s = Section::new("The study as sweeps");
     s.push(Block::paragraph(format!(
         "Each learning part above is a built-in sweep specification, expanded, run and recorded by the engine of aru sweep: the same run ids, seeds (rl.seed plus the seed index, common to every point) and records. sweeps/PART/ holds the resolved specification (sweep.toml), the table of its runs (runs.csv, as aru sweep merge --no-times writes it) and its aru sweep report (report.html, figures of each metric against the part's axis per method with Student-t 95% bands, and the claims by the sweep's generic rules; the claims above use the study's rules on its tables). To run a part alone, larger or on a cluster: aru sweep run {0} --out DIR (add --shard K/N), or aru sweep slurm {0} --shards N --out DIR; aru sweep spec {0} prints it to edit as your own sweep. With the embedded defaults the records equal these tables; a --config or --set given to aru reproduce changes the base, so the hash differs.",
@@ -777,6 +811,13 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         .map(|x| x.to_string())
         .collect(),
         rows: sweep_rows,
+    }));
+    let mut header = vec!["claim".to_string(), "study's rule".to_string()];
+    header.extend(study.parts.iter().map(|p| p.name.to_string()));
+    s.push(Block::Table(Table {
+        caption: Some("Each claim's verdict by the study's rule (the claims above, on the parts its rule names) and by the sweep's generic rule on each part alone (- where the part cannot test it; each sweep report gives the rule and the numbers). The parts differ in settings (Table I or tuned), grid and reward, so a claim can hold on one part and not on another: the verdict depends on the experiment, and these are its experiments.".into()),
+        header,
+        rows: per_part_rows,
     }));
     rep.push(Block::Section(s));
 
