@@ -32,8 +32,31 @@ pub fn base(file: Option<&Path>, sets: &[String]) -> Result<Builder> {
 /// when `--set` (or anything else) set it; the key is then set to the resolved path, with its
 /// origin kept, so a configuration saved beside results finds the same file.
 pub fn scene_file(b: &mut Builder) -> Result<()> {
-    let Some((raw, path, origin)) = b.scene_file_request() else {
+    let Some(path) = read_scene_file(
+        b,
+        "a relative path is relative to the configuration file that sets it (the current directory for --set)",
+    )?
+    else {
         return Ok(());
+    };
+    let origin = b.origin("scene.file");
+    let absolute = std::path::absolute(&path).unwrap_or(path);
+    b.set(
+        "scene.file",
+        Value::String(absolute.display().to_string()),
+        origin,
+    );
+    Ok(())
+}
+
+/// Reads the file `scene.file` names into the builder (unless its bytes are there already),
+/// leaving the key as it is; the path read, if any. `hint` explains relative paths.
+pub fn read_scene_file(b: &mut Builder, hint: &str) -> Result<Option<std::path::PathBuf>> {
+    if b.has_scene_bytes() {
+        return Ok(None);
+    }
+    let Some((raw, path, origin)) = b.scene_file_request() else {
+        return Ok(None);
     };
     let bytes = std::fs::read(&path).map_err(|e| {
         crate::error::user_error(
@@ -41,21 +64,11 @@ pub fn scene_file(b: &mut Builder) -> Result<()> {
                 "scene.file = {raw:?} ({origin}): cannot read {}: {e}",
                 path.display()
             ),
-            Some(
-                "a relative path is relative to the configuration file that sets it (the current directory for --set)"
-                    .into(),
-            ),
+            Some(hint.into()),
         )
     })?;
-    let shown = path.display().to_string();
-    let absolute = std::path::absolute(&path).unwrap_or(path);
-    b.set(
-        "scene.file",
-        Value::String(absolute.display().to_string()),
-        origin,
-    );
-    b.scene_file_bytes(&shown, bytes);
-    Ok(())
+    b.scene_file_bytes(&path.display().to_string(), bytes);
+    Ok(Some(path))
 }
 
 /// Reads a configuration saved beside results (`aru eval`): that file, then `--set`.

@@ -220,22 +220,10 @@ fn builtin_spec(path: &Path) -> Option<Result<(SweepSpec, Expanded)>> {
 /// file that set it), unless it is embedded (the built-in specifications). The key keeps its
 /// value, so the spec hash does not depend on where the sweep runs.
 fn read_scene(ex: &mut Expanded) -> Result<()> {
-    if ex.base.has_scene_bytes() {
-        return Ok(());
-    }
-    let Some((raw, path, origin)) = ex.base.scene_file_request() else {
-        return Ok(());
-    };
-    let bytes = std::fs::read(&path).map_err(|e| {
-        user_error(
-            format!(
-                "scene.file = {raw:?} ({origin}): cannot read {}: {e}",
-                path.display()
-            ),
-            Some("in a sweep spec a relative path is relative to the spec's directory".into()),
-        )
-    })?;
-    ex.base.scene_file_bytes(&path.display().to_string(), bytes);
+    crate::config::read_scene_file(
+        &mut ex.base,
+        "in a sweep spec a relative path is relative to the spec's directory",
+    )?;
     Ok(())
 }
 
@@ -318,6 +306,9 @@ fn claim_dir(dir: &Path, ex: &Expanded) -> Result<()> {
     write_atomic(&dir.join("spec-hash"), format!("{}\n", ex.hash).as_bytes())
 }
 
+/// Threads reading record files.
+const IO_THREADS: usize = 16;
+
 /// The records of `dir/runs` (in parallel); a record of another sweep is an error.
 fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
     let runs = dir.join("runs");
@@ -333,7 +324,14 @@ fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
         }
     }
     paths.sort();
-    let recs: Vec<RunRecord> = paths
+    // Reading many small files is bound by the file system's latency, not by the CPU (a cold
+    // cache: 8.0 s for 100,000 records on two threads): more threads than cores keep more
+    // reads in flight.
+    let io = rayon::ThreadPoolBuilder::new()
+        .num_threads(IO_THREADS)
+        .build()
+        .context("cannot start the reading threads")?;
+    let recs: Vec<RunRecord> = io.install(|| paths
         .par_iter()
         .map(|p| -> Result<RunRecord> {
             let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
@@ -362,7 +360,7 @@ fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
             }
             Ok(r)
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<_>>())?;
     Ok(recs)
 }
 
@@ -459,12 +457,15 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
     // one run (an upper bound of the setups, which points share) plus `jobs - 1` more of the
     // largest.
     {
-        use aru_experiment::limits::{MemoryEstimate, learning};
+        use aru_experiment::limits::{FIXED_BYTES, MemoryEstimate, learning};
         let per_point: Vec<u64> = valid
             .iter()
             .map(|v| {
                 let s = v.spec();
-                learning(v, s.rl.scenario, s.rl.episodes as u64, 1, 1).total()
+                // The program's fixed part is counted once below, not once per setup.
+                learning(v, s.rl.scenario, s.rl.episodes as u64, 1, 1)
+                    .total()
+                    .saturating_sub(FIXED_BYTES)
             })
             .collect();
         let mut by_setup: BTreeMap<String, u64> = BTreeMap::new();
@@ -482,6 +483,7 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
             format!("{} more run(s) in flight (--jobs)", jobs.saturating_sub(1)),
             largest.saturating_mul(jobs.saturating_sub(1) as u64),
         );
+        e.push("program, figures and buffers", FIXED_BYTES);
         crate::limits::enforce(
             &format!("aru sweep run {}", a.spec.display()),
             &e,
