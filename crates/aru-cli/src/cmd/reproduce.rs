@@ -315,7 +315,17 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
                     &r.trajectory,
                     [g[0], g[1]],
                 )?;
-                let los = if v == 0 { "geometric" } else { "probabilistic" };
+                // Named by the variant's LoS model, not by its position on the axis.
+                let geometric = city.plan.configs[v * city.methods.len()]
+                    .spec()
+                    .radio
+                    .los_model
+                    == aru_experiment::spec::LosChoice::Geometric;
+                let los = if geometric {
+                    "geometric"
+                } else {
+                    "probabilistic"
+                };
                 city_figs.push(save(&format!("city_{los}_{}", m.name()), f)?);
             }
         }
