@@ -141,6 +141,21 @@ if ((slurm_ok)); then
     cmp <(cut -d, -f1-10 unsharded.csv) <(cut -d, -f1-10 cluster/results.csv)
     [[ -s cluster/report/report.html ]]
     echo "== slurm: the merged table equals the unsharded one byte for byte"
+    # A built-in part of aru reproduce, by name, as an array of 2 (its scene is embedded).
+    echo "== aru sweep slurm reproduce-quick:city --shards 2"
+    "$ARU" sweep run reproduce-quick:city --out city-unsharded --jobs 2
+    "$ARU" sweep merge city-unsharded --out city-unsharded.csv --no-times
+    "$ARU" sweep slurm reproduce-quick:city --shards 2 --out city --jobs 1
+    ./city/submit.sh
+    deadline=$((SECONDS + ${ARU_SWEEP_TIMEOUT_S:-150}))
+    while ((SECONDS < deadline)); do
+      [[ -z "$(squeue -h 2>/dev/null)" && -s city/results.csv ]] && break
+      sleep 2
+    done
+    [[ -s city/results.csv ]] || { echo "the city array did not finish: $(tail -q -n 5 city/logs/* 2>/dev/null | tr '\n' ' ')"; exit 1; }
+    "$ARU" sweep merge city --out city.csv --no-times
+    cmp city-unsharded.csv city.csv
+    echo "== slurm: the built-in part's merged table equals the unsharded one byte for byte"
   fi
 fi
 
@@ -151,6 +166,12 @@ if ((!slurm_ok)); then
   "$ARU" sweep merge parallel --out parallel.csv --no-times
   cmp unsharded.csv parallel.csv
   echo "== GNU parallel: the merged table equals the unsharded one byte for byte"
+  "$ARU" sweep run reproduce-quick:city --out city-unsharded --jobs 2
+  "$ARU" sweep merge city-unsharded --out city-unsharded.csv --no-times
+  parallel -j 2 "$ARU" sweep run reproduce-quick:city --out city-parallel --jobs 1 --shard {}/2 ::: 0 1
+  "$ARU" sweep merge city-parallel --out city-parallel.csv --no-times
+  cmp city-unsharded.csv city-parallel.csv
+  echo "== GNU parallel: the built-in part reproduce-quick:city too"
 fi
 echo "== sweep cluster test passed in $((SECONDS - start)) s"
 cleanup
