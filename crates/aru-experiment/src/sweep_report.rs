@@ -77,9 +77,14 @@ pub struct AxisFigure {
     pub metric: &'static str,
     /// Its label.
     pub metric_label: &'static str,
-    /// The x label: the axis key(s), and the meaning of the step indices for a
-    /// non-numeric axis.
+    /// The axis key that names its steps (file names and titles).
+    pub key: String,
+    /// The x label: the axis key that names its steps (the first whose value changes along
+    /// the axis), with the other keys of a zipped axis.
     pub x_label: String,
+    /// For an axis whose values are not all numbers (e.g. `grid.reward`): the values' names,
+    /// which the curves' `xs` index (draw them as categories, not as a continuous x).
+    pub categories: Option<Vec<String>>,
     /// One curve per method.
     pub curves: Vec<Curve>,
 }
@@ -109,32 +114,40 @@ pub fn axis_figures(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<AxisFigure
         if axis.keys.iter().any(|k| k == "rl.algo") {
             continue;
         }
-        let numeric = axis.values.iter().all(|r| as_f64(&r[0]).is_some());
-        let steps: Vec<String> = axis.values.iter().map(|r| r[0].to_string()).collect();
+        // The key that names the steps: the first whose value changes along the axis (a
+        // zipped axis may hold a key that stays the same, e.g. grid.reward_rule = "paper"
+        // beside the grid sizes). A step is matched by all of its values.
+        let lk = (0..axis.keys.len())
+            .find(|&k| axis.values.iter().any(|r| r[k] != axis.values[0][k]))
+            .unwrap_or(0);
+        let numeric = axis.values.iter().all(|r| as_f64(&r[lk]).is_some());
+        let steps: Vec<Vec<String>> = axis
+            .values
+            .iter()
+            .map(|r| r.iter().map(|v| v.to_string()).collect())
+            .collect();
         let xs_of: Vec<f64> = axis
             .values
             .iter()
             .enumerate()
             .map(|(i, r)| {
                 if numeric {
-                    as_f64(&r[0]).unwrap_or(i as f64)
+                    as_f64(&r[lk]).unwrap_or(i as f64)
                 } else {
                     i as f64
                 }
             })
             .collect();
-        let mut x_label = axis.keys.join(" = ");
+        let mut x_label = axis.keys[lk].clone();
         if axis.keys.len() > 1 {
-            x_label = format!("{} (zipped: {})", axis.keys[0], axis.keys.join(", "));
+            x_label = format!("{} (zipped: {})", axis.keys[lk], axis.keys.join(", "));
         }
-        if !numeric {
-            let legend: Vec<String> = steps
+        let categories: Option<Vec<String>> = (!numeric).then(|| {
+            steps
                 .iter()
-                .enumerate()
-                .map(|(i, s)| format!("{i} = {}", s.trim_matches('"')))
-                .collect();
-            x_label = format!("{x_label} ({})", legend.join(", "));
-        }
+                .map(|s| s[lk].trim_matches('"').to_string())
+                .collect()
+        });
         for m in &METRICS {
             let mut curves = Vec::new();
             for method in &methods {
@@ -148,7 +161,11 @@ pub fn axis_figures(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<AxisFigure
                 for (si, step) in steps.iter().enumerate() {
                     let ys: Vec<f64> = records
                         .iter()
-                        .filter(|r| &r.method == method && r.values.get(first_col) == Some(step))
+                        .filter(|r| {
+                            &r.method == method
+                                && r.values.get(first_col..first_col + step.len())
+                                    == Some(step.as_slice())
+                        })
                         .filter_map(m.get)
                         .collect();
                     if ys.is_empty() {
@@ -169,7 +186,9 @@ pub fn axis_figures(axes: &[SweepAxis], records: &[RunRecord]) -> Vec<AxisFigure
                     axis: ai,
                     metric: m.key,
                     metric_label: m.label,
+                    key: axis.keys[lk].clone(),
                     x_label: x_label.clone(),
+                    categories: categories.clone(),
                     curves,
                 });
             }
@@ -573,5 +592,49 @@ mod tests {
         assert!((c.ci95[0] - 12.706).abs() < 1e-3, "{}", c.ci95[0]);
         assert_eq!(c.ci95[1], 0.0);
         assert_eq!(c.n, vec![2, 1]);
+        // A numeric axis is continuous.
+        assert!(g.categories.is_none());
+    }
+
+    #[test]
+    fn named_values_are_categories_indexed_by_the_curves() {
+        let axes = vec![SweepAxis::one(
+            "grid.reward",
+            ["sigmoid", "inverse-sigmoid"].map(|s| Value::String(s.into())),
+        )];
+        let mut a = rec("q-learning", 3, -1.0, 0.0);
+        a.values = vec!["\"inverse-sigmoid\"".into()];
+        let f = axis_figures(&axes, &[a]);
+        let g = f.iter().find(|f| f.metric == "greedy_return").unwrap();
+        assert_eq!(
+            g.categories,
+            Some(vec!["sigmoid".to_string(), "inverse-sigmoid".to_string()])
+        );
+        // Only the second category has runs: its index is the x.
+        assert_eq!(g.curves[0].xs, vec![1.0]);
+        assert_eq!(g.x_label, "grid.reward");
+    }
+
+    #[test]
+    fn a_zipped_axis_is_named_by_the_key_that_changes_and_matched_by_every_value() {
+        // grid.reward_rule is "paper" at both steps; the grid size tells them apart.
+        let axes = vec![SweepAxis {
+            keys: vec!["grid.reward_rule".into(), "grid.cells_x".into()],
+            values: vec![
+                vec![Value::String("paper".into()), Value::Integer(4)],
+                vec![Value::String("paper".into()), Value::Integer(5)],
+            ],
+        }];
+        let r = |side: i64, ret: f64| {
+            let mut x = rec("q-learning", side, ret, 0.0);
+            x.values = vec!["\"paper\"".into(), side.to_string()];
+            x
+        };
+        let f = axis_figures(&axes, &[r(4, -1.0), r(5, -3.0)]);
+        let g = f.iter().find(|f| f.metric == "greedy_return").unwrap();
+        assert_eq!(g.key, "grid.cells_x");
+        assert!(g.categories.is_none());
+        assert_eq!(g.curves[0].xs, vec![4.0, 5.0]);
+        assert_eq!(g.curves[0].mean, vec![-1.0, -3.0]);
     }
 }

@@ -6,7 +6,8 @@ use anyhow::{Context, Result};
 use aru_experiment::sweep_report::{Verdict, axis_figures, claims};
 use aru_experiment::sweep_spec::{Expanded, RunRecord};
 use aru_report::{
-    Block, Claim, FigureImage, LineChart, Report, ReportFigure, Section, Series, render_html,
+    BarChart, BarSeries, Block, Claim, FigureImage, LineChart, Report, ReportFigure, Section,
+    Series, render_html,
 };
 use std::path::Path;
 
@@ -40,45 +41,73 @@ pub fn write_into(ex: &Expanded, records: &[RunRecord], out: &Path) -> Result<St
     let mut files = Vec::new();
     let mut fig_blocks = Vec::new();
     for f in &figs {
-        let keys = &ex.axes[f.axis].keys;
-        let title = if keys.len() > 1 {
-            format!("{} against {} (zipped)", f.metric_label, keys[0])
+        let title = if ex.axes[f.axis].keys.len() > 1 {
+            format!("{} against {} (zipped)", f.metric_label, f.key)
         } else {
-            format!("{} against {}", f.metric_label, keys[0])
+            format!("{} against {}", f.metric_label, f.key)
         };
-        let series: Vec<Series> = f
-            .curves
-            .iter()
-            .map(|c| Series {
-                name: c.method.clone(),
-                xs: c.xs.clone(),
-                ys: c.mean.clone(),
-                band: Some((
-                    c.mean.iter().zip(&c.ci95).map(|(m, h)| m - h).collect(),
-                    c.mean.iter().zip(&c.ci95).map(|(m, h)| m + h).collect(),
-                )),
-                dashed: false,
-            })
-            .collect();
-        let fig = aru_report::line_chart(
-            &LineChart {
-                title: &title,
-                x_label: &f.x_label,
-                y_label: f.metric_label,
-                series,
-                hlines: Vec::new(),
-                log_y: false,
-            },
-            1000,
-            600,
-        )
+        let fig = match &f.categories {
+            // Named values (e.g. the reward form): grouped bars with 95% whiskers, since a
+            // line between two categories would mean nothing.
+            Some(cats) => aru_report::bar_chart(
+                &BarChart {
+                    title: &title,
+                    x_label: &f.x_label,
+                    y_label: f.metric_label,
+                    categories: cats.clone(),
+                    series: f
+                        .curves
+                        .iter()
+                        .map(|c| {
+                            let mut values = vec![f64::NAN; cats.len()];
+                            let mut errors = vec![(0.0, 0.0); cats.len()];
+                            for ((x, m), h) in c.xs.iter().zip(&c.mean).zip(&c.ci95) {
+                                let i = *x as usize;
+                                if i < cats.len() {
+                                    values[i] = *m;
+                                    errors[i] = (*h, *h);
+                                }
+                            }
+                            BarSeries {
+                                name: c.method.clone(),
+                                values,
+                                errors: Some(errors),
+                            }
+                        })
+                        .collect(),
+                },
+                1000,
+                600,
+            ),
+            None => aru_report::line_chart(
+                &LineChart {
+                    title: &title,
+                    x_label: &f.x_label,
+                    y_label: f.metric_label,
+                    series: f
+                        .curves
+                        .iter()
+                        .map(|c| Series {
+                            name: c.method.clone(),
+                            xs: c.xs.clone(),
+                            ys: c.mean.clone(),
+                            band: Some((
+                                c.mean.iter().zip(&c.ci95).map(|(m, h)| m - h).collect(),
+                                c.mean.iter().zip(&c.ci95).map(|(m, h)| m + h).collect(),
+                            )),
+                            dashed: false,
+                        })
+                        .collect(),
+                    hlines: Vec::new(),
+                    log_y: false,
+                },
+                1000,
+                600,
+            ),
+        }
         .with_context(|| format!("cannot draw `{title}`"))?;
-        // Named by the axis's first key (a key is on one axis only).
-        let stem = format!(
-            "{}_vs_{}",
-            f.metric,
-            ex.axes[f.axis].keys[0].replace('.', "_")
-        );
+        // Named by the axis's naming key (a key is on one axis only).
+        let stem = format!("{}_vs_{}", f.metric, f.key.replace('.', "_"));
         write_atomic(&out.join(format!("{stem}.png")), &fig.png)?;
         write_atomic(&out.join(format!("{stem}.svg")), fig.svg.as_bytes())?;
         files.push(stem.clone());
