@@ -17,7 +17,7 @@ use crate::scene::build_scene;
 use crate::spec::{MethodKind, Spec};
 use crate::stats::{Rate, Split, Spread, convergence, rate, split, spread, tail_mean};
 use crate::sweep::{Plan, Sweep, SweepAxis};
-use crate::sweep_spec::{Expanded, RunRecord, SweepRun, SweepSpec, expand, point_values};
+use crate::sweep_spec::{Expanded, RunRecord, SweepSpec, expand, point_values};
 use crate::world::World;
 use aru_radio::EnvironmentName;
 use aru_rl::Env;
@@ -26,7 +26,6 @@ use aru_uav::grid::{EAST, NORTH, SOUTH, WEST};
 use aru_uav::scenario::{Optimum, OptimumKind, Scenario};
 use aru_uav::scene::Metric;
 use serde::Serialize;
-use std::collections::BTreeMap;
 use toml::Value;
 
 /// The methods of the paper's study (Table I settings).
@@ -647,34 +646,26 @@ impl StudyPart {
     /// the part's built-in specification (the same ids, seeds, values and numbers; the
     /// wall-clock fields aside). Empty before the part has run.
     pub fn records(&self) -> Vec<RunRecord> {
-        // The plan's runs are point-major, each point's seeds in order: the seed index is the
-        // position within the point.
-        let per_point = self.plan.runs.len() / self.plan.configs.len().max(1);
-        let mut by_run: BTreeMap<(usize, usize), &SweepRun> = BTreeMap::new();
-        for r in &self.sweep.runs {
-            by_run.insert((r.point, r.seed_index), r);
-        }
-        let mut out: Vec<RunRecord> = self
-            .plan
+        // The plan's runs are point-major, each point's seeds in order: run `s` of point `p`
+        // is output `p * seeds + s`. The sweep's runs are already in id order.
+        let seeds = self.plan.runs.len() / self.plan.configs.len().max(1);
+        self.sweep
             .runs
             .iter()
-            .zip(&self.outputs)
-            .enumerate()
-            .filter_map(|(i, (&(p, seed), o))| {
-                let run = by_run.get(&(p, i % per_point.max(1)))?;
-                debug_assert_eq!(run.seed, seed);
+            .filter_map(|run| {
+                let i = run.point * seeds + run.seed_index;
+                let o = self.outputs.get(i)?;
+                debug_assert_eq!(self.plan.runs[i], (run.point, run.seed));
                 Some(RunRecord::new(
                     &self.sweep.hash,
                     run,
-                    point_values(&self.sweep.points[p]),
-                    &self.plan.configs[p],
-                    self.plan.setup(p),
+                    point_values(&self.sweep.points[run.point]),
+                    &self.plan.configs[run.point],
+                    self.plan.setup(run.point),
                     o,
                 ))
             })
-            .collect();
-        out.sort_by(|a, b| a.run_id.cmp(&b.run_id));
-        out
+            .collect()
     }
 }
 
@@ -770,7 +761,7 @@ pub struct BuiltinPart {
     pub base: Builder,
 }
 
-/// Prefix of the built-in sweep specifications of `aru reproduce`, and of `--quick`'s.
+/// Prefix of the built-in sweep specifications of `aru reproduce`.
 pub const BUILTIN_PREFIX: &str = "reproduce:";
 /// Prefix of the built-in specifications of `aru reproduce --quick`.
 pub const BUILTIN_QUICK_PREFIX: &str = "reproduce-quick:";
@@ -782,18 +773,6 @@ pub fn builtin_name(part: &str, quick: bool) -> String {
     } else {
         format!("{BUILTIN_PREFIX}{part}")
     }
-}
-
-/// The names of the built-in sweep specifications (`reproduce:PART`, then
-/// `reproduce-quick:PART`), over the embedded defaults.
-pub fn builtin_names() -> Vec<String> {
-    let parts = builtin_parts(&Builder::new(), false)
-        .map(|ps| ps.iter().map(|p| p.name).collect::<Vec<_>>())
-        .unwrap_or_default();
-    [false, true]
-        .iter()
-        .flat_map(|&q| parts.iter().map(move |p| builtin_name(p, q)))
-        .collect()
 }
 
 /// The built-in sweep specification `name` (`reproduce:PART` or `reproduce-quick:PART`) over

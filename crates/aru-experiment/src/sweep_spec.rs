@@ -370,6 +370,13 @@ fn canonical_row(r: &[Value]) -> String {
 }
 
 impl SweepSpec {
+    /// Runs of the sweep: the seeds times the product of the axes' lengths (saturating).
+    pub fn run_count(&self) -> usize {
+        self.axes
+            .iter()
+            .fold(self.seeds, |n, a| n.saturating_mul(a.values.len()))
+    }
+
     /// The base configuration: the embedded defaults, then the configuration file's text
     /// (`config`, named `config_name` in messages; the caller reads it), then `[base]`, then
     /// `set`.

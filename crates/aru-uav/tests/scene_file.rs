@@ -2,7 +2,6 @@
 //! BFS around them, DP's optimal flight takes the hand-counted detour; geometric LoS gives the
 //! hand-computed path loss, and the gridworld's per-cell LoS table agrees with the scene.
 
-use aru_radio::{A2gModel, Environment, LosModel};
 use aru_rl::Env;
 use aru_rl::dp::{DpOptions, value_iteration};
 use aru_uav::cells::ScenarioError;
@@ -14,23 +13,14 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::Arc;
 
 fn base() -> Scene {
-    let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
+    // The paper's scene with the clusters at their sub-regions' centres.
     Scene::new(
         &SceneSpec {
             layout: LayoutSpec {
                 cluster_offset_m: 0.0,
                 ..LayoutSpec::paper()
             },
-            access: m,
-            access_by_subregion: vec![],
-            fronthaul: m,
-            bandwidth_hz: 10e6,
-            noise_figure_db: 7.0,
-            node_tx_power_dbm: 20.0,
-            uav_tx_power_dbm: 30.0,
-            tower_antennas: 100,
-            access_interference: aru_uav::scene::AccessInterference::CoChannel,
-            objective: aru_uav::scene::ObjectiveForm::Min,
+            ..SceneSpec::paper()
         },
         &mut Xoshiro256PlusPlus::seed_from_u64(3),
     )

@@ -155,29 +155,18 @@ pub fn run(args: &SweepArgs, config: Option<&Path>, sets: &[String]) -> Result<(
             Ok(())
         }
         SweepAction::List => {
-            for p in builtin_parts(&aru_experiment::Builder::new(), false)? {
-                let runs: usize = p.spec.seeds
-                    * p.spec
-                        .axes
-                        .iter()
-                        .map(|a| a.values.len())
-                        .product::<usize>();
+            let b = aru_experiment::Builder::new();
+            // The same parts in the same order, with the full and the quick settings.
+            for (p, q) in builtin_parts(&b, false)?
+                .iter()
+                .zip(builtin_parts(&b, true)?.iter())
+            {
                 println!(
-                    "{:<28} {:<28} {:>5} runs ({:>4} with --quick's)  {}",
+                    "{:<28} {:<28} {:>5} runs ({:>4} with --quick)  {}",
                     builtin_name(p.name, false),
-                    builtin_name(p.name, true),
-                    runs,
-                    builtin_parts(&aru_experiment::Builder::new(), true)?
-                        .iter()
-                        .find(|q| q.name == p.name)
-                        .map_or(0, |q| {
-                            q.spec.seeds
-                                * q.spec
-                                    .axes
-                                    .iter()
-                                    .map(|a| a.values.len())
-                                    .product::<usize>()
-                        }),
+                    builtin_name(q.name, true),
+                    p.spec.run_count(),
+                    q.spec.run_count(),
                     short_what(p.what)
                 );
             }
@@ -331,36 +320,38 @@ fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
         .num_threads(IO_THREADS)
         .build()
         .context("cannot start the reading threads")?;
-    let recs: Vec<RunRecord> = io.install(|| paths
-        .par_iter()
-        .map(|p| -> Result<RunRecord> {
-            let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
-            let r: RunRecord = serde_json::from_slice(&bytes).map_err(|e| {
-                user_error(
-                    format!("{}: not a run record: {e}", p.display()),
-                    Some("remove the file; `aru sweep run` writes it again".into()),
-                )
-            })?;
-            if r.spec_hash != hash {
-                return Err(user_error(
-                    format!(
-                        "{}: a record of sweep {}, not of this directory's sweep {hash}",
-                        p.display(),
-                        r.spec_hash
-                    ),
-                    Some("records of different sweeps cannot be merged; keep one sweep per directory".into()),
-                ));
-            }
-            let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("");
-            if stem != r.run_id {
-                return Err(user_error(
-                    format!("{}: holds run {}, not {stem}", p.display(), r.run_id),
-                    None,
-                ));
-            }
-            Ok(r)
-        })
-        .collect::<Result<_>>())?;
+    let read_one = |p: &PathBuf| -> Result<RunRecord> {
+        let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+        let r: RunRecord = serde_json::from_slice(&bytes).map_err(|e| {
+            user_error(
+                format!("{}: not a run record: {e}", p.display()),
+                Some("remove the file; `aru sweep run` writes it again".into()),
+            )
+        })?;
+        if r.spec_hash != hash {
+            return Err(user_error(
+                format!(
+                    "{}: a record of sweep {}, not of this directory's sweep {hash}",
+                    p.display(),
+                    r.spec_hash
+                ),
+                Some(
+                    "records of different sweeps cannot be merged; keep one sweep per directory"
+                        .into(),
+                ),
+            ));
+        }
+        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        if stem != r.run_id {
+            return Err(user_error(
+                format!("{}: holds run {}, not {stem}", p.display(), r.run_id),
+                None,
+            ));
+        }
+        Ok(r)
+    };
+    let recs: Vec<RunRecord> =
+        io.install(|| paths.par_iter().map(read_one).collect::<Result<_>>())?;
     Ok(recs)
 }
 
