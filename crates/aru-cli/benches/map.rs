@@ -9,7 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let valid = aru_experiment::load(&[], &[]).expect("defaults load");
+    let valid = aru_config::load(&[], &[]).expect("defaults load");
     let scene = build_scene(&valid).expect("the default scene");
     let mut g = c.benchmark_group("map_1m");
     g.sample_size(10);

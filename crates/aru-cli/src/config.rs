@@ -4,7 +4,7 @@
 //! typed; the experiment library checks what they mean, once).
 
 use anyhow::{Context, Result};
-use aru_experiment::{Builder, Origin};
+use aru_config::{Builder, Origin};
 use std::path::Path;
 use toml::Value;
 

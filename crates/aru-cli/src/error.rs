@@ -35,7 +35,7 @@ pub fn find_hint(err: &anyhow::Error) -> Option<&str> {
             u.hint.as_deref()
         } else if let Some(x) = e.downcast_ref::<aru_experiment::ExperimentError>() {
             x.hint()
-        } else if let Some(c) = e.downcast_ref::<aru_experiment::ConfigError>() {
+        } else if let Some(c) = e.downcast_ref::<aru_config::ConfigError>() {
             c.hint()
         } else {
             None

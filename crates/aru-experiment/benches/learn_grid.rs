@@ -1,9 +1,11 @@
 //! The full learning loop on the paper's scenario: Q-learning (and SARSA) on the 10 x 10
 //! gridworld with the `access-pl` metric recomputed at every step (target: >= 15 M steps/s on
 //! one core), built from the embedded default configuration exactly as `aru train` builds it.
-use aru_experiment::{ScenarioKind, Setup, World, load};
+use aru_config::load;
+use aru_experiment::{Setup, World};
 use aru_rl::learn::learn;
 use aru_rl::{Algorithm, LearnConfig};
+use aru_uav::scenario::ScenarioKind;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;

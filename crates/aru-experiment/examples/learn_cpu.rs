@@ -4,10 +4,12 @@
 //! core: on-CPU time is this thread's `/proc/thread-self/schedstat` (Linux), summed over many
 //! repetitions. Run: `cargo run --release -p aru-experiment --example learn_cpu`
 
+use aru_config::load;
+use aru_experiment::Setup;
 use aru_experiment::rng::{Stream, stream_rng};
-use aru_experiment::{ScenarioKind, Setup, load};
 use aru_rl::Algorithm;
 use aru_rl::learn::{LearnConfig, learn};
+use aru_uav::scenario::ScenarioKind;
 use std::ops::ControlFlow;
 
 fn cpu_ns() -> u64 {

@@ -1,8 +1,9 @@
 //! The rotary-wing power model at one speed, with the maximum-endurance and maximum-range
 //! speeds (docs/model.md §9).
 
-use crate::check::{Valid, num};
 use crate::error::ExperimentError;
+use aru_config::Valid;
+use aru_params::num;
 use aru_uav::energy::PowerModel;
 use serde::Serialize;
 

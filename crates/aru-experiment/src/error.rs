@@ -2,7 +2,7 @@
 //! the chain shows what failed and why; [`ExperimentError::hint`] gives a fix where one is
 //! known.
 
-use crate::load::ConfigError;
+use aru_config::ConfigError;
 use aru_mimo::MimoError;
 use aru_rl::{DpError, LearnError, MdpError};
 use aru_uav::cells::ScenarioError;
@@ -23,8 +23,8 @@ pub enum ExperimentError {
         /// A fix, where known.
         hint: Option<String>,
     },
-    /// A scenario could not be built from a checked configuration.
-    #[error("the {scenario} scenario cannot be built{}", scenario_key(source))]
+    /// A scenario could not be built from a checked configuration (what the scene decides).
+    #[error("the {scenario} scenario cannot be built")]
     Scenario {
         /// `grid` or `updown`.
         scenario: &'static str,
@@ -58,35 +58,6 @@ pub enum ExperimentError {
     Spec(#[from] crate::sweep_spec::SpecError),
 }
 
-/// The configuration key that sets the field of a scenario error, as ` (config key `k`)`.
-fn scenario_key(e: &ScenarioError) -> String {
-    match e {
-        ScenarioError::OutOfRange { field, .. } => {
-            format!(" (config key `{}`)", config_key(field))
-        }
-        _ => String::new(),
-    }
-}
-
-/// The configuration key of a scenario field.
-pub fn config_key(field: &str) -> &str {
-    match field {
-        "cells_x" => "grid.cells_x",
-        "cells_y" => "grid.cells_y",
-        "start" | "start x" | "start y" => "grid.start",
-        "goal" | "goal x" | "goal y" => "grid.goal",
-        "altitudes_m" => "grid.altitude_levels_m",
-        "levels_m" => "updown.altitude_levels_m",
-        "altitude_m" => "uav.altitude_m",
-        "p_slip" => "updown.p_slip",
-        "landing_bonus" => "updown.landing_bonus",
-        "serve_offset_m" => "uav.serve_offset_m",
-        "quadrature" => "grid.quadrature",
-        "row" => "grid.start",
-        other => other,
-    }
-}
-
 impl ExperimentError {
     /// A command parameter out of range.
     pub fn param(name: impl Into<String>, message: impl Into<String>) -> Self {
@@ -115,6 +86,7 @@ impl ExperimentError {
         match self {
             Self::Config(c) => c.hint(),
             Self::Param { hint, .. } => hint.as_deref(),
+            Self::Scenario { source, .. } => source.hint(),
             Self::Dp(DpError::ImproperForGammaOne { .. } | DpError::CannotTerminate { .. }) => {
                 Some("use rl.gamma < 1")
             }

@@ -1,11 +1,8 @@
 //! The experiment library of aru: what the command line, the Python bindings and sweeps all
 //! call. It turns a configuration into results and does no file or terminal I/O.
 //!
-//! * [`spec`]: the configuration as typed data ([`Spec`]), one struct per TOML section;
-//! * [`load`]: layers (embedded defaults, files, `--set`, flags) with the origin of every key,
-//!   and [`Builder::build`], which reports every problem at once;
-//! * [`check`]: validation once, [`Spec::check`] → [`Valid`], and the conversions into the
-//!   libraries' parameter types;
+//! The configuration it runs is `aru_config`'s checked [`aru_config::Valid`].
+//!
 //! * [`scene`]: the one scene builder; [`world`]: the scenarios behind one [`World`];
 //! * [`method`] and [`policy`]: what trains ([`Method`]) and what it learns ([`Policy`]);
 //! * [`run`]: one run with its random streams ([`rng`]), the greedy flight and the optimality
@@ -13,19 +10,16 @@
 //!   records and table; [`sweep_report`]: its figures and claims; [`study`]: `aru reproduce`'s study;
 //! * [`stats`], [`map`], [`link`]: statistics, maps over the area, the MIMO link studies.
 
-pub mod check;
 pub mod energy;
 pub mod error;
 pub mod limits;
 pub mod link;
-pub mod load;
 pub mod map;
 pub mod method;
 pub mod policy;
 pub mod rng;
 pub mod run;
 pub mod scene;
-pub mod spec;
 pub mod stats;
 pub mod study;
 pub mod sweep;
@@ -33,11 +27,8 @@ pub mod sweep_report;
 pub mod sweep_spec;
 pub mod world;
 
-pub use check::{Valid, Violation};
 pub use error::ExperimentError;
-pub use load::{Builder, ConfigError, DEFAULT_TOML, Origin, Problem, TUNED_TOML, load};
 pub use method::{Method, Trained};
 pub use policy::{Policy, PolicyFile, SavedPolicy};
 pub use run::{RunOutput, Setup, Trajectory, run_one, run_seeds};
-pub use spec::{MethodKind, ScenarioKind, Spec};
 pub use world::World;

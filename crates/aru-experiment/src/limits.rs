@@ -5,9 +5,9 @@
 //! vector at the defaults; the estimate takes 16 B per complex entry of every antenna's sample,
 //! about twice that). The caller decides the limit; nothing here reads the machine.
 
-use crate::check::Valid;
-use crate::spec::ScenarioKind;
+use aru_config::Valid;
 use aru_rl::EpisodeRecord;
+use aru_uav::scenario::ScenarioKind;
 
 /// An estimate: named parts in bytes.
 #[derive(Debug, Clone, Default, PartialEq)]

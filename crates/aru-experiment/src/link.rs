@@ -9,10 +9,10 @@
 //! intervals over symbols, which hold the channels fixed: [`MlpFinding`], one per point, and
 //! [`mlp_findings`] for a configuration.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
-use crate::spec::ChannelKind;
+use aru_config::Valid;
 use aru_mimo::capacity::{CapacitySpec, monte_carlo_capacity};
+use aru_mimo::params::ChannelKind;
 use aru_mimo::special::{qam16_ser_awgn, qpsk_ser_awgn, siso_rayleigh_ergodic_bps_hz};
 use aru_mimo::{
     Array, ChannelModel, Mlp, MlpSpec, Modulation, Nonlinearity, OrderException, ReceiverKind,

@@ -1,9 +1,9 @@
 //! A link metric sampled over the area at one altitude, its extremes, and a search for a
 //! non-convexity witness of the function the UAV maximises (docs/model.md §4).
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::scene::build_scene;
+use aru_config::Valid;
 use aru_uav::convexity::{Grid, Witness, find_witness};
 use aru_uav::scene::{Metric, Scene};
 use rayon::prelude::*;

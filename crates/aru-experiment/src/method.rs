@@ -7,8 +7,8 @@ use crate::error::ExperimentError;
 use crate::policy::Policy;
 use crate::rng::ExpRng;
 use crate::run::Setup;
-use crate::spec::MethodKind;
 use crate::world::World;
+use aru_config::MethodKind;
 use aru_rl::dp::{DpOptions, value_iteration};
 use aru_rl::learn::{EpisodeRecord, LearnConfig, learn_thinned, q0_ratio};
 use aru_rl::{Algorithm, Env};
@@ -50,11 +50,15 @@ pub trait Method: Send + Sync {
     ) -> Result<Trained, ExperimentError>;
 }
 
-/// The method of a kind.
+/// The method of a kind (every kind named: a new [`MethodKind`] does not compile until it
+/// has its method here).
 pub fn method(kind: MethodKind) -> Box<dyn Method> {
-    match kind.algorithm() {
-        Some(a) => Box::new(Tabular(a)),
-        None => Box::new(DynamicProgramming),
+    match kind {
+        MethodKind::QLearning => Box::new(Tabular(Algorithm::QLearning)),
+        MethodKind::Sarsa => Box::new(Tabular(Algorithm::Sarsa)),
+        MethodKind::ExpectedSarsa => Box::new(Tabular(Algorithm::ExpectedSarsa)),
+        MethodKind::DoubleQ => Box::new(Tabular(Algorithm::DoubleQ)),
+        MethodKind::Mdp => Box::new(DynamicProgramming),
     }
 }
 

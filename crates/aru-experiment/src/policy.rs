@@ -3,8 +3,9 @@
 //! saved as a [`PolicyFile`] (JSON, versioned), which `aru eval` flies again.
 
 use crate::error::ExperimentError;
-use crate::spec::{MethodKind, ScenarioKind};
+use aru_config::MethodKind;
 use aru_rl::QTable;
+use aru_uav::scenario::ScenarioKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
@@ -89,33 +90,6 @@ pub struct PolicyFile {
     pub config_hash: Option<String>,
     /// The policy.
     pub policy: SavedPolicy,
-}
-
-/// One key whose value differs between the training configuration and another one.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct KeyDifference {
-    /// The dotted key.
-    pub key: String,
-    /// Its value in training (`None`: absent).
-    pub trained: Option<String>,
-    /// Its value now (`None`: absent).
-    pub now: Option<String>,
-}
-
-/// The keys whose values differ between two flattened configurations, in key order.
-pub fn config_differences(
-    trained: &BTreeMap<String, String>,
-    now: &BTreeMap<String, String>,
-) -> Vec<KeyDifference> {
-    let keys: std::collections::BTreeSet<&String> = trained.keys().chain(now.keys()).collect();
-    keys.into_iter()
-        .filter(|k| trained.get(*k) != now.get(*k))
-        .map(|k| KeyDifference {
-            key: k.clone(),
-            trained: trained.get(k).cloned(),
-            now: now.get(k).cloned(),
-        })
-        .collect()
 }
 
 impl PolicyFile {

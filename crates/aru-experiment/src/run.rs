@@ -5,20 +5,20 @@
 //! [`run_seeds`] does that for many seeds in parallel, each run on its own streams, so results
 //! do not depend on the thread count.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::method::Method;
 use crate::policy::Policy;
 use crate::rng::{ExpRng, Stream, stream_rng};
 use crate::scene::build_scene;
-use crate::spec::ScenarioKind;
 use crate::world::World;
+use aru_config::Valid;
 use aru_rl::learn::{EpisodeRecord, LearnConfig};
 use aru_rl::mdp::FiniteMdp;
 use aru_rl::{Algorithm, Env};
 use aru_uav::energy::{Flight, PowerModel};
 use aru_uav::scenario::Optimum;
 use aru_uav::scenario::Scenario;
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::Scene;
 use rayon::prelude::*;
 use serde::Serialize;

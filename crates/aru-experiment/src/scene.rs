@@ -10,24 +10,15 @@
 //! against direct Monte Carlo is stated in docs/model.md §5 and tested in
 //! `tests/fronthaul.rs`.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::rng::{Stream, stream_rng};
-use crate::spec::{FronthaulModel, Spec};
+use aru_config::Valid;
+use aru_config::fronthaul::{fronthaul_levels_m, fronthaul_nodes_along};
 use aru_mimo::capacity::FronthaulSpec;
 use aru_mimo::{FronthaulMapSpec, FronthaulRateMap};
 use aru_uav::scene::Scene;
-use aru_uav::updown::Axis;
+use aru_uav::scene::{FronthaulModel, LosChoice};
 use std::sync::Arc;
-
-/// Most channel draws (nodes x `mimo.fronthaul_trials`) a fronthaul rate map may take: about
-/// five minutes of one core at [`FRONTHAUL_DRAW_COST_S`].
-pub const MAX_FRONTHAUL_DRAWS: f64 = 2e7;
-
-/// What one geometric 2 x 100 fronthaul draw and its log-det cost on one core, s: the
-/// `fronthaul_map/one_node_2000_trials` benchmark of aru-mimo (BENCHMARKS.md), rounded up. Used
-/// only to estimate, in a refusal, how long a map would take.
-pub const FRONTHAUL_DRAW_COST_S: f64 = 15e-6;
 
 /// The scene of a checked configuration.
 pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
@@ -60,7 +51,7 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
         );
         scene.set_city(
             city.scene.clone(),
-            s.radio.los_model == crate::spec::LosChoice::Geometric,
+            s.radio.los_model == LosChoice::Geometric,
         );
     }
     if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
@@ -69,38 +60,6 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
         scene.set_fronthaul_map(Arc::new(map));
     }
     Ok(scene)
-}
-
-/// The altitude levels of the fronthaul rate map, m, strictly increasing:
-/// `mimo.fronthaul_altitudes_m` if given, else every altitude the configuration flies:
-/// `uav.altitude_m` (the 2-D gridworld, the lateral up/down MDP, `aru map`), the gridworld's
-/// `grid.altitude_levels_m`, and `updown.altitude_levels_m` when `updown.axis = "altitude"`.
-pub fn fronthaul_levels_m(spec: &Spec) -> Vec<f64> {
-    if !spec.mimo.fronthaul_altitudes_m.is_empty() {
-        return spec.mimo.fronthaul_altitudes_m.clone();
-    }
-    let mut v = flown_altitudes_m(spec);
-    v.sort_by(f64::total_cmp);
-    v.dedup();
-    v
-}
-
-/// Every altitude the configuration flies (unsorted, with repeats).
-pub(crate) fn flown_altitudes_m(spec: &Spec) -> Vec<f64> {
-    let mut v = vec![spec.uav.altitude_m];
-    v.extend_from_slice(&spec.grid.altitude_levels_m);
-    if spec.updown.axis == Axis::Altitude {
-        v.extend_from_slice(&spec.updown.altitude_levels_m);
-    }
-    v
-}
-
-/// Nodes of the fronthaul rate map along a side of `len_m` metres: the fewest (at least 2)
-/// whose spacing is at most `spacing_m`. Both must be finite and positive.
-pub(crate) fn fronthaul_nodes_along(len_m: f64, spacing_m: f64) -> usize {
-    // The small slack keeps an exact divisor (400 m / 40 m) from gaining a node by rounding.
-    let cells = (len_m / spacing_m * (1.0 - 1e-12)).ceil();
-    (cells.clamp(1.0, 1e9) as usize) + 1
 }
 
 /// The fronthaul rate map of a checked configuration over `scene`: nodes over

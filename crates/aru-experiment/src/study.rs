@@ -7,26 +7,92 @@
 //! learning: a scene where the radio decides the path, and the energy-link trade-off.
 //! The caller draws the figures and writes the report from [`Study`] and [`Results`].
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::link::serde_name;
-use crate::load::{Builder, Origin, TUNED_TOML};
 use crate::map::sample;
 use crate::run::{RunOutput, Setup, Trajectory, best_known};
 use crate::scene::build_scene;
-use crate::spec::{MethodKind, Spec};
 use crate::stats::{Rate, Split, Spread, convergence, rate, split, spread, tail_mean};
 use crate::sweep::{Plan, Sweep, SweepAxis};
 use crate::sweep_spec::{Expanded, RunRecord, SweepSpec, expand, point_values};
 use crate::world::World;
+use aru_config::Valid;
+use aru_config::{Builder, Origin};
+use aru_config::{MethodKind, Spec};
 use aru_radio::EnvironmentName;
 use aru_rl::Env;
 use aru_uav::convexity::{Grid, Witness, find_witness};
 use aru_uav::grid::{EAST, NORTH, SOUTH, WEST};
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scenario::{Optimum, OptimumKind, Scenario};
 use aru_uav::scene::Metric;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use toml::Value;
+
+/// The tuned settings shipped as `configs/tuned.toml` (decayed alpha and epsilon, gamma 0.99,
+/// 10,000 episodes), which `aru reproduce` runs beside Table I's.
+pub const TUNED_TOML: &str = include_str!("../../../configs/tuned.toml");
+
+/// `examples/scenes/city.geojson`, embedded: the block city of `aru reproduce`'s city part.
+pub const CITY_GEOJSON: &str = include_str!("../../../examples/scenes/city.geojson");
+
+/// `[reproduce]`: the settings of the study (outside the run configuration: editing them
+/// changes no run's configuration or hash).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReproduceParams {
+    /// Episodes per run.
+    pub episodes: usize,
+    /// Seeds per method.
+    pub seeds: usize,
+    /// Grid sizes of the grid-size study.
+    pub grid_sizes: Vec<usize>,
+    /// Episodes with `--quick`.
+    pub quick_episodes: usize,
+    /// Seeds with `--quick`.
+    pub quick_seeds: usize,
+    /// Grid sizes with `--quick`.
+    pub quick_grid_sizes: Vec<usize>,
+    /// Grid sizes of the size study with Table I's settings.
+    pub table_i_grid_sizes: Vec<usize>,
+    /// The same with `--quick`.
+    pub quick_table_i_grid_sizes: Vec<usize>,
+    /// Episodes per run with the tuned settings (configs/tuned.toml).
+    pub tuned_episodes: usize,
+    /// The same with `--quick`.
+    pub quick_tuned_episodes: usize,
+}
+
+impl aru_params::Section for ReproduceParams {
+    type Checked = ReproduceParams;
+    fn check(&self) -> Result<ReproduceParams, Vec<aru_params::FieldError>> {
+        let mut c = aru_params::Checks::new();
+        c.count("episodes", self.episodes, 1, 100_000_000);
+        c.count("seeds", self.seeds, 1, 10_000);
+        c.count("quick_episodes", self.quick_episodes, 1, 100_000_000);
+        c.count("quick_seeds", self.quick_seeds, 1, 10_000);
+        c.count("tuned_episodes", self.tuned_episodes, 1, 100_000_000);
+        c.count(
+            "quick_tuned_episodes",
+            self.quick_tuned_episodes,
+            1,
+            100_000_000,
+        );
+        let most = aru_uav::cells::MAX_CELLS_PER_SIDE;
+        for (field, sizes) in [
+            ("grid_sizes", &self.grid_sizes),
+            ("quick_grid_sizes", &self.quick_grid_sizes),
+            ("table_i_grid_sizes", &self.table_i_grid_sizes),
+            ("quick_table_i_grid_sizes", &self.quick_table_i_grid_sizes),
+        ] {
+            c.list(field, sizes, 1, |n| {
+                (!(2..=most).contains(&n))
+                    .then(|| format!("{n} is out of range; allowed 2 to {most} cells per side"))
+            });
+        }
+        c.finish(|| self.clone())
+    }
+}
 
 /// The methods of the paper's study (Table I settings).
 pub const PAPER_METHODS: [MethodKind; 3] =
@@ -802,7 +868,7 @@ pub fn builtin(name: &str) -> Option<Result<BuiltinPart, String>> {
 pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, ExperimentError> {
     let valid = base.build()?;
     let s = valid.spec();
-    let rp = &s.reproduce;
+    let rp = &base.section::<ReproduceParams>("reproduce")?;
     let (episodes, tuned_episodes, nseeds, sizes, t1_sizes) = if quick {
         (
             rp.quick_episodes,
@@ -850,7 +916,7 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
         city.set("scene.file", string("examples/scenes/city.geojson"), o());
         city.scene_file_bytes(
             "examples/scenes/city.geojson (embedded)",
-            crate::load::CITY_GEOJSON.as_bytes().to_vec(),
+            CITY_GEOJSON.as_bytes().to_vec(),
         );
         for (k, v) in [
             ("grid.cells_x", int(10)),
@@ -1025,7 +1091,7 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
     let started = std::time::Instant::now();
     let valid = base.build()?;
     let s = valid.spec();
-    let rp = &s.reproduce;
+    let rp = &base.section::<ReproduceParams>("reproduce")?;
     let (episodes, tuned_episodes, nseeds) = if quick {
         (rp.quick_episodes, rp.quick_tuned_episodes, rp.quick_seeds)
     } else {
@@ -1083,7 +1149,7 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
         Ok(DpCase {
             label,
             energy_weight: w,
-            setup: Setup::new(&v, crate::spec::ScenarioKind::Grid, 1)?,
+            setup: Setup::new(&v, ScenarioKind::Grid, 1)?,
         })
     };
     let mut rb = radio_base.clone();

@@ -5,12 +5,12 @@
 //! model and its exact optimum are built once). Runs execute in parallel, each on its own
 //! random streams, so the results do not depend on the thread count or the order.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
-use crate::load::{Builder, ConfigError, Origin, Problem};
 use crate::method::method;
 use crate::run::{RunOutput, Setup, run_one};
-use crate::spec::MethodKind;
+use aru_config::MethodKind;
+use aru_config::Valid;
+use aru_config::{Builder, ConfigError, Origin, Problem};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::Arc;

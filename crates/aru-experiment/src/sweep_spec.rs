@@ -16,13 +16,13 @@
 //! * shard `K` of `N` holds the runs whose position in id order is `K` modulo `N`;
 //! * [`RunRecord::new`] turns a [`RunOutput`] into the record; [`merge_csv`] writes the table.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
-use crate::load::{Builder, ConfigError, Problem};
 use crate::run::{RunOutput, Setup};
-use crate::spec::MethodKind;
 use crate::stats::convergence;
 use crate::sweep::{Point, Sweep, SweepAxis, realise};
+use aru_config::MethodKind;
+use aru_config::Valid;
+use aru_config::{Builder, ConfigError, Problem};
 use aru_uav::scenario::{OptimumKind, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -471,7 +471,13 @@ pub fn expand(spec: &SweepSpec, base: Builder) -> Result<Expanded, SpecError> {
         })
         .collect();
     doc.insert("axis".into(), Value::Array(axes));
-    doc.insert("base".into(), Value::Table(base.table().clone()));
+    // The run configuration only: the sections outside it (the study's [reproduce]) change
+    // no run, so they are neither written out nor hashed.
+    let mut base_table = base.table().clone();
+    for name in aru_config::OUTSIDE_RUN {
+        base_table.remove(name);
+    }
+    doc.insert("base".into(), Value::Table(base_table));
     let body = doc.to_string();
     let resolved = format!(
         "# aru sweep {FORMAT}: the sweep as resolved (every key of the base configuration).\n{body}"

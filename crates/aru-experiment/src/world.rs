@@ -3,15 +3,15 @@
 //! step loop stays monomorphic). Adding a scenario means a module in `aru-uav` implementing
 //! [`Scenario`], a [`ScenarioKind`] variant, and one line in the `worlds!` list below.
 
-use crate::check::Valid;
 use crate::error::ExperimentError;
-use crate::spec::ScenarioKind;
+use aru_config::Valid;
 use aru_rl::{Env, FiniteMdp, Step};
 use aru_uav::cells::KnownModel;
 use aru_uav::grid::GridWorld;
 use aru_uav::reward::RewardRule;
 use aru_uav::scenario::Optimum;
 use aru_uav::scenario::Scenario;
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::{Metric, Scene};
 use aru_uav::updown::UpDown;
 use rand::Rng;

@@ -1,15 +1,15 @@
 //! The configuration: defaults declared once, every problem reported with its origin and
 //! line, rules across keys, one value per `--set`.
 
-use aru_experiment::load::parse_value;
-use aru_experiment::{Builder, DEFAULT_TOML, Origin, load};
+use aru_config::parse_value;
+use aru_config::{Builder, DEFAULT_TOML, Origin, load};
 use aru_radio::Environment;
+use aru_radio::{A2gModel, LosModel};
 use aru_rl::learn::{DEFAULT_ALPHA, DEFAULT_DELTA, DEFAULT_EPSILON, DEFAULT_GAMMA, DEFAULT_WINDOW};
 use aru_rl::{Algorithm, LearnConfig};
-use aru_uav::energy::PowerModel;
-use aru_uav::grid::GridSpec;
-use aru_uav::scene::SceneSpec;
-use aru_uav::updown::UpDownSpec;
+use aru_uav::reward::{Normalisation, RewardForm, RewardRule};
+use aru_uav::scene::Metric;
+use aru_uav::updown::Axis;
 
 fn problems(files: &[(&str, &str)], sets: &[&str]) -> Vec<String> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -20,13 +20,70 @@ fn problems(files: &[(&str, &str)], sets: &[&str]) -> Vec<String> {
 }
 
 #[test]
-fn the_embedded_defaults_are_the_libraries_paper_values() {
+fn the_embedded_defaults_are_the_papers_values() {
     let v = load(&[], &[]).expect("the defaults load and check");
     let h = v.spec().uav.altitude_m;
-    assert_eq!(v.scene_spec(), SceneSpec::paper());
-    assert_eq!(v.grid_spec(), GridSpec::paper(h));
-    assert_eq!(v.updown_spec(), UpDownSpec::paper(h));
-    assert_eq!(v.power_model(), PowerModel::default());
+    assert_eq!(h, 150.0);
+    // Table I's environment at 6 GHz with the corrected LoS probability, both links.
+    let table_i = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
+    let sc = v.scene_spec();
+    assert_eq!((sc.access, sc.fronthaul), (table_i, table_i));
+    assert!(sc.access_by_subregion.is_empty());
+    assert_eq!(
+        (
+            sc.bandwidth_hz,
+            sc.noise_figure_db,
+            sc.node_tx_power_dbm,
+            sc.uav_tx_power_dbm
+        ),
+        (10e6, 7.0, 20.0, 30.0)
+    );
+    assert_eq!(sc.tower_antennas, 100);
+    assert_eq!((sc.layout.x_m, sc.layout.subregion_x_m), (400.0, 80.0));
+    assert_eq!(sc.layout.towers_xy_m, vec![[0.0, 400.0]]);
+    // Scenario 1: 5 x 5 from (0, 0) to (4, 4), access path loss, sigmoid over min-max, the
+    // markov rule with energy weight 1, the paper's in-cell offset of 40 m.
+    let g = v.grid_spec();
+    assert_eq!(
+        (g.cells_x, g.cells_y, g.start, g.goal),
+        (5, 5, [0, 0], [4, 4])
+    );
+    assert_eq!(
+        (g.metric, g.reward, g.normalisation, g.rule),
+        (
+            Metric::AccessPl,
+            RewardForm::Sigmoid,
+            Normalisation::MinMax,
+            RewardRule::Markov
+        )
+    );
+    assert_eq!(
+        (g.energy_weight, g.landing_bonus, g.serve_offset_m),
+        (1.0, 0.0, 40.0)
+    );
+    assert_eq!((g.altitudes_m.clone(), g.speed_mps), (vec![h], 20.0));
+    // Scenario 2: 9 columns x 5 rows, A in row 0, B in row 4, wind 0.1, bonus 1.
+    let u = v.updown_spec();
+    assert_eq!((u.cells_x, u.cells_y, u.start, u.goal), (9, 5, 0, 4));
+    assert_eq!(
+        (u.p_slip, u.landing_bonus, u.axis),
+        (0.1, 1.0, Axis::Lateral)
+    );
+    // Zeng, Xu and Zhang's rotary-wing parameters.
+    let p = v.power_model();
+    assert_eq!(
+        (
+            p.p0_w,
+            p.pi_w,
+            p.u_tip_mps,
+            p.v0_mps,
+            p.d0,
+            p.rho_kg_m3,
+            p.solidity,
+            p.rotor_area_m2
+        ),
+        (79.86, 88.63, 120.0, 4.03, 0.6, 1.225, 0.05, 0.503)
+    );
     assert_eq!(v.spec().radio.custom, Environment::TABLE_I);
     let rl = &v.spec().rl;
     let mut table_i = LearnConfig::new(Algorithm::QLearning, rl.episodes);
@@ -168,27 +225,54 @@ fn flags_are_named_as_origins() {
 
 #[test]
 fn evaluation_and_study_counts_are_checked() {
-    // Zero flights per evaluation, an absurd evaluation count, and the study's new keys out
-    // of range: each named with its allowed range, all at once.
-    let p = problems(
-        &[],
-        &[
-            "rl.eval_episodes=0",
-            "rl.eval_every=1000000000",
-            "reproduce.tuned_episodes=0",
-            "reproduce.table_i_grid_sizes=[1]",
-        ],
-    )
-    .join("\n");
-    for key in [
-        "rl.eval_episodes",
-        "rl.eval_every",
-        "reproduce.tuned_episodes",
-        "reproduce.table_i_grid_sizes",
-    ] {
+    // Zero flights per evaluation and an absurd evaluation count: each named with its allowed
+    // range, all at once.
+    let p = problems(&[], &["rl.eval_episodes=0", "rl.eval_every=1000000000"]).join("\n");
+    for key in ["rl.eval_episodes", "rl.eval_every"] {
         assert!(p.contains(key), "{key} not refused: {p}");
     }
     assert!(p.contains("allowed"), "{p}");
     // 0 means no evaluation and is allowed.
     assert!(problems(&[], &["rl.eval_every=0"]).is_empty());
+    // The study's settings are checked by the study, with their keys and origins.
+    let mut b = Builder::new();
+    b.set_arg("reproduce.tuned_episodes=0");
+    b.set_arg("reproduce.table_i_grid_sizes=[1]");
+    let e = b
+        .section::<aru_experiment::study::ReproduceParams>("reproduce")
+        .unwrap_err()
+        .to_string();
+    for key in ["reproduce.tuned_episodes", "reproduce.table_i_grid_sizes"] {
+        assert!(
+            e.contains(&format!("config key `{key}` (set in --set {key}=")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn the_study_settings_are_outside_the_run_configuration() {
+    // Editing [reproduce] changes neither the configuration, nor its hash, nor its TOML.
+    let a = load(&[], &[]).unwrap();
+    let b = load(&[], &["reproduce.seeds=3".into()]).unwrap();
+    assert_eq!(a.hash(), b.hash());
+    assert_eq!(a.to_toml(), b.to_toml());
+    assert!(!a.to_toml().contains("[reproduce]"));
+    assert!(a.flat().keys().all(|k| !k.starts_with("reproduce.")));
+    // It is still a key of the layers: a misspelt one is refused with the nearest name.
+    let p = problems(&[], &["reproduce.sedes=3"]).join("\n");
+    assert!(
+        p.contains("did you mean `reproduce.seeds`?") || p.contains("unknown key `sedes`"),
+        "{p}"
+    );
+    let mut bad = Builder::new();
+    bad.set_arg("reproduce.seeds=-1");
+    let e = bad
+        .section::<aru_experiment::study::ReproduceParams>("reproduce")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("reproduce.seeds") && e.contains("an integer >= 0"),
+        "{e}"
+    );
 }

@@ -2,12 +2,14 @@
 //! the environment the learners train in, never beat it; the greedy evaluation runs on its own
 //! random stream; a fixed policy's evaluation curve is flat and converged from the start.
 
+use aru_config::{MethodKind, load};
 use aru_experiment::method::method;
 use aru_experiment::rng::{Stream, stream_rng};
 use aru_experiment::run::fly;
-use aru_experiment::{MethodKind, Policy, SavedPolicy, ScenarioKind, Setup, load, run_one};
+use aru_experiment::{Policy, SavedPolicy, Setup, run_one};
 use aru_rl::Env;
 use aru_uav::grid::{EAST, NORTH};
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scenario::{OptimumKind, Scenario};
 use rand::{RngExt, SeedableRng};
 

@@ -1,9 +1,9 @@
 //! Bugs fixed with the experiment library, each with the test that failed before the fix.
 
+use aru_config::load;
+use aru_experiment::ExperimentError;
 use aru_experiment::map::compute_map;
 use aru_experiment::scene::build_scene;
-use aru_experiment::{ExperimentError, load};
-use aru_uav::cells::ScenarioError;
 
 fn fronthaul_rates(sets: &[&str]) -> Vec<f64> {
     let mut all: Vec<String> = vec![
@@ -59,23 +59,25 @@ fn the_objective_map_uses_the_configured_fronthaul_model() {
     );
 }
 
-/// Scenario errors name the configuration key that sets the field (the up/down scenario
-/// reads `[grid]` keys).
+/// A section's error is named by its own key, prefixed by the configuration layer from the
+/// section's local field name (no table maps field names back to keys): the up/down MDP's
+/// columns are `updown.columns`, the gridworld's `grid.cells_x`.
 #[test]
-fn scenario_errors_name_the_configuration_key() {
-    let e = ExperimentError::Scenario {
-        scenario: "updown",
-        source: ScenarioError::OutOfRange {
-            field: "cells_x",
-            value: "1".into(),
-            allowed: "2 to 1000".into(),
-        },
-    };
-    let s = e.to_string();
-    assert!(
-        s.contains("config key `grid.cells_x`") && !s.contains("[updown]"),
-        "{s}"
-    );
+fn section_errors_name_their_own_keys() {
+    for (set, key) in [
+        ("updown.columns=1", "updown.columns"),
+        ("grid.cells_x=1", "grid.cells_x"),
+        ("updown.p_slip=2", "updown.p_slip"),
+        ("radio.custom.a=-1", "radio.custom.a"),
+        ("energy.v0_mps=0", "energy.v0_mps"),
+    ] {
+        let e = load(&[], &[set.to_string()]).unwrap_err();
+        assert_eq!(e.problems[0].key.as_deref(), Some(key), "{set}: {e}");
+        assert!(
+            e.to_string()
+                .contains(&format!("config key `{key}` (set in --set {set})"))
+        );
+    }
 }
 
 /// Only the command-line crate depends on clap or indicatif.

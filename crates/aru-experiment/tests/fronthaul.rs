@@ -2,15 +2,18 @@
 //! scene's rate against direct Monte Carlo at off-node positions, its levels, and the
 //! gridworld reading it per altitude level.
 
-use aru_experiment::scene::{build_scene, fronthaul_levels_m, fronthaul_map_spec};
-use aru_experiment::{ScenarioKind, World, load};
+use aru_config::fronthaul::fronthaul_levels_m;
+use aru_config::load;
+use aru_experiment::World;
+use aru_experiment::scene::{build_scene, fronthaul_map_spec};
 use aru_mimo::capacity::{chunk_rng, fronthaul_ergodic_bps_hz};
 use aru_mimo::fronthaul::best_tower;
 use aru_rl::Env;
 use aru_uav::scenario::Scenario;
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::Metric;
 
-fn config(sets: &[&str]) -> aru_experiment::Valid {
+fn config(sets: &[&str]) -> aru_config::Valid {
     let mut all = vec!["radio.fronthaul_model=mimo-ergodic".to_string()];
     all.extend(sets.iter().map(|s| s.to_string()));
     load(&[], &all).expect("config")

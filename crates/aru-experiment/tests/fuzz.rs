@@ -2,7 +2,7 @@
 //! Whatever the input, loading returns a checked configuration or problems that name a key
 //! or a line; it never panics, and a `--set` value never sets more than its one key.
 
-use aru_experiment::Builder;
+use aru_config::Builder;
 use proptest::prelude::*;
 
 /// Keys of the configuration with a value of the right type, to mutate from.
@@ -38,7 +38,7 @@ fn wild_value() -> impl Strategy<Value = String> {
     ]
 }
 
-fn build_with_sets(sets: &[String]) -> Result<aru_experiment::Valid, aru_experiment::ConfigError> {
+fn build_with_sets(sets: &[String]) -> Result<aru_config::Valid, aru_config::ConfigError> {
     let mut b = Builder::new();
     for s in sets {
         b.set_arg(s);

@@ -1,10 +1,10 @@
 //! The receiver study of `aru link ber` as a library: the MLP-vs-LMMSE findings, the swept
 //! amplifier parameter, the closed-form AWGN oracle.
 
+use aru_config::load;
 use aru_experiment::link::{BerParams, MlpVerdict, ber, mlp_findings};
-use aru_experiment::load;
 
-fn config(sets: &[&str]) -> aru_experiment::Valid {
+fn config(sets: &[&str]) -> aru_config::Valid {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     load(&[], &sets).expect("config")
 }

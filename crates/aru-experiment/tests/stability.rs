@@ -3,11 +3,13 @@
 //! a model fix), update the numbers in the same commit and say why in its message. (Updated
 //! when the default reward rule became `markov`: link reward minus the step's energy cost.)
 
+use aru_config::{MethodKind, load};
 use aru_experiment::link::{CapacityParams, capacity};
 use aru_experiment::method::method;
 use aru_experiment::rng::{Stream, stream_rng};
-use aru_experiment::{MethodKind, ScenarioKind, Setup, load, run_one};
+use aru_experiment::{Setup, run_one};
 use aru_rl::Env;
+use aru_uav::scenario::ScenarioKind;
 
 fn setup(kind: ScenarioKind) -> Setup {
     let valid = load(&[], &[]).expect("the defaults load");

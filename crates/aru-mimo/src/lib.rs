@@ -29,6 +29,7 @@ pub mod capacity;
 pub mod channel;
 pub mod fronthaul;
 pub mod modulation;
+pub mod params;
 pub mod receiver;
 pub mod relay;
 pub mod sim;

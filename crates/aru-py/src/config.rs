@@ -10,7 +10,7 @@
 //! or a pair `(path, mapping)`, the mapping applied after the file.
 
 use crate::errors::{ConfigError, config_error};
-use aru_experiment::{Builder, Origin, Valid};
+use aru_config::{Builder, Origin, Valid};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyMapping, PyString, PyTuple};

@@ -20,11 +20,13 @@
 
 use crate::config;
 use crate::errors::{arg_error, experiment_error};
+use aru_config::Valid;
 use aru_experiment::run::policy_expected_return;
 use aru_experiment::scene::build_scene;
-use aru_experiment::{ScenarioKind, Setup, Valid, World};
+use aru_experiment::{Setup, World};
 use aru_rl::{Env as _, QTable, Step};
 use aru_uav::energy::PowerModel;
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scenario::{Optimum, Scenario};
 use pyo3::prelude::*;
 use std::sync::{Arc, OnceLock};

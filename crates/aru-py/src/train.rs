@@ -149,7 +149,7 @@ pub fn config_toml(config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
 /// The embedded defaults with their comments (`aru config default`).
 #[pyfunction]
 pub fn default_config_toml() -> &'static str {
-    aru_experiment::DEFAULT_TOML
+    aru_config::DEFAULT_TOML
 }
 
 /// `parse_set(arg)`: one `section.key=value` argument as `aru --set` reads it, as `(key,
@@ -162,7 +162,7 @@ pub fn parse_set<'py>(py: Python<'py>, arg: &str) -> PyResult<(String, Bound<'py
             Some("e.g. --set uav.altitude_m=120"),
         ));
     };
-    let v = aru_experiment::load::parse_value(raw.trim()).map_err(|m| {
+    let v = aru_config::parse_value(raw.trim()).map_err(|m| {
         crate::errors::config_error(
             &format!("config key `{}` (set in --set {arg}): {m}", key.trim()),
             None,

@@ -31,10 +31,38 @@
 //! * [`Scene::blocked_cells`]: a grid cell is blocked when its **centre** lies outside the area,
 //!   inside a no-fly zone, or inside a building at least as high as the altitude flown.
 
+use aru_params::{Checks, FieldError, Section};
 use geo::{Coord, LineString, Polygon, Validation};
 use rstar::{AABB, RTree, RTreeObject};
 use serde_json::Value;
 use std::fmt;
+
+/// `[scene]`: the scene file a configuration names (read by the front end, which passes its
+/// bytes on) and the roof height of a PNG mask's buildings.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFileParams {
+    /// Path of a `.geojson` (or `.json`) FeatureCollection or a uavSim `.png` mask; empty for
+    /// none.
+    pub file: String,
+    /// Roof height of a PNG mask's buildings, m.
+    pub building_height_m: f64,
+}
+
+impl Section for SceneFileParams {
+    type Checked = ();
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.range(
+            "building_height_m",
+            self.building_height_m,
+            0.0,
+            1.0e4,
+            " m",
+        );
+        c.finish(|| ())
+    }
+}
 
 /// What went wrong in a scene file, and where.
 #[derive(Debug, Clone, PartialEq)]

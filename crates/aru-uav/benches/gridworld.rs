@@ -2,12 +2,15 @@
 //! every step, driven by a uniformly random policy from a seeded Xoshiro256PlusPlus, and the
 //! parts of a step's cost (the RNG draws, the metric alone).
 
+#[path = "../tests/support/mod.rs"]
+mod support;
+
 use aru_radio::{A2gModel, Environment, LosModel};
 use aru_rl::Env;
-use aru_uav::grid::{GridSpec, GridWorld};
+use aru_uav::grid::{GridParams, GridWorld};
 use aru_uav::layout::LayoutSpec;
 use aru_uav::scene::{Metric, Scene, SceneSpec};
-use aru_uav::updown::{UpDown, UpDownSpec};
+use aru_uav::updown::UpDown;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -87,20 +90,23 @@ fn bench(c: &mut Criterion) {
         ("10x10_fronthaul_pl", Metric::FronthaulPl, 10, true),
         ("10x10_sinr", Metric::Sinr, 10, true),
     ] {
-        let spec = GridSpec {
-            cells_x: n,
-            cells_y: n,
-            goal: [n - 1, n - 1],
-            metric,
-            quadrature: 2,
-            path_loss_table,
-            ..GridSpec::paper(150.0)
-        };
+        let spec = support::grid_spec_of(
+            &GridParams {
+                cells_x: n,
+                cells_y: n,
+                goal: [-1, -1],
+                metric,
+                quadrature: 2,
+                path_loss_table,
+                ..support::grid_params()
+            },
+            150.0,
+        );
         let mut w = GridWorld::new(&sc, &spec).expect("a valid spec");
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
         g.bench_function(name, |b| b.iter(|| black_box(run(&mut w, &mut rng))));
     }
-    let mut u = UpDown::new(&sc, &UpDownSpec::paper(150.0)).expect("a valid spec");
+    let mut u = UpDown::new(&sc, &support::updown_spec(150.0)).expect("a valid spec");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
     g.bench_function("updown_5x5_access_pl", |b| {
         b.iter(|| black_box(run(&mut u, &mut rng)))
@@ -111,14 +117,17 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("gridworld_step_cpu_time");
     g.throughput(Throughput::Elements(STEPS));
     for (name, path_loss_table) in [("10x10_access_pl", true), ("10x10_access_pl_exact", false)] {
-        let spec = GridSpec {
-            cells_x: 10,
-            cells_y: 10,
-            goal: [9, 9],
-            quadrature: 2,
-            path_loss_table,
-            ..GridSpec::paper(150.0)
-        };
+        let spec = support::grid_spec_of(
+            &GridParams {
+                cells_x: 10,
+                cells_y: 10,
+                goal: [-1, -1],
+                quadrature: 2,
+                path_loss_table,
+                ..support::grid_params()
+            },
+            150.0,
+        );
         let mut w = GridWorld::new(&sc, &spec).expect("a valid spec");
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(42);
         g.bench_function(name, |b| {

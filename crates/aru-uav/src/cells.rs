@@ -19,28 +19,12 @@ pub const MAX_LEVELS: usize = 64;
 /// Largest quadrature order `k` (`k x k` points per cell).
 pub const MAX_QUADRATURE: usize = 64;
 
-/// Errors building a scenario; each names the offending field.
+/// Why a scenario cannot be built from checked parameters: what only the scene decides.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ScenarioError {
-    /// A field outside its allowed range.
-    #[error("{field} = {value} is out of range; allowed {allowed}")]
-    OutOfRange {
-        /// The field, e.g. `cells_x`.
-        field: &'static str,
-        /// The value given.
-        value: String,
-        /// The allowed range.
-        allowed: String,
-    },
-    /// Start and goal are the same cell.
-    #[error("start cell {start:?} is the goal cell: the episode would end before it begins")]
-    StartIsGoal {
-        /// The cell.
-        start: [usize; 2],
-    },
-    /// A or B lies in a blocked cell of the scene file.
+    /// A or B lies in a blocked cell of the scene file (at every level, in 3-D).
     #[error(
-        "{which} cell {cell:?} is blocked: its centre lies outside the area, in a no-fly zone or in a building as high as the flight; hint: move grid.{which} or the zone"
+        "{which} cell {cell:?} is blocked: its centre lies outside the area, in a no-fly zone or in a building as high as the flight"
     )]
     Blocked {
         /// `start` or `goal`.
@@ -50,7 +34,7 @@ pub enum ScenarioError {
     },
     /// No flight from A reaches B around the blocked cells.
     #[error(
-        "goal cell {goal:?} cannot be reached from start cell {start:?}: the blocked cells of the scene file cut it off; hint: open a gap in the no-fly zones or move grid.goal"
+        "goal cell {goal:?} cannot be reached from start cell {start:?}: the blocked cells of the scene file cut it off"
     )]
     Unreachable {
         /// A.
@@ -58,11 +42,6 @@ pub enum ScenarioError {
         /// B.
         goal: [usize; 2],
     },
-    /// The metric cannot serve as a per-step reward.
-    #[error(
-        "metric `{0}` cannot be a reward (it is NaN where infeasible); use access-pl, fronthaul-pl, sinr or e2e-rate"
-    )]
-    Metric(&'static str),
     /// The expected metric of a state is not finite.
     #[error("the expected {metric} of state {state} is not finite ({value})")]
     NotFinite {
@@ -75,15 +54,14 @@ pub enum ScenarioError {
     },
 }
 
-pub(crate) fn out_of_range(
-    field: &'static str,
-    value: impl ToString,
-    allowed: &str,
-) -> ScenarioError {
-    ScenarioError::OutOfRange {
-        field,
-        value: value.to_string(),
-        allowed: allowed.to_string(),
+impl ScenarioError {
+    /// How to fix it, where known.
+    pub fn hint(&self) -> Option<&'static str> {
+        match self {
+            Self::Blocked { .. } => Some("move grid.start or grid.goal, or the zone"),
+            Self::Unreachable { .. } => Some("open a gap in the no-fly zones or move grid.goal"),
+            Self::NotFinite { .. } => None,
+        }
     }
 }
 
@@ -502,39 +480,6 @@ impl CellMetric {
     }
 }
 
-/// Checks shared by the scenarios; returns the metric if it can be a reward.
-pub(crate) fn check_common(
-    metric: Metric,
-    serve_offset_m: f64,
-    quadrature: usize,
-    altitudes_m: &[f64],
-    altitudes_field: &'static str,
-) -> Result<(), ScenarioError> {
-    if metric == Metric::Objective {
-        return Err(ScenarioError::Metric(metric.name()));
-    }
-    if !(serve_offset_m.is_finite() && serve_offset_m >= 0.0) {
-        return Err(out_of_range("serve_offset_m", serve_offset_m, "[0, inf) m"));
-    }
-    if !(1..=MAX_QUADRATURE).contains(&quadrature) {
-        return Err(out_of_range("quadrature", quadrature, "1 to 64"));
-    }
-    if altitudes_m.is_empty() || altitudes_m.len() > MAX_LEVELS {
-        return Err(out_of_range(
-            altitudes_field,
-            format!("{} levels", altitudes_m.len()),
-            "1 to 64 levels",
-        ));
-    }
-    if let Some(h) = altitudes_m
-        .iter()
-        .find(|h| !(h.is_finite() && **h > 0.0 && **h <= 1e4))
-    {
-        return Err(out_of_range(altitudes_field, h, "(0, 10000] m"));
-    }
-    Ok(())
-}
-
 /// Fits the normaliser to `expected_metric` and gives the reward function.
 pub(crate) fn fit_reward(
     metric: Metric,
@@ -548,7 +493,11 @@ pub(crate) fn fit_reward(
             state: cell,
             value,
         },
-        RewardError::Empty => out_of_range("cells", 0, "at least 1"),
+        RewardError::Empty => ScenarioError::NotFinite {
+            metric: metric.name(),
+            state: 0,
+            value: f64::NAN,
+        },
     })?;
     Ok(Reward { form, normaliser })
 }
@@ -620,30 +569,4 @@ impl EnergyCost {
             .step_energy_j(a, b, self.speed_mps, self.step_time_s);
         self.weight * e / self.ref_energy_j
     }
-}
-
-/// Checks the energy parameters of the `markov` rule.
-pub(crate) fn check_energy(
-    power: &crate::energy::PowerModel,
-    speed_mps: f64,
-    weight: f64,
-    landing_bonus: f64,
-) -> Result<(), ScenarioError> {
-    power
-        .check()
-        .map_err(|e| out_of_range("power model", e, "a valid rotary-wing power model"))?;
-    if !(speed_mps.is_finite() && speed_mps > 0.0) {
-        return Err(out_of_range("speed_mps", speed_mps, "(0, inf) m/s"));
-    }
-    if !(weight.is_finite() && weight >= 0.0) {
-        return Err(out_of_range("energy_weight", weight, "[0, inf)"));
-    }
-    if !landing_bonus.is_finite() {
-        return Err(out_of_range(
-            "landing_bonus",
-            landing_bonus,
-            "a finite number",
-        ));
-    }
-    Ok(())
 }

@@ -13,25 +13,10 @@
 //! over `(0, U_tip]` brackets the minimum, bisection on the analytic derivative's sign refines
 //! it to 1e-9 m/s.
 
+use aru_params::{Checks, FieldError, Section};
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
-/// A parameter of the power model is invalid.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum EnergyError {
-    /// A parameter is NaN, infinite, or not positive where it must be.
-    #[error("power model parameter {field} = {value} is invalid; {allowed}")]
-    Invalid {
-        /// The parameter.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What is allowed.
-        allowed: &'static str,
-    },
-}
-
-/// The rotary-wing power model; [`Default`] is Zeng et al.'s parameter set.
+/// The rotary-wing power model (`[energy]`; its defaults are Zeng et al.'s parameter set).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PowerModel {
@@ -57,23 +42,6 @@ pub struct PowerModel {
     pub climb_speed_mps: f64,
 }
 
-impl Default for PowerModel {
-    fn default() -> Self {
-        Self {
-            p0_w: 79.86,
-            pi_w: 88.63,
-            u_tip_mps: 120.0,
-            v0_mps: 4.03,
-            d0: 0.6,
-            rho_kg_m3: 1.225,
-            solidity: 0.05,
-            rotor_area_m2: 0.503,
-            weight_n: 20.0,
-            climb_speed_mps: 5.0,
-        }
-    }
-}
-
 /// Length, time and energy of a flight along a path: horizontal legs at the cruise speed,
 /// climbs and descents at [`PowerModel::climb_speed_mps`], and a zero-length step (a bump
 /// into the boundary) as hovering for one step's time.
@@ -92,49 +60,27 @@ const SCAN_POINTS: usize = 2000;
 /// Golden-section stopping width, m/s.
 const SPEED_TOL_MPS: f64 = 1e-9;
 
-impl PowerModel {
-    /// Checks every parameter: finite, `P0, Pi, d0, rho, s, A >= 0`, `U_tip, v0 > 0`.
-    pub fn check(&self) -> Result<(), EnergyError> {
-        let nonneg = [
-            ("p0_w", self.p0_w),
-            ("pi_w", self.pi_w),
-            ("d0", self.d0),
-            ("rho_kg_m3", self.rho_kg_m3),
-            ("solidity", self.solidity),
-            ("rotor_area_m2", self.rotor_area_m2),
-        ];
-        for (field, value) in nonneg {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(EnergyError::Invalid {
-                    field,
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
-        }
-        if !(self.weight_n.is_finite() && self.weight_n >= 0.0) {
-            return Err(EnergyError::Invalid {
-                field: "weight_n",
-                value: self.weight_n,
-                allowed: "finite and >= 0",
-            });
-        }
-        for (field, value) in [
-            ("u_tip_mps", self.u_tip_mps),
-            ("v0_mps", self.v0_mps),
-            ("climb_speed_mps", self.climb_speed_mps),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(EnergyError::Invalid {
-                    field,
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
-        }
-        Ok(())
+impl Section for PowerModel {
+    type Checked = ();
+    /// Every parameter finite and in its range: `P0, Pi, d0, rho, s, A, W >= 0`, `U_tip, v0,
+    /// climb speed > 0`.
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.range("p0_w", self.p0_w, 0.0, 1.0e5, " W");
+        c.range("pi_w", self.pi_w, 0.0, 1.0e5, " W");
+        c.positive("u_tip_mps", self.u_tip_mps, " m/s");
+        c.positive("v0_mps", self.v0_mps, " m/s");
+        c.range("d0", self.d0, 0.0, 100.0, "");
+        c.range("rho_kg_m3", self.rho_kg_m3, 0.0, 100.0, " kg/m^3");
+        c.range("solidity", self.solidity, 0.0, 1.0, "");
+        c.range("rotor_area_m2", self.rotor_area_m2, 0.0, 1.0e3, " m^2");
+        c.range("weight_n", self.weight_n, 0.0, 1.0e6, " N");
+        c.positive("climb_speed_mps", self.climb_speed_mps, " m/s");
+        c.finish(|| ())
     }
+}
 
+impl PowerModel {
     /// Propulsion power at horizontal speed `speed_mps` (its magnitude), W.
     pub fn power_w(&self, speed_mps: f64) -> f64 {
         let v = speed_mps.abs();
@@ -313,14 +259,31 @@ fn minimise<F: Fn(f64) -> f64, D: Fn(f64) -> f64>(f: F, df: D, lo: f64, hi: f64)
 mod tests {
     use super::*;
 
+    /// Zeng, Xu and Zhang's parameter set (IEEE TWC 2019, Table I), the published values these
+    /// tests check against (the configuration's `[energy]` defaults are the same set).
+    fn zeng() -> PowerModel {
+        PowerModel {
+            p0_w: 79.86,
+            pi_w: 88.63,
+            u_tip_mps: 120.0,
+            v0_mps: 4.03,
+            d0: 0.6,
+            rho_kg_m3: 1.225,
+            solidity: 0.05,
+            rotor_area_m2: 0.503,
+            weight_n: 20.0,
+            climb_speed_mps: 5.0,
+        }
+    }
+
     #[test]
     fn power_at_5_mps() {
-        assert!((PowerModel::default().power_w(5.0) - 143.6135).abs() < 1e-4);
+        assert!((zeng().power_w(5.0) - 143.6135).abs() < 1e-4);
     }
 
     #[test]
     fn hover_power_is_p0_plus_pi_exactly() {
-        let m = PowerModel::default();
+        let m = zeng();
         assert_eq!(m.hover_power_w(), 79.86 + 88.63);
         assert_eq!(m.power_w(0.0), m.p0_w + m.pi_w);
     }
@@ -331,7 +294,7 @@ mod tests {
         // x = 400 / (2 * 16.2409) = 12.3145885; sqrt(1 + x^2) - x = 0.0405355;
         // induced 88.63 * sqrt(0.0405355) = 17.84427;
         // parasite 0.5 * 0.6 * 1.225 * 0.05 * 0.503 * 8000 = 73.941; total 178.3003 W.
-        let m = PowerModel::default();
+        let m = zeng();
         let blade: f64 = 79.86 * (1.0 + 3.0 * 400.0 / 14400.0);
         let x = 400.0 / (2.0 * 4.03f64.powi(2));
         let induced = 88.63 * ((1.0 + x * x).sqrt() - x).sqrt();
@@ -354,7 +317,7 @@ mod tests {
 
     #[test]
     fn optimum_speeds_match_a_fine_scan_and_zero_derivative() {
-        let m = PowerModel::default();
+        let m = zeng();
         let ve = m.max_endurance_speed_mps();
         let vr = m.max_range_speed_mps();
         // A brute-force scan at 1e-4 m/s resolution over [0, 40].
@@ -381,7 +344,7 @@ mod tests {
 
     #[test]
     fn analytic_derivative_matches_central_differences() {
-        let m = PowerModel::default();
+        let m = zeng();
         for v in [0.5, 3.0, 10.0, 18.0, 30.0, 60.0] {
             let h = 1e-5;
             let num = (m.power_w(v + h) - m.power_w(v - h)) / (2.0 * h);
@@ -395,7 +358,7 @@ mod tests {
         let m = PowerModel {
             pi_w: 0.0,
             d0: 0.0,
-            ..PowerModel::default()
+            ..zeng()
         };
         assert_eq!(m.max_endurance_speed_mps(), 0.0);
         // P/V = P0/V + 3 P0 V / U^2: minimum at V = U / sqrt(3).
@@ -404,7 +367,7 @@ mod tests {
 
     #[test]
     fn flight_along_a_path() {
-        let m = PowerModel::default();
+        let m = zeng();
         let path = [
             [0.0, 0.0, 150.0],
             [300.0, 400.0, 150.0],
@@ -436,20 +399,21 @@ mod tests {
 
     #[test]
     fn check_names_the_parameter() {
-        assert_eq!(PowerModel::default().check(), Ok(()));
+        assert_eq!(zeng().check(), Ok(()));
         let e = PowerModel {
             v0_mps: 0.0,
-            ..PowerModel::default()
+            ..zeng()
         }
         .check()
         .unwrap_err();
-        assert!(e.to_string().contains("v0_mps"), "{e}");
+        assert_eq!(e[0].field, "v0_mps");
+        assert_eq!(e[0].message, "0 must be a finite number > 0 m/s");
         let e = PowerModel {
             rho_kg_m3: f64::NAN,
-            ..PowerModel::default()
+            ..zeng()
         }
         .check()
         .unwrap_err();
-        assert!(e.to_string().contains("rho_kg_m3"), "{e}");
+        assert_eq!(e[0].field, "rho_kg_m3");
     }
 }

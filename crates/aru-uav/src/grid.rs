@@ -43,16 +43,17 @@
 //! known model is exact in expectation.
 
 use crate::cells::{
-    CellGrid, CellMetric, KnownModel, MAX_CELLS_PER_SIDE, MAX_STATES, ScenarioError, check_common,
-    expected_fields, out_of_range,
+    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, MAX_LEVELS, MAX_QUADRATURE,
+    MAX_STATES, ScenarioError, expected_fields,
 };
-use crate::cells::{EnergyCost, check_energy};
 use crate::energy::PowerModel;
 use crate::reward::{Normalisation, Reward, RewardForm, RewardRule};
 use crate::scene::{Metric, Scene};
+use crate::uav::UavFlight;
+use aru_params::{Checks, FieldError, Section, resolve_index};
 use aru_rl::{Env, Step};
 use rand::Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Action `north`: `+y`.
 pub const NORTH: usize = 0;
@@ -69,8 +70,205 @@ pub const DOWN: usize = 5;
 /// Action names, indexed by action number.
 pub const ACTION_NAMES: [&str; 6] = ["north", "south", "east", "west", "up", "down"];
 
-/// Parameters of the gridworld. Checked by [`GridWorld::new`].
+/// `[grid]`: scenario 1 as configured (A and B may count from the far edge). Its
+/// [`Section::check`] gives the [`GridChecked`] that [`GridSpec::new`] builds from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridParams {
+    /// Cells along x.
+    pub cells_x: usize,
+    /// Cells along y.
+    pub cells_y: usize,
+    /// A, `[ix, iy]`, negative indices counting from the far edge.
+    pub start: [i64; 2],
+    /// B, as `start`.
+    pub goal: [i64; 2],
+    /// Link metric of the reward.
+    pub metric: Metric,
+    /// Reward form.
+    pub reward: RewardForm,
+    /// Normalisation of the metric.
+    pub normalisation: Normalisation,
+    /// How a step is rewarded.
+    pub reward_rule: RewardRule,
+    /// `markov`: the weight of the step's energy cost.
+    pub energy_weight: f64,
+    /// `markov`: the reward for reaching B.
+    pub landing_bonus: f64,
+    /// Step limit; 0 means `4 N^2`.
+    pub max_steps: usize,
+    /// Altitude levels, m (empty: 2-D at `uav.altitude_m`; within the UAV's altitude range,
+    /// a rule with `[uav]`).
+    pub altitude_levels_m: Vec<f64>,
+    /// Midpoint-rule points per cell side.
+    pub quadrature: usize,
+    /// Per-step `access-pl` through a path-loss table.
+    pub path_loss_table: bool,
+}
+
+/// A checked `[grid]`: every field in range, A and B resolved to cells of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridChecked {
+    params: GridParams,
+    start: [usize; 2],
+    goal: [usize; 2],
+}
+
+impl GridChecked {
+    /// The parameters as configured.
+    pub fn params(&self) -> &GridParams {
+        &self.params
+    }
+    /// A, resolved to `[ix, iy]`.
+    pub fn start(&self) -> [usize; 2] {
+        self.start
+    }
+    /// B, resolved to `[ix, iy]`.
+    pub fn goal(&self) -> [usize; 2] {
+        self.goal
+    }
+
+    /// The rules of a 2-D grid over a scene file (`scene` named `name` in messages), flown at
+    /// `altitude_m`: A and B on free cells, B reachable from A around the blocked ones (the
+    /// BFS the gridworld measures its distances with). Fields `start`, `goal`.
+    pub fn check_on_scene(
+        &self,
+        scene: &aru_scene::Scene,
+        altitude_m: f64,
+        name: &str,
+    ) -> Vec<FieldError> {
+        let mut c = Checks::new();
+        let (nx, ny) = (self.params.cells_x, self.params.cells_y);
+        let blocked = scene.blocked_cells(nx, ny, altitude_m);
+        let at = |cell: [usize; 2]| blocked[cell[1] * nx + cell[0]];
+        for (field, cell) in [("start", self.start), ("goal", self.goal)] {
+            if at(cell) {
+                c.push_hint(
+                    field,
+                    format!(
+                        "cell {cell:?} is blocked in {name}: its centre lies outside the area, in a no-fly zone or in a building as high as the flight"
+                    ),
+                    "move it to a free cell, or move the zone",
+                );
+            }
+        }
+        if c.is_ok()
+            && bfs_level(nx, ny, &blocked, self.goal)[self.start[1] * nx + self.start[0]]
+                == u32::MAX
+        {
+            c.push_hint(
+                "goal",
+                format!(
+                    "cell {:?} cannot be reached from grid.start {:?} around the blocked cells of {name}",
+                    self.goal, self.start
+                ),
+                "open a gap in the no-fly zones or move grid.goal",
+            );
+        }
+        c.into_errors()
+    }
+}
+
+impl Section for GridParams {
+    type Checked = GridChecked;
+    fn check(&self) -> Result<GridChecked, Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.count("cells_x", self.cells_x, 2, MAX_CELLS_PER_SIDE);
+        c.count("cells_y", self.cells_y, 2, MAX_CELLS_PER_SIDE);
+        let (nx, ny) = (self.cells_x, self.cells_y);
+        // A and B are resolved only on a grid of a valid size (else every message would
+        // repeat the size's problem).
+        let sized = c.is_ok();
+        let cell = |c: &mut Checks, field: &str, v: [i64; 2]| -> Option<[usize; 2]> {
+            if !sized {
+                return None;
+            }
+            match (resolve_index(v[0], nx), resolve_index(v[1], ny)) {
+                (Some(x), Some(y)) => Some([x, y]),
+                _ => {
+                    c.push(
+                        field,
+                        format!(
+                            "{v:?} is outside the {nx} x {ny} grid; allowed -{nx} to {} for ix, -{ny} to {} for iy",
+                            nx as i64 - 1,
+                            ny as i64 - 1
+                        ),
+                    );
+                    None
+                }
+            }
+        };
+        let start = cell(&mut c, "start", self.start);
+        let goal = cell(&mut c, "goal", self.goal);
+        if let (Some(a), Some(b)) = (start, goal)
+            && a == b
+        {
+            c.push_hint(
+                "goal",
+                format!(
+                    "{:?} is grid.start's cell {a:?}: the episode would end before it begins",
+                    self.goal
+                ),
+                "move B, e.g. --set grid.goal=[-1,-1]",
+            );
+        }
+        if self.metric == Metric::Objective {
+            c.push(
+                "metric",
+                "`objective` cannot be a reward (it is NaN where infeasible); allowed: access-pl, fronthaul-pl, sinr, e2e-rate".into(),
+            );
+        }
+        c.count("max_steps", self.max_steps, 0, 1_000_000_000);
+        let levels = self.altitude_levels_m.len().max(1);
+        let states = nx.saturating_mul(ny).saturating_mul(levels);
+        if sized && states > MAX_STATES {
+            c.push(
+                "cells_x",
+                format!(
+                    "{nx} x {ny} cells x {levels} levels = {states} states; allowed at most {MAX_STATES}"
+                ),
+            );
+        }
+        check_levels(&mut c, "altitude_levels_m", &self.altitude_levels_m);
+        if self.altitude_levels_m.len() == 1 {
+            c.push(
+                "altitude_levels_m",
+                "give none (2-D at uav.altitude_m) or at least two levels (3-D)".into(),
+            );
+        }
+        c.count("quadrature", self.quadrature, 1, MAX_QUADRATURE);
+        c.range("energy_weight", self.energy_weight, 0.0, 1.0e6, "");
+        c.range("landing_bonus", self.landing_bonus, -1.0e6, 1.0e6, "");
+        let params = self.clone();
+        match (start, goal) {
+            (Some(start), Some(goal)) => c.finish(|| GridChecked {
+                params,
+                start,
+                goal,
+            }),
+            _ => Err(c.into_errors()),
+        }
+    }
+}
+
+/// The rules of a list of altitude levels within one section: strictly increasing, at most
+/// [`MAX_LEVELS`] (their range is a rule with `[uav]`).
+pub(crate) fn check_levels(c: &mut Checks, field: &str, levels_m: &[f64]) {
+    if levels_m.windows(2).any(|w| w[1] <= w[0]) {
+        c.push(field, "levels must be strictly increasing".into());
+    }
+    if levels_m.len() > MAX_LEVELS {
+        c.push(
+            field,
+            format!("{} levels; allowed at most {MAX_LEVELS}", levels_m.len()),
+        );
+    }
+}
+
+/// Parameters of the gridworld: a checked `[grid]` with the UAV's flight. Built only by
+/// [`GridSpec::new`], so [`GridWorld::new`] checks nothing again.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct GridSpec {
     /// Cells along x.
     pub cells_x: usize,
@@ -112,30 +310,44 @@ pub struct GridSpec {
 }
 
 impl GridSpec {
-    /// The paper's scenario 1 with aru's default reading: 5 x 5 cells, A = (0, 0), B = (4, 4),
-    /// access path loss, sigmoid over min-max, the `markov` rule (energy weight 1, no landing
-    /// bonus, Zeng's power model at 20 m/s), `4 N^2` steps, one altitude, offset 40 m, `k = 8`,
-    /// path-loss tables on.
-    pub fn paper(altitude_m: f64) -> Self {
+    /// The gridworld of a checked `[grid]` flown by `uav`: 2-D at `uav.altitude_m` without
+    /// levels; in 3-D, A at the level closest to `uav.altitude_m`.
+    pub fn new(grid: &GridChecked, uav: &UavFlight) -> Self {
+        let g = &grid.params;
+        let altitudes_m = if g.altitude_levels_m.is_empty() {
+            vec![uav.altitude_m]
+        } else {
+            g.altitude_levels_m.clone()
+        };
+        let start_level = altitudes_m
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                (a.1 - uav.altitude_m)
+                    .abs()
+                    .total_cmp(&(b.1 - uav.altitude_m).abs())
+            })
+            .map(|(i, _)| i)
+            .unwrap_or(0);
         Self {
-            cells_x: 5,
-            cells_y: 5,
-            start: [0, 0],
-            start_level: 0,
-            goal: [4, 4],
-            metric: Metric::AccessPl,
-            reward: RewardForm::Sigmoid,
-            normalisation: Normalisation::MinMax,
-            rule: RewardRule::Markov,
-            energy_weight: 1.0,
-            landing_bonus: 0.0,
-            power: PowerModel::default(),
-            speed_mps: 20.0,
-            max_steps: 0,
-            altitudes_m: vec![altitude_m],
-            serve_offset_m: 40.0,
-            quadrature: 8,
-            path_loss_table: true,
+            cells_x: g.cells_x,
+            cells_y: g.cells_y,
+            start: grid.start,
+            start_level,
+            goal: grid.goal,
+            metric: g.metric,
+            reward: g.reward,
+            normalisation: g.normalisation,
+            rule: g.reward_rule,
+            energy_weight: g.energy_weight,
+            landing_bonus: g.landing_bonus,
+            power: uav.power,
+            speed_mps: uav.speed_mps,
+            max_steps: g.max_steps,
+            altitudes_m,
+            serve_offset_m: uav.serve_offset_m,
+            quadrature: g.quadrature,
+            path_loss_table: g.path_loss_table,
         }
     }
 }
@@ -211,58 +423,13 @@ fn bfs_level(nx: usize, ny: usize, blocked: &[bool], goal: [usize; 2]) -> Vec<u3
 }
 
 impl GridWorld {
-    /// Checks `spec` and builds the gridworld over `scene` (cloned), computing the expected
-    /// metric and reward of every state. The first episode starts at A.
+    /// Builds the gridworld over `scene` (cloned), computing the expected metric and reward of
+    /// every state (`spec` is checked: [`GridSpec::new`]). It fails only where the scene
+    /// decides: A or B blocked, B cut off, or a cell whose expected metric is not finite. The
+    /// first episode starts at A.
     pub fn new(scene: &Scene, spec: &GridSpec) -> Result<Self, ScenarioError> {
-        for (field, v) in [("cells_x", spec.cells_x), ("cells_y", spec.cells_y)] {
-            if !(1..=MAX_CELLS_PER_SIDE).contains(&v) {
-                return Err(out_of_range(field, v, "1 to 1000"));
-            }
-        }
-        check_common(
-            spec.metric,
-            spec.serve_offset_m,
-            spec.quadrature,
-            &spec.altitudes_m,
-            "altitudes_m",
-        )?;
         let (nx, ny, levels) = (spec.cells_x, spec.cells_y, spec.altitudes_m.len());
         let n = nx * ny * levels;
-        if n > MAX_STATES {
-            return Err(out_of_range(
-                "cells_x * cells_y * levels",
-                n,
-                "at most 4000000 states",
-            ));
-        }
-        let allowed_x = format!("0 to {}", nx - 1);
-        let allowed_y = format!("0 to {}", ny - 1);
-        for (field, v, max, allowed) in [
-            ("start x", spec.start[0], nx, &allowed_x),
-            ("start y", spec.start[1], ny, &allowed_y),
-            ("goal x", spec.goal[0], nx, &allowed_x),
-            ("goal y", spec.goal[1], ny, &allowed_y),
-        ] {
-            if v >= max {
-                return Err(out_of_range(field, v, allowed));
-            }
-        }
-        if spec.start_level >= levels {
-            return Err(out_of_range(
-                "start_level",
-                spec.start_level,
-                &format!("0 to {}", levels - 1),
-            ));
-        }
-        if spec.start == spec.goal {
-            return Err(ScenarioError::StartIsGoal { start: spec.start });
-        }
-        check_energy(
-            &spec.power,
-            spec.speed_mps,
-            spec.energy_weight,
-            spec.landing_bonus,
-        )?;
         let grid = CellGrid::new(scene, nx, ny, spec.serve_offset_m, spec.quadrature);
         let energy = EnergyCost::new(
             spec.power,
@@ -1001,7 +1168,7 @@ pub(crate) mod tests {
             cells_y: n,
             goal: [n - 1, n - 1],
             rule: RewardRule::Paper,
-            ..GridSpec::paper(150.0)
+            ..crate::test_support::grid_spec(150.0)
         }
     }
 
@@ -1377,24 +1544,62 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn refuses_bad_specs() {
-        let sc = scene();
-        let bad = |f: &dyn Fn(&mut GridSpec)| {
-            let mut sp = spec(5);
-            f(&mut sp);
-            GridWorld::new(&sc, &sp).unwrap_err().to_string()
+    fn the_section_check_names_each_field_once() {
+        let bad = |f: &dyn Fn(&mut GridParams)| -> Vec<String> {
+            let mut p = crate::test_support::grid_params();
+            f(&mut p);
+            p.check()
+                .unwrap_err()
+                .into_iter()
+                .map(|e| format!("{}: {}", e.field, e.message))
+                .collect()
         };
-        assert!(bad(&|s| s.cells_x = 0).contains("cells_x"));
-        assert!(bad(&|s| s.cells_y = 1001).contains("cells_y"));
-        assert!(bad(&|s| s.start = [5, 0]).contains("start x"));
-        assert!(bad(&|s| s.goal = [0, 9]).contains("goal y"));
-        assert!(bad(&|s| s.goal = [0, 0]).contains("goal cell"));
-        assert!(bad(&|s| s.altitudes_m.clear()).contains("altitudes_m"));
-        assert!(bad(&|s| s.altitudes_m = vec![f64::NAN]).contains("altitudes_m"));
-        assert!(bad(&|s| s.start_level = 1).contains("start_level"));
-        assert!(bad(&|s| s.serve_offset_m = -1.0).contains("serve_offset_m"));
-        assert!(bad(&|s| s.quadrature = 0).contains("quadrature"));
-        assert!(bad(&|s| s.metric = Metric::Objective).contains("objective"));
+        // A grid of no size is one problem, not three (A and B are not resolved on it).
+        assert_eq!(
+            bad(&|p| p.cells_x = 0),
+            ["cells_x: 0 is out of range; allowed 2 to 1000"]
+        );
+        assert_eq!(
+            bad(&|p| p.start = [5, 0]),
+            ["start: [5, 0] is outside the 5 x 5 grid; allowed -5 to 4 for ix, -5 to 4 for iy"]
+        );
+        assert!(bad(&|p| p.goal = [0, 0])[0].starts_with("goal: [0, 0] is grid.start's cell"));
+        assert!(bad(&|p| p.metric = Metric::Objective)[0].starts_with("metric: `objective`"));
+        assert!(bad(&|p| p.altitude_levels_m = vec![150.0])[0].contains("at least two levels"));
+        assert!(bad(&|p| p.altitude_levels_m = vec![200.0, 100.0])[0].contains("increasing"));
+        assert!(bad(&|p| p.quadrature = 0)[0].starts_with("quadrature: 0 is out of range"));
+        assert!(bad(&|p| p.energy_weight = f64::NAN)[0].starts_with("energy_weight: NaN"));
+        // Every problem at once.
+        assert_eq!(
+            bad(&|p| {
+                p.quadrature = 0;
+                p.landing_bonus = 1e9;
+                p.goal = [9, 0];
+            })
+            .len(),
+            3
+        );
+        let big = bad(&|p| {
+            p.cells_x = 1000;
+            p.cells_y = 1000;
+            p.altitude_levels_m = vec![100.0, 150.0, 200.0, 250.0, 300.0];
+        });
+        assert!(big[0].contains("5000000 states"), "{big:?}");
+    }
+
+    #[test]
+    fn a_3d_grid_starts_at_the_level_closest_to_the_flight_altitude() {
+        let p = GridParams {
+            altitude_levels_m: vec![100.0, 150.0, 200.0],
+            ..crate::test_support::grid_params()
+        };
+        for (h, level) in [(100.0, 0), (160.0, 1), (190.0, 2)] {
+            let spec = crate::test_support::grid_spec_of(&p, h);
+            assert_eq!((spec.start_level, spec.altitudes_m.len()), (level, 3));
+        }
+        // 2-D: one level at the flight altitude.
+        let spec = crate::test_support::grid_spec(120.0);
+        assert_eq!(spec.altitudes_m, vec![120.0]);
     }
 
     #[test]
@@ -1562,7 +1767,7 @@ pub(crate) mod tests {
         sp.landing_bonus = 3.0;
         sp.energy_weight = 2.0;
         let mut w = GridWorld::new(&scene(), &sp).unwrap();
-        let p = PowerModel::default();
+        let p = crate::test_support::power();
         let mut r = rng();
         w.reset(&mut r);
         // A horizontal move of one (square) cell costs the weight; the link reward is
@@ -1731,9 +1936,12 @@ pub(crate) mod tests {
         let light = PowerModel {
             weight_n: 2.0,
             climb_speed_mps: 20.0,
-            ..PowerModel::default()
+            ..crate::test_support::power()
         };
         assert!(policy_climbs(light), "a cheap climb is taken");
-        assert!(!policy_climbs(PowerModel::default()), "a dear climb is not");
+        assert!(
+            !policy_climbs(crate::test_support::power()),
+            "a dear climb is not"
+        );
     }
 }

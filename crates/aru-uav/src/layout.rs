@@ -1,22 +1,149 @@
 //! The scenario layout (docs/model.md §1): area, sub-regions, node clusters, towers.
 
+use aru_params::{Checks, FieldError, Section, num};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
 
-/// A layout parameter out of its range, or two that do not fit together.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{field} = {value} is out of range; allowed {allowed}")]
-pub struct LayoutError {
-    /// The field, e.g. `subregion_x_m`.
-    pub field: &'static str,
-    /// The value given.
-    pub value: String,
-    /// What is allowed.
-    pub allowed: String,
+/// `[area]`: the area flown over and its sub-regions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AreaParams {
+    /// Width along x, m.
+    pub x_m: f64,
+    /// Height along y, m.
+    pub y_m: f64,
+    /// Sub-region width, m.
+    pub subregion_x_m: f64,
+    /// Sub-region height, m.
+    pub subregion_y_m: f64,
 }
 
-/// Parameters of a layout, checked by [`LayoutSpec::check`].
+impl Section for AreaParams {
+    type Checked = ();
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.range("x_m", self.x_m, 1.0, 1.0e6, " m");
+        c.range("y_m", self.y_m, 1.0, 1.0e6, " m");
+        for (field, side_key, len, sub) in [
+            ("subregion_x_m", "area.x_m", self.x_m, self.subregion_x_m),
+            ("subregion_y_m", "area.y_m", self.y_m, self.subregion_y_m),
+        ] {
+            if !(sub.is_finite() && sub >= 1.0 && sub <= len.max(1.0)) {
+                c.push(
+                    field,
+                    format!(
+                        "{} is out of range; allowed [1, {}] m (at most {side_key})",
+                        num(sub),
+                        num(len.max(1.0))
+                    ),
+                );
+            } else if len.is_finite() {
+                let n = (len / sub).round();
+                if n < 1.0 || (n * sub - len).abs() > 1e-6 * len {
+                    c.push_hint(
+                        field,
+                        format!(
+                            "{} m does not divide the area side {side_key} = {} m into whole sub-regions",
+                            num(sub),
+                            num(len)
+                        ),
+                        format!("use a divisor of {}, e.g. {}", num(len), num(len / n.max(1.0))),
+                    );
+                }
+            }
+        }
+        c.finish(|| ())
+    }
+}
+
+impl AreaParams {
+    /// Sub-regions along x and y (the area must have passed its check).
+    pub fn subregions(&self) -> (usize, usize) {
+        (
+            ((self.x_m / self.subregion_x_m).round() as usize).max(1),
+            ((self.y_m / self.subregion_y_m).round() as usize).max(1),
+        )
+    }
+}
+
+/// `[nodes]`: the IoT node clusters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodesParams {
+    /// Half-width of each cluster's offset from its sub-region centre, m (at most half a
+    /// sub-region: a rule with `[area]`, checked by the configuration).
+    pub cluster_offset_m: f64,
+    /// Seed of the layout's random stream.
+    pub layout_seed: u64,
+    /// Ground height of the nodes, m (below the UAV's lowest altitude: a rule with `[uav]`).
+    pub height_m: f64,
+    /// Transmit power of each cluster, dBm.
+    pub tx_power_dbm: f64,
+    /// Transmit antennas per cluster.
+    pub antennas: usize,
+}
+
+impl Section for NodesParams {
+    type Checked = ();
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.range(
+            "layout_seed",
+            self.layout_seed as f64,
+            0.0,
+            i64::MAX as f64,
+            "",
+        );
+        c.range("tx_power_dbm", self.tx_power_dbm, -50.0, 60.0, " dBm");
+        c.count("antennas", self.antennas, 1, 64);
+        c.finish(|| ())
+    }
+}
+
+/// Largest number of antennas at any node of the MIMO link (aru-mimo's limit).
+pub const MAX_TOWER_ANTENNAS: usize = 1024;
+
+/// `[towers]`: the CU/DU towers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TowersParams {
+    /// Positions `[x_m, y_m]`.
+    pub positions_m: Vec<[f64; 2]>,
+    /// Height of every tower's array, m (below the UAV's lowest altitude: a rule with
+    /// `[uav]`).
+    pub height_m: f64,
+    /// Rows of each tower's uniform rectangular array.
+    pub array_rows: usize,
+    /// Columns of each tower's uniform rectangular array.
+    pub array_cols: usize,
+}
+
+impl Section for TowersParams {
+    type Checked = ();
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.list("positions_m", &self.positions_m, 1, |p| {
+            (!(p[0].is_finite() && p[1].is_finite()))
+                .then(|| format!("[{}, {}] must be finite [x_m, y_m]", num(p[0]), num(p[1])))
+        });
+        c.count("array_rows", self.array_rows, 1, MAX_TOWER_ANTENNAS);
+        c.count("array_cols", self.array_cols, 1, MAX_TOWER_ANTENNAS);
+        if self.array_rows * self.array_cols > MAX_TOWER_ANTENNAS {
+            c.push(
+                "array_cols",
+                format!(
+                    "{} x {} = {} tower antennas; the MIMO link accepts at most {MAX_TOWER_ANTENNAS}",
+                    self.array_rows,
+                    self.array_cols,
+                    self.array_rows * self.array_cols
+                ),
+            );
+        }
+        c.finish(|| ())
+    }
+}
+
+/// Parameters of a layout, from checked `[area]`, `[nodes]` and `[towers]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LayoutSpec {
     /// Area width along x, m.
@@ -38,90 +165,18 @@ pub struct LayoutSpec {
 }
 
 impl LayoutSpec {
-    /// The paper's layout (docs/model.md §1): 400 x 400 m in 80 x 80 m sub-regions, clusters
-    /// within 30 m of their sub-region's centre at 1.5 m, one tower at (0, 400) m, 25 m high.
-    pub fn paper() -> Self {
+    /// The layout of checked sections.
+    pub fn new(area: &AreaParams, nodes: &NodesParams, towers: &TowersParams) -> Self {
         Self {
-            x_m: 400.0,
-            y_m: 400.0,
-            subregion_x_m: 80.0,
-            subregion_y_m: 80.0,
-            cluster_offset_m: 30.0,
-            node_height_m: 1.5,
-            towers_xy_m: vec![[0.0, 400.0]],
-            tower_height_m: 25.0,
+            x_m: area.x_m,
+            y_m: area.y_m,
+            subregion_x_m: area.subregion_x_m,
+            subregion_y_m: area.subregion_y_m,
+            cluster_offset_m: nodes.cluster_offset_m,
+            node_height_m: nodes.height_m,
+            towers_xy_m: towers.positions_m.clone(),
+            tower_height_m: towers.height_m,
         }
-    }
-
-    /// Checks every field: positive finite sides, sub-regions that tile the area, cluster
-    /// offsets that keep each cluster in its sub-region, at least one finite tower.
-    pub fn check(&self) -> Result<(), LayoutError> {
-        let err = |field, value: f64, allowed: String| LayoutError {
-            field,
-            value: value.to_string(),
-            allowed,
-        };
-        for (field, v) in [("x_m", self.x_m), ("y_m", self.y_m)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(err(field, v, "a finite length > 0 m".into()));
-            }
-        }
-        for (field, sub, side) in [
-            ("subregion_x_m", self.subregion_x_m, self.x_m),
-            ("subregion_y_m", self.subregion_y_m, self.y_m),
-        ] {
-            let n = (side / sub).round();
-            if !(sub.is_finite() && sub > 0.0 && sub <= side)
-                || (n * sub - side).abs() > 1e-6 * side
-            {
-                return Err(err(
-                    field,
-                    sub,
-                    format!("a length in (0, {side}] m that divides the side of {side} m"),
-                ));
-            }
-        }
-        let half = 0.5 * self.subregion_x_m.min(self.subregion_y_m);
-        if !(self.cluster_offset_m.is_finite() && (0.0..=half).contains(&self.cluster_offset_m)) {
-            return Err(err(
-                "cluster_offset_m",
-                self.cluster_offset_m,
-                format!("[0, {half}] m (half a sub-region)"),
-            ));
-        }
-        if !self.node_height_m.is_finite() {
-            return Err(err(
-                "node_height_m",
-                self.node_height_m,
-                "a finite height".into(),
-            ));
-        }
-        if !self.tower_height_m.is_finite() {
-            return Err(err(
-                "tower_height_m",
-                self.tower_height_m,
-                "a finite height".into(),
-            ));
-        }
-        if self.towers_xy_m.is_empty() {
-            return Err(LayoutError {
-                field: "towers_xy_m",
-                value: "[]".into(),
-                allowed: "at least one tower".into(),
-            });
-        }
-        if let Some(t) = self
-            .towers_xy_m
-            .iter()
-            .find(|t| !(t[0].is_finite() && t[1].is_finite()))
-        {
-            return Err(LayoutError {
-                field: "towers_xy_m",
-                value: format!("{t:?}"),
-                allowed: "finite coordinates".into(),
-            });
-        }
-        Ok(())
     }
 }
 
@@ -154,7 +209,7 @@ pub struct Layout {
 impl Layout {
     /// Places one cluster per sub-region at its centre plus a uniform offset drawn from `rng`
     /// (the draws are x then y for each sub-region in row-major order; none when the offset
-    /// is 0). `spec` must pass [`LayoutSpec::check`].
+    /// is 0). `spec` comes from checked sections ([`LayoutSpec::new`]).
     pub fn generate<R: Rng + ?Sized>(spec: &LayoutSpec, rng: &mut R) -> Self {
         let nx = ((spec.x_m / spec.subregion_x_m).round() as usize).max(1);
         let ny = ((spec.y_m / spec.subregion_y_m).round() as usize).max(1);

@@ -4,6 +4,10 @@
 //! * [`scene`]: a layout plus its radio parameters; link metrics at any UAV position,
 //!   tower association, the problem's objective with its feasibility.
 //! * [`convexity`]: search for a non-convexity witness of a function sampled on a grid.
+//! * [`uav`], [`layout`], [`scene`], [`grid`], [`updown`], [`energy`]: each owns the parameter
+//!   section of the configuration it reads (`[uav]`, `[area]`/`[nodes]`/`[towers]`,
+//!   `[radio]`, `[grid]`, `[updown]`, `[energy]`) as a serde struct whose
+//!   [`aru_params::Section::check`] reports every field out of range by its own name.
 //!
 //! This crate does no file or terminal I/O; every random draw takes an explicit RNG.
 
@@ -15,4 +19,12 @@ pub mod layout;
 pub mod reward;
 pub mod scenario;
 pub mod scene;
+pub mod uav;
 pub mod updown;
+
+// The tests name this crate `aru_uav`, as the integration tests do (one support module).
+#[cfg(test)]
+extern crate self as aru_uav;
+#[cfg(test)]
+#[path = "../tests/support/mod.rs"]
+pub(crate) mod test_support;

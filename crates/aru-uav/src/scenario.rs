@@ -8,7 +8,27 @@ use crate::reward::RewardRule;
 use crate::scene::{Metric, Scene};
 use aru_rl::horizon::{BestReturn, OptimumMethod, best_return, policy_return};
 use aru_rl::{Env, FiniteMdp};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// Which scenario a run flies (`rl.scenario`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScenarioKind {
+    /// Scenario 1, the gridworld (docs/model.md §6).
+    Grid,
+    /// Scenario 2, the up/down MDP (docs/model.md §7).
+    Updown,
+}
+
+impl ScenarioKind {
+    /// The name, as typed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Grid => "grid",
+            Self::Updown => "updown",
+        }
+    }
+}
 
 /// What a number called the optimum is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -11,7 +11,11 @@
 
 use crate::layout::{Layout, LayoutSpec};
 use aru_mimo::FronthaulRateMap;
-use aru_radio::{A2gModel, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
+use aru_params::{Checks, FieldError, Section};
+use aru_radio::{
+    A2gModel, Environment, EnvironmentName, LosModel, linear_to_db, shannon_rate_bps_hz,
+    thermal_noise_dbm,
+};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -84,6 +88,106 @@ pub enum ObjectiveForm {
     PaperSum,
 }
 
+/// How each link's line of sight is decided (`radio.los_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LosChoice {
+    /// Al-Hourani's LoS probability, corrected form.
+    Corrected,
+    /// The paper's printed (typo) LoS probability.
+    PaperLiteral,
+    /// LoS or NLoS per link from the scene file's buildings (`P_LoS` in {0, 1}).
+    Geometric,
+}
+
+impl LosChoice {
+    /// The probability formula: the chosen one, or for `geometric` the corrected one, used
+    /// only where no scene decides (the MIMO link studies' random geometry).
+    pub fn probabilistic(self) -> LosModel {
+        match self {
+            Self::PaperLiteral => LosModel::PaperLiteral,
+            Self::Corrected | Self::Geometric => LosModel::Corrected,
+        }
+    }
+}
+
+/// How fronthaul rates are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FronthaulModel {
+    /// Shannon rate of the scalar SNR plus the array gain `10 log10(N_r)`.
+    Scalar,
+    /// The ergodic MIMO capacity over the geometric channel at the UAV's position and
+    /// altitude, from a [`FronthaulRateMap`] precomputed once per scene.
+    MimoErgodic,
+}
+
+/// `[radio]`: carrier, bandwidth, noise, the LoS model, the environments of the links, the
+/// access interference, the objective's form and the fronthaul model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadioParams {
+    /// Carrier frequency, Hz.
+    pub fc_hz: f64,
+    /// Bandwidth, Hz.
+    pub bandwidth_hz: f64,
+    /// Receiver noise figure, dB.
+    pub noise_figure_db: f64,
+    /// LoS probability formula, or geometric LoS from the scene file.
+    pub los_model: LosChoice,
+    /// Environment of the access links.
+    pub access_environment: EnvironmentName,
+    /// Environment of the fronthaul link.
+    pub fronthaul_environment: EnvironmentName,
+    /// Optional per-sub-region access environments, row-major (as many as the area has
+    /// sub-regions: a rule with `[area]`).
+    pub environment_map: Vec<EnvironmentName>,
+    /// Access interference.
+    pub access_interference: AccessInterference,
+    /// The objective's form.
+    pub objective: ObjectiveForm,
+    /// Fronthaul rate model.
+    pub fronthaul_model: FronthaulModel,
+    /// The `custom` environment (`[radio.custom]`).
+    pub custom: Environment,
+}
+
+impl Section for RadioParams {
+    type Checked = ();
+    fn check(&self) -> Result<(), Vec<FieldError>> {
+        let mut c = Checks::new();
+        c.range("fc_hz", self.fc_hz, 1.0e6, 1.0e12, " Hz");
+        c.range("bandwidth_hz", self.bandwidth_hz, 1.0, 1.0e11, " Hz");
+        c.range("noise_figure_db", self.noise_figure_db, 0.0, 50.0, " dB");
+        let e = &self.custom;
+        c.range("custom.a", e.a, 0.0, 1000.0, "");
+        c.range("custom.b", e.b, 0.0, 100.0, " per degree");
+        c.range("custom.eta_los_db", e.eta_los_db, 0.0, 200.0, " dB");
+        c.range("custom.eta_nlos_db", e.eta_nlos_db, 0.0, 200.0, " dB");
+        if self.los_model == LosChoice::Geometric
+            && self.fronthaul_model == FronthaulModel::MimoErgodic
+        {
+            c.push_hint(
+                "los_model",
+                "\"geometric\" is not supported with radio.fronthaul_model = \"mimo-ergodic\" (its rate map draws the LoS from the probability)".into(),
+                "use radio.fronthaul_model = \"scalar\"",
+            );
+        }
+        c.finish(|| ())
+    }
+}
+
+impl RadioParams {
+    /// The A2G model of an environment name at this carrier with this LoS formula.
+    pub fn model(&self, name: EnvironmentName) -> A2gModel {
+        A2gModel::new(
+            name.environment(self.custom),
+            self.fc_hz,
+            self.los_model.probabilistic(),
+        )
+    }
+}
+
 /// Radio parameters of a scene. Checked by the caller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneSpec {
@@ -110,32 +214,6 @@ pub struct SceneSpec {
     pub access_interference: AccessInterference,
     /// The objective's form.
     pub objective: ObjectiveForm,
-}
-
-impl SceneSpec {
-    /// The paper's scene (docs/model.md §1-3): [`LayoutSpec::paper`], Table I's environment
-    /// at 6 GHz with the corrected LoS probability for both links, 10 MHz, a 7 dB noise
-    /// figure, 20 dBm per cluster, 30 dBm from the UAV, a 100-antenna tower array.
-    pub fn paper() -> Self {
-        let m = A2gModel::new(
-            aru_radio::Environment::TABLE_I,
-            6e9,
-            aru_radio::LosModel::Corrected,
-        );
-        Self {
-            layout: LayoutSpec::paper(),
-            access: m,
-            access_by_subregion: Vec::new(),
-            fronthaul: m,
-            bandwidth_hz: 10e6,
-            noise_figure_db: 7.0,
-            node_tx_power_dbm: 20.0,
-            uav_tx_power_dbm: 30.0,
-            tower_antennas: 100,
-            access_interference: AccessInterference::CoChannel,
-            objective: ObjectiveForm::Min,
-        }
-    }
 }
 
 /// Every link quantity at one UAV position.

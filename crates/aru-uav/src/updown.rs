@@ -9,7 +9,7 @@
 //! * [`Axis::Altitude`]: the lateral coordinate is the altitude level, an index into
 //!   [`UpDownSpec::levels_m`] (`up` = next level), while the horizontal path runs along the
 //!   fixed row [`UpDownSpec::row`]. B's level [`UpDownSpec::goal`] is the "landing" level;
-//!   [`UpDownSpec::paper`] puts it at level 0 (the first, lowest, of the default levels).
+//!   the default configuration puts it at level 0 (the first, lowest, of the default levels).
 //!
 //! Actions: [`UP`] = 0 (`+1`), [`DOWN`] = 1 (`-1`); at an edge the move clamps. With
 //! probability `p_slip` (wind) the opposite move happens instead; an action number out of
@@ -27,12 +27,15 @@
 //! normaliser, plus the bonus; so DP solves the environment exactly (in expectation).
 
 use crate::cells::{
-    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError, check_common,
-    check_energy, expected_fields, out_of_range,
+    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError,
+    expected_fields,
 };
 use crate::energy::PowerModel;
+use crate::grid::{GridChecked, check_levels};
 use crate::reward::{Normalisation, Reward, RewardForm, RewardRule};
 use crate::scene::{Metric, Scene};
+use crate::uav::UavFlight;
+use aru_params::{Checks, FieldError, Section, resolve_index};
 use aru_rl::{Env, Step};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -64,8 +67,134 @@ impl Axis {
     }
 }
 
-/// Parameters of the up/down MDP. Checked by [`UpDown::new`].
+/// `[updown]`: scenario 2's geometry, wind and bonus as configured (its reward is `[grid]`'s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UpDownParams {
+    /// What up and down move.
+    pub axis: Axis,
+    /// Columns.
+    pub columns: usize,
+    /// Rows.
+    pub rows: usize,
+    /// A's lateral position (negative from the far edge).
+    pub start: i64,
+    /// B's lateral position (negative from the far edge).
+    pub goal: i64,
+    /// The row of the altitude axis.
+    pub row: usize,
+    /// Probability of the opposite move.
+    pub p_slip: f64,
+    /// Reward for ending in B's row.
+    pub landing_bonus: f64,
+    /// Altitude levels of the altitude axis, m (within the UAV's altitude range, a rule with
+    /// `[uav]`).
+    pub altitude_levels_m: Vec<f64>,
+}
+
+/// A checked `[updown]`: every field in range, A and B resolved to lateral positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpDownChecked {
+    params: UpDownParams,
+    start: usize,
+    goal: usize,
+}
+
+impl UpDownChecked {
+    /// The parameters as configured.
+    pub fn params(&self) -> &UpDownParams {
+        &self.params
+    }
+    /// A's lateral position.
+    pub fn start(&self) -> usize {
+        self.start
+    }
+    /// B's lateral position.
+    pub fn goal(&self) -> usize {
+        self.goal
+    }
+}
+
+impl Section for UpDownParams {
+    type Checked = UpDownChecked;
+    fn check(&self) -> Result<UpDownChecked, Vec<FieldError>> {
+        let mut c = Checks::new();
+        check_levels(&mut c, "altitude_levels_m", &self.altitude_levels_m);
+        if self.altitude_levels_m.len() < 2 {
+            c.push("altitude_levels_m", "needs at least two levels".into());
+        }
+        c.range("p_slip", self.p_slip, 0.0, 1.0, "");
+        c.range("landing_bonus", self.landing_bonus, -1.0e6, 1.0e6, "");
+        c.count("columns", self.columns, 2, MAX_CELLS_PER_SIDE);
+        c.count("rows", self.rows, 1, MAX_CELLS_PER_SIDE);
+        let lateral = match self.axis {
+            Axis::Lateral => self.rows,
+            Axis::Altitude => self.altitude_levels_m.len(),
+        };
+        let what = match self.axis {
+            Axis::Lateral => "rows (updown.rows)",
+            Axis::Altitude => "levels (updown.altitude_levels_m)",
+        };
+        let lat = |c: &mut Checks, field: &str, v: i64| match resolve_index(v, lateral) {
+            Some(x) => Some(x),
+            None => {
+                c.push(
+                    field,
+                    format!(
+                        "{v} is outside the {lateral} {what}; allowed -{lateral} to {}",
+                        lateral as i64 - 1
+                    ),
+                );
+                None
+            }
+        };
+        let start = lat(&mut c, "start", self.start);
+        let goal = lat(&mut c, "goal", self.goal);
+        if self.axis == Axis::Altitude && self.row >= self.rows {
+            c.push(
+                "row",
+                format!(
+                    "{} is out of range; allowed 0 to {}",
+                    self.row,
+                    self.rows.saturating_sub(1)
+                ),
+            );
+        }
+        if let (Some(a), Some(b)) = (start, goal)
+            && (2..=MAX_CELLS_PER_SIDE).contains(&self.columns)
+        {
+            let n = landing_sequences(self.columns - 1, lateral, a, b);
+            if n < 2 {
+                c.push_hint(
+                    "columns",
+                    format!(
+                        "{} columns leave {n} sequence(s) of up/down moves that land in B's position from A's: the rewards cannot decide the path",
+                        self.columns
+                    ),
+                    format!(
+                        "give more columns than the {} moves between A and B need, e.g. --set updown.columns={}",
+                        a.abs_diff(b),
+                        a.abs_diff(b) + 3
+                    ),
+                );
+            }
+        }
+        let params = self.clone();
+        match (start, goal) {
+            (Some(start), Some(goal)) => c.finish(|| UpDownChecked {
+                params,
+                start,
+                goal,
+            }),
+            _ => Err(c.into_errors()),
+        }
+    }
+}
+
+/// Parameters of the up/down MDP: a checked `[updown]` with `[grid]`'s reward and the UAV's
+/// flight. Built only by [`UpDownSpec::new`], so [`UpDown::new`] checks nothing again.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
 pub struct UpDownSpec {
     /// Columns along x (A in column 0, B in the last), at least 2.
     pub cells_x: usize,
@@ -110,33 +239,31 @@ pub struct UpDownSpec {
 }
 
 impl UpDownSpec {
-    /// The paper's scenario 2 with a choice (docs/model.md §7): 9 columns x 5 rows, lateral
-    /// axis, A in row 0, B in row 4 (8 moves, 6 up and 2 down land, in many orders), levels
-    /// 100/150/200 m for the altitude axis (along row 0), `p_slip` 0.1, bonus 1, the `markov`
-    /// rule (weight 1, Zeng's power model at 20 m/s), access path loss, sigmoid over min-max,
-    /// offset 40 m, `k = 8`, path-loss tables on.
-    pub fn paper(altitude_m: f64) -> Self {
+    /// The up/down MDP of a checked `[updown]`, rewarded as `[grid]` says (its metric, form,
+    /// normalisation, rule, energy weight, quadrature and path-loss table), flown by `uav`.
+    pub fn new(updown: &UpDownChecked, grid: &GridChecked, uav: &UavFlight) -> Self {
+        let (ud, g) = (&updown.params, grid.params());
         Self {
-            cells_x: 9,
-            cells_y: 5,
-            axis: Axis::Lateral,
-            start: 0,
-            goal: 4,
-            row: 0,
-            altitude_m,
-            levels_m: vec![100.0, 150.0, 200.0],
-            p_slip: 0.1,
-            landing_bonus: 1.0,
-            rule: RewardRule::Markov,
-            energy_weight: 1.0,
-            power: PowerModel::default(),
-            speed_mps: 20.0,
-            metric: Metric::AccessPl,
-            reward: RewardForm::Sigmoid,
-            normalisation: Normalisation::MinMax,
-            serve_offset_m: 40.0,
-            quadrature: 8,
-            path_loss_table: true,
+            cells_x: ud.columns,
+            cells_y: ud.rows,
+            axis: ud.axis,
+            start: updown.start,
+            goal: updown.goal,
+            row: ud.row,
+            altitude_m: uav.altitude_m,
+            levels_m: ud.altitude_levels_m.clone(),
+            p_slip: ud.p_slip,
+            landing_bonus: ud.landing_bonus,
+            rule: g.reward_rule,
+            energy_weight: g.energy_weight,
+            power: uav.power,
+            speed_mps: uav.speed_mps,
+            metric: g.metric,
+            reward: g.reward,
+            normalisation: g.normalisation,
+            serve_offset_m: uav.serve_offset_m,
+            quadrature: g.quadrature,
+            path_loss_table: g.path_loss_table,
         }
     }
 
@@ -173,60 +300,14 @@ pub struct UpDown {
 }
 
 impl UpDown {
-    /// Checks `spec` and builds the environment over `scene` (cloned).
+    /// Builds the environment over `scene` (cloned); `spec` is checked ([`UpDownSpec::new`]).
+    /// It fails only where a cell's expected metric is not finite.
     pub fn new(scene: &Scene, spec: &UpDownSpec) -> Result<Self, ScenarioError> {
-        if !(2..=MAX_CELLS_PER_SIDE).contains(&spec.cells_x) {
-            return Err(out_of_range("cells_x", spec.cells_x, "2 to 1000"));
-        }
-        if !(1..=MAX_CELLS_PER_SIDE).contains(&spec.cells_y) {
-            return Err(out_of_range("cells_y", spec.cells_y, "1 to 1000"));
-        }
         let heights: &[f64] = match spec.axis {
             Axis::Lateral => std::slice::from_ref(&spec.altitude_m),
             Axis::Altitude => &spec.levels_m,
         };
-        let field = match spec.axis {
-            Axis::Lateral => "altitude_m",
-            Axis::Altitude => "levels_m",
-        };
-        check_common(
-            spec.metric,
-            spec.serve_offset_m,
-            spec.quadrature,
-            heights,
-            field,
-        )?;
         let lateral = spec.lateral_count();
-        let allowed = format!("0 to {}", lateral - 1);
-        if spec.start >= lateral {
-            return Err(out_of_range("start", spec.start, &allowed));
-        }
-        if spec.goal >= lateral {
-            return Err(out_of_range("goal", spec.goal, &allowed));
-        }
-        if spec.axis == Axis::Altitude && spec.row >= spec.cells_y {
-            return Err(out_of_range(
-                "row",
-                spec.row,
-                &format!("0 to {}", spec.cells_y - 1),
-            ));
-        }
-        if !(0.0..=1.0).contains(&spec.p_slip) {
-            return Err(out_of_range("p_slip", spec.p_slip, "[0, 1]"));
-        }
-        if !spec.landing_bonus.is_finite() {
-            return Err(out_of_range(
-                "landing_bonus",
-                spec.landing_bonus,
-                "a finite number",
-            ));
-        }
-        check_energy(
-            &spec.power,
-            spec.speed_mps,
-            spec.energy_weight,
-            spec.landing_bonus,
-        )?;
         let grid = CellGrid::new(
             scene,
             spec.cells_x,
@@ -604,7 +685,7 @@ mod tests {
         UpDownSpec {
             cells_x: 5,
             rule: RewardRule::Paper,
-            ..UpDownSpec::paper(150.0)
+            ..crate::test_support::updown_spec(150.0)
         }
     }
 
@@ -859,34 +940,41 @@ mod tests {
     }
 
     #[test]
-    fn refuses_bad_specs() {
-        let sc = scene();
-        let bad = |f: &dyn Fn(&mut UpDownSpec)| {
-            let mut sp = five();
-            f(&mut sp);
-            UpDown::new(&sc, &sp).unwrap_err().to_string()
+    fn the_section_check_names_each_field() {
+        let bad = |f: &dyn Fn(&mut UpDownParams)| -> Vec<String> {
+            let mut p = crate::test_support::updown_params();
+            f(&mut p);
+            p.check()
+                .unwrap_err()
+                .into_iter()
+                .map(|e| format!("{}: {}", e.field, e.message))
+                .collect()
         };
-        assert!(bad(&|s| s.cells_x = 1).contains("cells_x"));
-        assert!(bad(&|s| s.goal = 5).contains("goal"));
-        assert!(bad(&|s| s.start = 7).contains("start"));
-        assert!(bad(&|s| s.p_slip = 1.5).contains("p_slip"));
-        assert!(bad(&|s| s.p_slip = f64::NAN).contains("p_slip"));
-        assert!(bad(&|s| s.landing_bonus = f64::INFINITY).contains("landing_bonus"));
-        assert!(bad(&|s| s.altitude_m = -3.0).contains("altitude_m"));
-        assert!(
-            bad(&|s| {
-                s.axis = Axis::Altitude;
-                s.goal = 0;
-                s.row = 5;
-            })
-            .contains("row")
+        assert_eq!(
+            bad(&|p| p.columns = 1),
+            ["columns: 1 is out of range; allowed 2 to 1000"]
         );
+        assert_eq!(
+            bad(&|p| p.goal = 5),
+            ["goal: 5 is outside the 5 rows (updown.rows); allowed -5 to 4"]
+        );
+        assert!(bad(&|p| p.p_slip = 1.5)[0].starts_with("p_slip: 1.5 is out of range"));
+        assert!(bad(&|p| p.p_slip = f64::NAN)[0].starts_with("p_slip: NaN"));
+        assert!(bad(&|p| p.landing_bonus = f64::INFINITY)[0].starts_with("landing_bonus"));
         assert!(
-            bad(&|s| {
-                s.axis = Axis::Altitude;
-                s.levels_m.clear();
-            })
-            .contains("levels_m")
+            bad(&|p| {
+                p.axis = Axis::Altitude;
+                p.goal = 0;
+                p.row = 5;
+            })[0]
+                .starts_with("row: 5 is out of range; allowed 0 to 4")
+        );
+        assert!(bad(&|p| p.altitude_levels_m.clear())[0].contains("at least two levels"));
+        // Five columns leave one landing sequence: the rewards cannot decide the path.
+        let e = bad(&|p| p.columns = 5);
+        assert!(
+            e[0].starts_with("columns: 5 columns leave 1 sequence(s)"),
+            "{e:?}"
         );
         for a in [Axis::Lateral, Axis::Altitude] {
             assert_eq!(serde_json::to_value(a).unwrap(), a.name());

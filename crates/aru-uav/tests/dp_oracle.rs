@@ -4,16 +4,18 @@
 //! (`aru_rl::horizon::optimal_value`) and value iteration with gamma = 1; the greedy DP policy
 //! attains it; on the up/down MDP, value iteration equals an exhaustive expectimax.
 
+mod support;
+
 use aru_radio::{A2gModel, Environment, LosModel};
 use aru_rl::FiniteMdp;
 use aru_rl::dp::{DpOptions, value_iteration};
 use aru_rl::horizon::{optimal_value, policy_value};
 use aru_uav::cells::KnownModel;
-use aru_uav::grid::{GridSpec, GridWorld};
+use aru_uav::grid::GridWorld;
 use aru_uav::layout::LayoutSpec;
 use aru_uav::reward::RewardForm;
 use aru_uav::scene::{Scene, SceneSpec};
-use aru_uav::updown::{UpDown, UpDownSpec};
+use aru_uav::updown::UpDown;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -75,7 +77,7 @@ fn grid_dp_equals_brute_force_over_all_paths() {
         (4, RewardForm::InverseSigmoid),
     ] {
         let sc = scene(400.0);
-        let mut spec = GridSpec::paper(150.0);
+        let mut spec = support::grid_spec(150.0);
         spec.cells_x = n;
         spec.cells_y = n;
         spec.goal = [n - 1, n - 1];
@@ -146,7 +148,7 @@ fn grid_dp_equals_brute_force_over_all_paths() {
 fn updown_value_iteration_equals_exhaustive_expectimax() {
     for p_slip in [0.0, 0.1, 0.35] {
         let sc = scene(400.0);
-        let mut spec = UpDownSpec::paper(150.0);
+        let mut spec = support::updown_spec(150.0);
         spec.p_slip = p_slip;
         let u = UpDown::new(&sc, &spec).unwrap();
         let km = u.known_model();

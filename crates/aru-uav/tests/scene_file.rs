@@ -2,6 +2,8 @@
 //! BFS around them, DP's optimal flight takes the hand-counted detour; geometric LoS gives the
 //! hand-computed path loss, and the gridworld's per-cell LoS table agrees with the scene.
 
+mod support;
+
 use aru_rl::Env;
 use aru_rl::dp::{DpOptions, value_iteration};
 use aru_uav::cells::ScenarioError;
@@ -18,9 +20,9 @@ fn base() -> Scene {
         &SceneSpec {
             layout: LayoutSpec {
                 cluster_offset_m: 0.0,
-                ..LayoutSpec::paper()
+                ..support::layout_spec()
             },
-            ..SceneSpec::paper()
+            ..support::scene_spec()
         },
         &mut Xoshiro256PlusPlus::seed_from_u64(3),
     )
@@ -54,7 +56,7 @@ fn corridor() -> Scene {
 }
 
 fn corridor_spec() -> GridSpec {
-    let mut spec = GridSpec::paper(150.0);
+    let mut spec = support::grid_spec(150.0);
     spec.goal = [4, 0];
     // Each move costs 10 and each reward is in (0, 1): the shortest flight is the best one.
     spec.energy_weight = 10.0;
@@ -154,7 +156,7 @@ fn start_goal_and_reachability_are_checked() {
 
 #[test]
 fn without_blocks_the_distance_is_manhattan() {
-    let w = GridWorld::new(&base(), &GridSpec::paper(150.0)).unwrap();
+    let w = GridWorld::new(&base(), &support::grid_spec(150.0)).unwrap();
     for s in 0..25 {
         let (ix, iy, _) = w.cell_of(s);
         assert_eq!(w.distance_to_goal(s), (4 - ix) + (4 - iy));
@@ -244,7 +246,7 @@ fn the_gridworld_steps_see_the_same_geometric_loss_as_the_scene() {
     // Clusters sit at sub-region centres (40 + 80 k): in the streets (8..22 are buildings).
     let s = with_city(&fc(&feats), true);
     for table in [false, true] {
-        let mut spec = GridSpec::paper(60.0);
+        let mut spec = support::grid_spec(60.0);
         spec.cells_x = 10;
         spec.cells_y = 10;
         spec.path_loss_table = table;

@@ -1,7 +1,7 @@
 //! `aru config`: print the embedded defaults, or the configuration as loaded.
 
 use anyhow::{Context, Result};
-use aru_experiment::{Builder, DEFAULT_TOML};
+use aru_config::{Builder, DEFAULT_TOML};
 use std::io::Write;
 
 /// Arguments of `aru config`.
@@ -16,7 +16,8 @@ pub struct ConfigArgs {
 pub enum ConfigAction {
     /// Print the embedded default configuration (commented TOML; loads back unchanged).
     Default,
-    /// Print the configuration after --config and --set, as TOML.
+    /// Print the configuration after --config and --set, as TOML (the run configuration, then
+    /// the sections outside it, such as [reproduce]).
     Show,
 }
 
@@ -24,7 +25,7 @@ pub enum ConfigAction {
 pub fn run(args: &ConfigArgs, base: Builder) -> Result<()> {
     let text = match args.action {
         ConfigAction::Default => DEFAULT_TOML.to_string(),
-        ConfigAction::Show => base.build()?.to_toml(),
+        ConfigAction::Show => base.build()?.to_toml() + &base.outside_run_toml(),
     };
     std::io::stdout()
         .lock()

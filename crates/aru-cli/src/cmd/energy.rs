@@ -2,7 +2,7 @@
 
 use crate::output::print_json;
 use anyhow::Result;
-use aru_experiment::Builder;
+use aru_config::Builder;
 use aru_experiment::energy::energy_report;
 
 /// Arguments of `aru energy`.

@@ -98,7 +98,7 @@ pub fn run(
     let as_saved = crate::config::saved(&cfg_path, &[])?.build()?;
     match &saved.config {
         Some(trained) => {
-            let diff = aru_experiment::policy::config_differences(trained, &as_saved.flat());
+            let diff = aru_config::hash::differences(trained, &as_saved.flat());
             if !diff.is_empty() {
                 let shown_keys: Vec<String> = diff
                     .iter()

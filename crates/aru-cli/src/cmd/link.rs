@@ -11,7 +11,7 @@ use crate::config::{flag, flag_list, flag_names};
 use crate::error::user_error;
 use crate::output::{OutputSet, print_json, write_atomic, write_json};
 use anyhow::{Context, Result};
-use aru_experiment::Builder;
+use aru_config::Builder;
 use aru_experiment::link::{BerParams, BerSummary, CapacityParams, Drive, PointOut, ber, capacity};
 use aru_mimo::{Mlp, ReceiverKind, ReceiverMetrics};
 use clap::Subcommand;

@@ -93,7 +93,7 @@ pub struct LearnArgs {
     /// The MDP file (JSON, as for `aru mdp solve`).
     pub file: PathBuf,
     /// Learning algorithm: q-learning, sarsa, expected-sarsa or double-q.
-    #[arg(long, value_name = "ALGO", value_parser = aru_experiment::load::parse_name::<Algorithm>)]
+    #[arg(long, value_name = "ALGO", value_parser = aru_config::parse_name::<Algorithm>)]
     pub algo: Algorithm,
     /// Number of episodes (>= 1).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]

@@ -5,7 +5,7 @@ use crate::error::user_error;
 use crate::output::print_json;
 use crate::parse;
 use anyhow::Result;
-use aru_experiment::Builder;
+use aru_config::Builder;
 use aru_radio::A2gModel;
 
 /// Arguments of `aru pathloss`.

@@ -11,12 +11,12 @@ use crate::cmd::train::progress;
 use crate::figures::{chart, metric_label, scene_overlays, series, trajectory_map};
 use crate::output::{OutputSet, write_atomic, write_json};
 use anyhow::{Context, Result};
+use aru_config::{Builder, MethodKind};
 use aru_experiment::stats::{mean_band_points, smoothing};
 use aru_experiment::study::{
     ClaimOut, MethodStats, PartOut, Results, StudyPart, VariantOut, Verdict as StudyVerdict,
     builtin_name, f3, kn, mq, plan_study, sp,
 };
-use aru_experiment::{Builder, MethodKind};
 use aru_report::{Block, Claim, Report, ReportFigure, Section, Series, Table, Verdict};
 use aru_report::{Figure, Heatmap, Marker};
 use aru_rl::EpisodeRecord;
@@ -320,7 +320,7 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
                     .spec()
                     .radio
                     .los_model
-                    == aru_experiment::spec::LosChoice::Geometric;
+                    == aru_uav::scene::LosChoice::Geometric;
                 let los = if geometric {
                     "geometric"
                 } else {

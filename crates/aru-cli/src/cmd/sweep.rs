@@ -12,6 +12,8 @@
 use crate::error::user_error;
 use crate::output::{ensure_dir, write_atomic};
 use anyhow::{Context, Result};
+use aru_config::Valid;
+use aru_experiment::ExperimentError;
 use aru_experiment::method::method;
 use aru_experiment::run::{Setup, run_one};
 use aru_experiment::study::{builtin_name, builtin_parts};
@@ -20,7 +22,6 @@ use aru_experiment::sweep_spec::{
     Expanded, RunRecord, Shard, SpecError, SweepSpec, check_points, expand, merge_csv,
     missing_runs, parse_spec, point_values,
 };
-use aru_experiment::{ExperimentError, Valid};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -155,7 +156,7 @@ pub fn run(args: &SweepArgs, config: Option<&Path>, sets: &[String]) -> Result<(
             Ok(())
         }
         SweepAction::List => {
-            let b = aru_experiment::Builder::new();
+            let b = aru_config::Builder::new();
             // The same parts in the same order, with the full and the quick settings.
             for (p, q) in builtin_parts(&b, false)?
                 .iter()

@@ -7,10 +7,17 @@
 //! of the wrong type (each replaced by its default so that the others are still found), and
 //! then every range and consistency rule of [`Spec::check`]. The library reads no file: the
 //! caller passes the text and the name to show for it.
+//!
+//! The layers hold every table of the defaults; the run configuration ([`Spec`]) is all of
+//! them but the sections in [`OUTSIDE_RUN`], which a front end reads on its own with
+//! [`Builder::section`] (`[reproduce]`, the study's settings: editing it changes no run).
 
-use crate::check::{Valid, Violation};
+use crate::rules::Violation;
 use crate::spec::Spec;
+use crate::valid::Valid;
+use aru_params::{FieldError, Section};
 use serde::Deserialize;
+use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;
 use std::fmt;
 use toml::{Table, Value};
@@ -18,12 +25,10 @@ use toml::{Table, Value};
 /// The embedded defaults, with a comment on every key (printed by `aru config default`).
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
-/// The tuned settings shipped as `configs/tuned.toml` (decayed alpha and epsilon, gamma 0.99,
-/// 10,000 episodes), which `aru reproduce` runs beside Table I's.
-pub const TUNED_TOML: &str = include_str!("../../../configs/tuned.toml");
-
-/// `examples/scenes/city.geojson`, embedded: the block city of `aru reproduce`'s city part.
-pub const CITY_GEOJSON: &str = include_str!("../../../examples/scenes/city.geojson");
+/// Sections of the defaults that are not part of a run's configuration: not in [`Spec`], not
+/// in its hash, not saved beside results. `[reproduce]` holds the settings of `aru
+/// reproduce`'s study (its seeds, episodes and grid sizes), read by the study itself.
+pub const OUTSIDE_RUN: [&str; 1] = ["reproduce"];
 
 /// Where a key's value came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -246,10 +251,10 @@ impl Builder {
                 vec![problem(format!("{name}: {what}"), hint)]
             }
             Ok(scene) => valid
-                .attach_city(crate::check::City {
+                .attach_city(crate::valid::City {
                     name: name.clone(),
                     scene: std::sync::Arc::new(scene),
-                    content_hash: crate::check::fnv1a_hex(bytes),
+                    content_hash: crate::hash::fnv1a_hex(bytes),
                 })
                 .into_iter()
                 .map(|v| self.locate(v))
@@ -389,6 +394,22 @@ impl Builder {
         self
     }
 
+    /// The sections outside the run configuration ([`OUTSIDE_RUN`]) as TOML, each after a
+    /// comment saying so: what `aru config show` prints after the run configuration.
+    pub fn outside_run_toml(&self) -> String {
+        let mut out = String::new();
+        for name in OUTSIDE_RUN {
+            if let Some(Value::Table(t)) = self.table.get(name) {
+                let mut one = Table::new();
+                one.insert(name.to_string(), Value::Table(t.clone()));
+                out.push_str(&format!(
+                    "\n# [{name}] is not part of a run's configuration (not in its hash, not saved with results).\n{one}"
+                ));
+            }
+        }
+        out
+    }
+
     /// Where `key` was set.
     pub fn origin(&self, key: &str) -> Origin {
         self.origins.get(key).cloned().unwrap_or(Origin::Default)
@@ -402,24 +423,106 @@ impl Builder {
     /// Deserialises the merged layers and checks them: a [`Valid`] configuration, or every
     /// problem found.
     pub fn build(&self) -> Result<Valid, ConfigError> {
-        let mut problems = self.problems.clone();
         let mut table = self.table.clone();
-        let mut spec = None;
-        // Each type error is reported, its value replaced by the default, and the table
-        // deserialised again, so that every bad key is found in one pass.
+        for name in OUTSIDE_RUN {
+            table.remove(name);
+        }
+        let (spec, mut problems) = self.deserialise::<Spec>(table, "");
+        let Some(spec) = spec else {
+            return Err(ConfigError { problems });
+        };
+        match spec.check() {
+            Ok(mut valid) if problems.is_empty() => {
+                let scene_problems = self.attach_scene(&mut valid);
+                if scene_problems.is_empty() {
+                    Ok(valid)
+                } else {
+                    Err(ConfigError {
+                        problems: scene_problems,
+                    })
+                }
+            }
+            Ok(_) => Err(ConfigError { problems }),
+            Err(violations) => {
+                problems.extend(violations.into_iter().map(|v| self.locate(v)));
+                Err(ConfigError { problems })
+            }
+        }
+    }
+
+    /// A section outside the run configuration ([`OUTSIDE_RUN`], e.g. `reproduce`) as `T`,
+    /// checked by its owner: its checked value, or every problem, each located like a run
+    /// key's (the problems of the layers themselves, such as unknown keys, come first).
+    pub fn section<T: DeserializeOwned + Section>(
+        &self,
+        name: &str,
+    ) -> Result<T::Checked, ConfigError> {
+        let table = match self.table.get(name) {
+            Some(Value::Table(t)) => t.clone(),
+            _ => Table::new(),
+        };
+        let (value, mut problems) = self.deserialise::<T>(table, name);
+        problems.retain(|p| {
+            p.key
+                .as_deref()
+                .is_none_or(|k| k.split('.').next() == Some(name))
+        });
+        let Some(value) = value else {
+            return Err(ConfigError { problems });
+        };
+        if !problems.is_empty() {
+            return Err(ConfigError { problems });
+        }
+        value.check().map_err(|errors| ConfigError {
+            problems: self.locate_fields(name, errors),
+        })
+    }
+
+    /// Field errors of section `section`, located at their keys.
+    pub fn locate_fields(&self, section: &str, errors: Vec<FieldError>) -> Vec<Problem> {
+        errors
+            .into_iter()
+            .map(|e| {
+                self.locate(Violation {
+                    key: format!("{section}.{}", e.field),
+                    message: e.message,
+                    hint: e.hint,
+                })
+            })
+            .collect()
+    }
+
+    /// Deserialises `table` (the section `prefix`, or the whole configuration for `""`) as
+    /// `T`. Each type error is reported, its value replaced by the default, and the table
+    /// deserialised again, so that every bad key is found in one pass; the problems of the
+    /// layers come first.
+    fn deserialise<T: DeserializeOwned>(
+        &self,
+        mut table: Table,
+        prefix: &str,
+    ) -> (Option<T>, Vec<Problem>) {
+        let mut problems = self.problems.clone();
+        let full = |k: &str| {
+            if prefix.is_empty() {
+                k.to_string()
+            } else if k.is_empty() {
+                prefix.to_string()
+            } else {
+                format!("{prefix}.{k}")
+            }
+        };
         for _ in 0..1000 {
             let de = Value::Table(table.clone());
-            match serde_path_to_error::deserialize::<_, Spec>(de) {
-                Ok(s) => {
-                    spec = Some(s);
-                    break;
-                }
+            match serde_path_to_error::deserialize::<_, T>(de) {
+                Ok(s) => return (Some(s), problems),
                 Err(e) => {
-                    let (key, entry) = dotted(e.path());
+                    let (local, entry) = dotted(e.path());
+                    let key = full(&local);
                     let message = friendly(&e.inner().to_string(), entry);
                     let parts: Vec<&str> = key.split('.').collect();
+                    let local_parts: Vec<&str> = local.split('.').collect();
                     let default = lookup_ref(&self.defaults, &parts).cloned();
-                    let replaced = match (default, lookup_mut(&mut table, &parts)) {
+                    let replaced = match (default, lookup_mut(&mut table, &local_parts)) {
                         (Some(d), Some(slot)) if *slot != d => {
                             *slot = d;
                             true
@@ -443,26 +546,7 @@ impl Builder {
                 }
             }
         }
-        let Some(spec) = spec else {
-            return Err(ConfigError { problems });
-        };
-        match spec.check() {
-            Ok(mut valid) if problems.is_empty() => {
-                let scene_problems = self.attach_scene(&mut valid);
-                if scene_problems.is_empty() {
-                    Ok(valid)
-                } else {
-                    Err(ConfigError {
-                        problems: scene_problems,
-                    })
-                }
-            }
-            Ok(_) => Err(ConfigError { problems }),
-            Err(violations) => {
-                problems.extend(violations.into_iter().map(|v| self.locate(v)));
-                Err(ConfigError { problems })
-            }
-        }
+        (None, problems)
     }
 
     fn locate(&self, v: Violation) -> Problem {

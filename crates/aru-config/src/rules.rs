@@ -1,0 +1,257 @@
+//! Validation, once: [`Spec::check`] runs every section's own check (each library's
+//! [`Section::check`], whose section-local field names are prefixed here with the section)
+//! and then the rules that span sections, collecting *every* violation. On success it returns
+//! a [`Valid`]: the only type the rest of aru builds from. Code after the check never
+//! re-validates.
+
+use crate::fronthaul::check_map;
+use crate::spec::Spec;
+use crate::valid::{City, Valid};
+use aru_mimo::ReceiverKind;
+use aru_params::{FieldError, Section, in_range, num};
+use aru_uav::scenario::ScenarioKind;
+use aru_uav::scene::{FronthaulModel, LosChoice};
+use serde::Serialize;
+
+/// One broken rule: the key it concerns and what is wrong, with the allowed range.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Violation {
+    /// The dotted key, e.g. `uav.altitude_m`.
+    pub key: String,
+    /// What is wrong, with the value and the allowed range.
+    pub message: String,
+    /// How to fix it, where a fix is known.
+    pub hint: Option<String>,
+}
+
+/// Largest number of points of `aru map`.
+pub const MAX_MAP_POINTS: f64 = 25_000_000.0;
+
+/// Collects violations, keyed by their dotted keys.
+#[derive(Debug, Default)]
+pub(crate) struct Rules {
+    out: Vec<Violation>,
+}
+
+impl Rules {
+    fn push(&mut self, key: &str, message: String) {
+        self.out.push(Violation {
+            key: key.into(),
+            message,
+            hint: None,
+        });
+    }
+
+    pub(crate) fn hint(&mut self, key: &str, message: String, hint: impl Into<String>) {
+        self.out.push(Violation {
+            key: key.into(),
+            message,
+            hint: Some(hint.into()),
+        });
+    }
+
+    fn range(&mut self, key: &str, v: f64, lo: f64, hi: f64, unit: &str) {
+        if let Some(m) = in_range(v, lo, hi, unit) {
+            self.push(key, m);
+        }
+    }
+
+    /// Every entry of a list in `[lo, hi]`.
+    fn each_in(&mut self, key: &str, xs: &[f64], lo: f64, hi: f64, unit: &str) {
+        for (i, &x) in xs.iter().enumerate() {
+            if let Some(m) = in_range(x, lo, hi, unit) {
+                self.push(key, format!("entry {i}: {m}"));
+            }
+        }
+    }
+
+    /// A section's own check, its fields prefixed by the section; whether it passed.
+    fn section<T>(&mut self, name: &str, checked: Result<T, Vec<FieldError>>) -> Option<T> {
+        match checked {
+            Ok(t) => Some(t),
+            Err(errors) => {
+                self.out.extend(errors.into_iter().map(|e| Violation {
+                    key: format!("{name}.{}", e.field),
+                    message: e.message,
+                    hint: e.hint,
+                }));
+                None
+            }
+        }
+    }
+}
+
+impl Spec {
+    /// Checks every section and every rule across sections; every violation is reported.
+    pub fn check(self) -> Result<Valid, Vec<Violation>> {
+        let mut c = Rules::default();
+        let s = &self;
+        let (a, u) = (&s.area, &s.uav);
+        c.section("area", a.check());
+        c.section("uav", u.check());
+        c.section("nodes", s.nodes.check());
+        c.range(
+            "nodes.cluster_offset_m",
+            s.nodes.cluster_offset_m,
+            0.0,
+            (a.subregion_x_m.min(a.subregion_y_m) / 2.0).max(0.0),
+            " m (at most half a sub-region)",
+        );
+        c.range(
+            "nodes.height_m",
+            s.nodes.height_m,
+            0.0,
+            (u.min_altitude_m - 1.0).min(10_000.0),
+            " m (at least 1 m below uav.min_altitude_m, so that no link has zero length)",
+        );
+        c.section("towers", s.towers.check());
+        c.range(
+            "towers.height_m",
+            s.towers.height_m,
+            0.0,
+            (u.min_altitude_m - 1.0).min(1000.0),
+            " m (at least 1 m below uav.min_altitude_m: the air-to-ground model needs the UAV above the tower, and no link of zero length)",
+        );
+        c.section("radio", s.radio.check());
+        if a.subregion_x_m >= 1.0 && a.subregion_y_m >= 1.0 {
+            let cells = (a.x_m / a.subregion_x_m).round() * (a.y_m / a.subregion_y_m).round();
+            let map = &s.radio.environment_map;
+            if !map.is_empty() && map.len() as f64 != cells {
+                c.push(
+                    "radio.environment_map",
+                    format!(
+                        "has {} entries but the area has {cells} sub-regions (one name per sub-region, row-major)",
+                        map.len()
+                    ),
+                );
+            }
+        }
+        let min_side = a.x_m.min(a.y_m);
+        let res = s.map.resolution_m;
+        let lo_res = (a.x_m * a.y_m / MAX_MAP_POINTS).sqrt().max(0.01);
+        if !(res.is_finite() && res >= lo_res && res <= min_side.max(lo_res)) {
+            c.push(
+                "map.resolution_m",
+                format!(
+                    "{} is out of range; allowed [{}, {}] m (at most 25 million points, at most the area's shorter side)",
+                    num(res),
+                    num((lo_res * 1000.0).ceil() / 1000.0),
+                    num(min_side)
+                ),
+            );
+        }
+        c.section("rl", s.rl.check());
+        let grid = c.section("grid", s.grid.check());
+        let flown = " m (uav.min_altitude_m to uav.max_altitude_m)";
+        c.each_in(
+            "grid.altitude_levels_m",
+            &s.grid.altitude_levels_m,
+            u.min_altitude_m,
+            u.max_altitude_m,
+            flown,
+        );
+        let updown = c.section("updown", s.updown.check());
+        c.each_in(
+            "updown.altitude_levels_m",
+            &s.updown.altitude_levels_m,
+            u.min_altitude_m,
+            u.max_altitude_m,
+            flown,
+        );
+        let en = &s.energy;
+        c.section("energy", en.check());
+        if en.u_tip_mps.is_finite() && u.speed_mps.is_finite() && u.speed_mps > en.u_tip_mps {
+            c.push(
+                "uav.speed_mps",
+                format!(
+                    "{} m/s is above the rotor tip speed energy.u_tip_mps = {} m/s",
+                    num(u.speed_mps),
+                    num(en.u_tip_mps)
+                ),
+            );
+        }
+        let m = &s.mimo;
+        c.section("mimo", m.check());
+        c.each_in(
+            "mimo.fronthaul_altitudes_m",
+            &m.fronthaul_altitudes_m,
+            u.min_altitude_m,
+            u.max_altitude_m,
+            flown,
+        );
+        if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
+            check_map(&mut c, s);
+        }
+        if m.pilots < s.nodes.antennas {
+            c.push(
+                "mimo.pilots",
+                format!(
+                    "{} pilot vectors cannot estimate {} streams; allowed at least nodes.antennas = {}",
+                    m.pilots, s.nodes.antennas, s.nodes.antennas
+                ),
+            );
+        }
+        if m.receivers.contains(&ReceiverKind::Zf) {
+            let ncu = s.towers.array_rows * s.towers.array_cols;
+            if s.nodes.antennas > u.rx_antennas.min(ncu) {
+                c.hint(
+                    "mimo.receivers",
+                    format!(
+                        "zero-forcing needs as many receive as transmit antennas at every hop: nodes.antennas = {}, uav.rx_antennas = {}, tower array {ncu}",
+                        s.nodes.antennas, u.rx_antennas
+                    ),
+                    "drop zf from mimo.receivers or use fewer streams",
+                );
+            }
+        }
+        c.section("scene", s.scene.check());
+        if s.radio.los_model == LosChoice::Geometric && s.scene.file.is_empty() {
+            c.hint(
+                "radio.los_model",
+                "\"geometric\" decides the LoS from the buildings of a scene file, and scene.file is empty".into(),
+                "set scene.file (e.g. examples/scenes/city.geojson) or use radio.los_model = \"corrected\"",
+            );
+        }
+        if !s.scene.file.is_empty() && s.rl.scenario == ScenarioKind::Updown {
+            c.hint(
+                "scene.file",
+                "scene files are supported by the gridworld only, not by rl.scenario = \"updown\""
+                    .into(),
+                "use rl.scenario = \"grid\", or clear scene.file",
+            );
+        }
+        match (grid, updown) {
+            (Some(grid), Some(updown)) if c.out.is_empty() => Ok(Valid::new(self, grid, updown)),
+            _ => Err(c.out),
+        }
+    }
+}
+
+/// The rules that need the parsed scene file: geometric LoS needs buildings; in 2-D, A and B
+/// free and B reachable from A around the blocked cells.
+pub(crate) fn city_rules(valid: &Valid, city: &City) -> Vec<Violation> {
+    let mut c = Rules::default();
+    let s = valid.spec();
+    let sc = &city.scene;
+    if s.radio.los_model == LosChoice::Geometric && sc.num_buildings() == 0 {
+        c.hint(
+            "radio.los_model",
+            format!("\"geometric\" needs buildings, and {} has none", city.name),
+            "add \"building\" features to the scene file or use radio.los_model = \"corrected\"",
+        );
+    }
+    if s.grid.altitude_levels_m.is_empty() {
+        let errors = valid
+            .grid_checked()
+            .check_on_scene(sc, s.uav.altitude_m, &city.name);
+        c.section::<()>(
+            "grid",
+            if errors.is_empty() {
+                Ok(())
+            } else {
+                Err(errors)
+            },
+        );
+    }
+    c.out
+}
