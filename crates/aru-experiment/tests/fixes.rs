@@ -1,7 +1,6 @@
 //! Bugs fixed with the experiment library, each with the test that failed before the fix.
 
 use aru_config::load;
-use aru_experiment::ExperimentError;
 use aru_experiment::map::compute_map;
 use aru_experiment::scene::build_scene;
 
