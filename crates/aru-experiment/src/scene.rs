@@ -2,20 +2,21 @@
 //! (`nodes.layout_seed`), the radio of `[radio]`, and, with `radio.fronthaul_model =
 //! "mimo-ergodic"`, the MIMO fronthaul rate map precomputed from `mimo.seed`.
 //!
-//! The map ([`aru_mimo::FronthaulRateMap`]) holds the ergodic rate of the geometric channel at
-//! the nodes of a grid over the whole area (spacing at most `mimo.fronthaul_spacing_m`) at each
-//! altitude level ([`fronthaul_levels_m`]); the scene reads it at the UAV's position, bilinear
-//! in `x, y` and exact at a level. By default the levels are every altitude the configuration
-//! flies, so the map never interpolates in altitude for a configured flight; its accuracy
-//! against direct Monte Carlo is stated in docs/model.md §5 and tested in
-//! `tests/fronthaul.rs`.
+//! The map ([`aru_radio::FronthaulRateMap`], built by [`aru_mimo::fronthaul::build_map`])
+//! holds the ergodic rate of the geometric channel at the nodes of a grid over the whole area
+//! (spacing at most `mimo.fronthaul_spacing_m`) at each altitude level
+//! ([`fronthaul_levels_m`]); the scene reads it at the UAV's position, bilinear in `x, y` and
+//! exact at a level. By default the levels are every altitude the configuration flies, so the
+//! map never interpolates in altitude for a configured flight; its accuracy against direct
+//! Monte Carlo is stated in docs/model.md §5 and tested in `tests/fronthaul.rs`.
 
 use crate::check::Valid;
 use crate::error::ExperimentError;
 use crate::rng::{Stream, stream_rng};
 use crate::spec::{FronthaulModel, Spec};
+use aru_mimo::FronthaulMapSpec;
 use aru_mimo::capacity::FronthaulSpec;
-use aru_mimo::{FronthaulMapSpec, FronthaulRateMap};
+use aru_mimo::fronthaul::build_map;
 use aru_uav::scene::Scene;
 use aru_uav::updown::Axis;
 use std::sync::Arc;
@@ -64,7 +65,7 @@ pub fn build_scene(valid: &Valid) -> Result<Scene, ExperimentError> {
         );
     }
     if s.radio.fronthaul_model == FronthaulModel::MimoErgodic {
-        let map = FronthaulRateMap::build(&fronthaul_map_spec(valid, &scene), s.mimo.seed)
+        let map = build_map(&fronthaul_map_spec(valid, &scene), s.mimo.seed)
             .map_err(ExperimentError::Fronthaul)?;
         scene.set_fronthaul_map(Arc::new(map));
     }

@@ -157,7 +157,7 @@ pub enum FronthaulModel {
     /// Shannon rate of the scalar SNR plus the array gain `10 log10(N_r)`.
     Scalar,
     /// The ergodic MIMO capacity over the geometric channel at the UAV's position and
-    /// altitude, from a [`aru_mimo::FronthaulRateMap`] precomputed once per scene.
+    /// altitude, from a [`aru_radio::FronthaulRateMap`] precomputed once per scene.
     MimoErgodic,
 }
 

@@ -1,5 +1,6 @@
 //! Benchmarks of the MIMO link: 2 x 100 capacity evaluations (channel generation included),
-//! parallel Monte Carlo, MLP training, and the fronthaul rate map (build and query).
+//! parallel Monte Carlo, MLP training (with the `mlp` feature), and the fronthaul rate map
+//! (build and query).
 
 use aru_mimo::CMatrix;
 use aru_mimo::capacity::{
@@ -50,6 +51,7 @@ fn capacity_2x100(c: &mut Criterion) {
     g.finish();
 }
 
+#[cfg(feature = "mlp")]
 fn mlp_training(c: &mut Criterion) {
     use aru_mimo::receiver::{Mlp, MlpSpec, ReceiverKind, linear_weights, to_features};
     use aru_mimo::relay::{Nonlinearity, RelaySpec, simulate_frame};
@@ -92,8 +94,9 @@ fn mlp_training(c: &mut Criterion) {
 }
 
 fn fronthaul_map(c: &mut Criterion) {
+    use aru_mimo::FronthaulMapSpec;
     use aru_mimo::capacity::{FronthaulSpec, LargeScale};
-    use aru_mimo::{FronthaulMapSpec, FronthaulRateMap};
+    use aru_mimo::fronthaul::build_map;
     use aru_radio::{A2gModel, Environment, LosModel};
     use rand::RngExt;
     // Table I fronthaul at 6 GHz, 30 dBm, 2-element ULA to the 25 x 4 URA at (0, 400, 25).
@@ -140,10 +143,10 @@ fn fronthaul_map(c: &mut Criterion) {
     let s = spec(9, 500);
     g.throughput(Throughput::Elements(243));
     g.bench_function("build_9x9x3_500_trials_2_threads", |b| {
-        b.iter(|| black_box(FronthaulRateMap::build(&s, 1).unwrap()))
+        b.iter(|| black_box(build_map(&s, 1).unwrap()))
     });
     // Queries at 1024 random positions in the box (and a little outside).
-    let map = FronthaulRateMap::build(&spec(9, 50), 1).unwrap();
+    let map = build_map(&spec(9, 50), 1).unwrap();
     let mut rng = chunk_rng(5, 0);
     let pts: Vec<[f64; 3]> = (0..1024)
         .map(|_| {
@@ -168,5 +171,8 @@ fn fronthaul_map(c: &mut Criterion) {
     g.finish();
 }
 
+#[cfg(feature = "mlp")]
 criterion_group!(benches, capacity_2x100, mlp_training, fronthaul_map);
+#[cfg(not(feature = "mlp"))]
+criterion_group!(benches, capacity_2x100, fronthaul_map);
 criterion_main!(benches);

@@ -11,7 +11,8 @@
 //! seed 11; direct Monte Carlo with 20 000 draws at 12 fixed off-grid points.
 
 use aru_mimo::capacity::{FronthaulSpec, LargeScale, chunk_rng};
-use aru_mimo::{FronthaulMapSpec, FronthaulRateMap, fronthaul_ergodic_bps_hz};
+use aru_mimo::fronthaul::build_map;
+use aru_mimo::{FronthaulMapSpec, fronthaul_ergodic_bps_hz};
 use aru_radio::{A2gModel, Environment, LosModel};
 use std::time::Instant;
 
@@ -68,7 +69,7 @@ fn main() -> Result<(), aru_mimo::MimoError> {
             altitudes_m: vec![100.0, 150.0, 200.0],
         };
         let t0 = Instant::now();
-        let map = FronthaulRateMap::build(&spec, 11)?;
+        let map = build_map(&spec, 11)?;
         let secs = t0.elapsed().as_secs_f64();
         let mut worst: f64 = 0.0;
         for (p, d) in points.iter().zip(&direct) {

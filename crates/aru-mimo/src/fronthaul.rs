@@ -1,33 +1,23 @@
-//! The ergodic MIMO fronthaul rate that follows the UAV: a table of
-//! [`fronthaul_ergodic_bps_hz`] on a grid of horizontal positions times altitude levels,
-//! interpolated, so that an environment can ask for the rate at every step.
+//! The ergodic MIMO fronthaul rate that follows the UAV: [`build_map`] computes
+//! [`fronthaul_ergodic_bps_hz`] on a grid of horizontal positions times altitude levels into
+//! an [`aru_radio::FronthaulRateMap`], which interpolates it, so that an environment can ask
+//! for the rate at every step.
 //!
 //! A rate per sub-region at one altitude ignores where the UAV is inside the sub-region and
-//! at which altitude level it flies. [`FronthaulRateMap`] holds the rate at every node of a
-//! uniform `nx x ny` grid over a rectangle, at each of a list of altitude levels; each node is
+//! at which altitude level it flies. The map holds the rate at every node of a uniform
+//! `nx x ny` grid over a rectangle, at each of a list of altitude levels; each node is
 //! associated with the tower of lowest mean path loss there (as `aru-uav`'s scene does) and
 //! draws its Monte Carlo from its own RNG seeded from `(seed, node index)`, so the map is the
-//! same whatever the number of threads. A query is trilinear: bilinear in `x, y` on the two
-//! levels around `h`, linear between them (exact at a level); outside the grid it clamps to
-//! the boundary. It allocates nothing and costs a few nanoseconds.
-//!
-//! Accuracy, at a point `p` with corner weights `w_i` (see [`FronthaulRateMap::accuracy`]):
-//! * Monte Carlo: the nodes are independent, so the interpolated value has standard error
-//!   `sqrt(sum w_i^2 se_i^2)`, at most the largest corner's;
-//! * interpolation: per axis, linear interpolation at the fraction `t` of a cell of width `d`
-//!   errs by at most `t (1 - t) d^2 max|f''| / 2`, and the tensor-product errors add. The map
-//!   estimates `d^2 max|f''|` by the largest second difference of the node values at the
-//!   cell's corners along that axis (for altitude levels, the second divided difference
-//!   times the level spacing squared). This is an estimate, not a proof: it is exact where
-//!   the curvature is constant over neighbouring cells and is inflated, never deflated on
-//!   average, by the nodes' Monte Carlo noise. With two altitude levels there is no second
-//!   difference in altitude: the bound is infinite strictly between the levels.
+//! same whatever the number of threads. The interpolation, its cost and its accuracy (Monte
+//! Carlo standard error and interpolation bound) are described in
+//! [`aru_radio::fronthaul_map`].
 
 use crate::MimoError;
 use crate::capacity::{Estimate, FronthaulSpec, chunk_rng, fronthaul_ergodic_bps_hz};
+use aru_radio::{FronthaulGrid, FronthaulRateMap};
 use rayon::prelude::*;
 
-/// What [`FronthaulRateMap::build`] computes.
+/// What [`build_map`] computes.
 #[derive(Debug, Clone)]
 pub struct FronthaulMapSpec {
     /// The link; its `trials` are the channel draws per node.
@@ -104,273 +94,40 @@ impl FronthaulMapSpec {
     }
 }
 
-/// One node of a [`FronthaulRateMap`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FronthaulNode {
-    /// UAV position `[x, y, h]`, m.
-    pub position_m: [f64; 3],
-    /// Index of the associated tower (lowest mean path loss; the first on a tie).
-    pub tower: usize,
-    /// The ergodic rate there, bit/s/Hz, with its Monte Carlo standard error.
-    pub rate: Estimate,
-}
-
-/// The ergodic MIMO fronthaul rate on a grid of positions times altitude levels, interpolated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FronthaulRateMap {
-    x0: f64,
-    dx: f64,
-    nx: usize,
-    y0: f64,
-    dy: f64,
-    ny: usize,
-    altitudes_m: Vec<f64>,
-    /// Node rates, index `(ih * ny + iy) * nx + ix`.
-    rates: Vec<f64>,
-    std_errors: Vec<f64>,
-    towers: Vec<u32>,
-    trials: usize,
-    /// Per node and axis (x, y, h): the |second difference| that estimates `d^2 |f''|` there.
-    curvature: Vec<[f64; 3]>,
-}
-
-/// Cell index and fraction along a uniform axis of `n >= 2` nodes, clamped to the grid.
-#[inline]
-fn locate(v: f64, v0: f64, d: f64, n: usize) -> (usize, f64) {
-    let u = ((v - v0) / d).clamp(0.0, (n - 1) as f64);
-    // `u` is in [0, n - 1]; the last node belongs to the last cell.
-    let i = (u as usize).min(n - 2);
-    (i, u - i as f64)
-}
-
-/// Level index and fraction along the altitude levels, clamped (fraction 0 at or beyond
-/// the ends, so a query there reads one level only).
-#[inline]
-fn locate_level(h: f64, levels: &[f64]) -> (usize, f64) {
-    let n = levels.len();
-    if n == 1 || h <= levels[0] {
-        return (0, 0.0);
-    }
-    if h >= levels[n - 1] {
-        return (n - 1, 0.0);
-    }
-    let mut i = 0;
-    while i + 2 < n && h >= levels[i + 1] {
-        i += 1;
-    }
-    (i, (h - levels[i]) / (levels[i + 1] - levels[i]))
-}
-
-impl FronthaulRateMap {
-    /// Computes the rate at every node, in parallel on the rayon pool; node `i` (index
-    /// `(ih * ny + iy) * nx + ix`) draws from [`chunk_rng`]`(seed, i)`, so the map is
-    /// bit-identical for a seed whatever the thread count.
-    pub fn build(spec: &FronthaulMapSpec, seed: u64) -> Result<Self, MimoError> {
-        spec.check()?;
-        let (nx, ny, nh) = (spec.nx, spec.ny, spec.altitudes_m.len());
-        let dx = (spec.x_m[1] - spec.x_m[0]) / (nx - 1) as f64;
-        let dy = (spec.y_m[1] - spec.y_m[0]) / (ny - 1) as f64;
-        let position = |i: usize| {
-            let (ix, iy, ih) = (i % nx, (i / nx) % ny, i / (nx * ny));
-            [
-                spec.x_m[0] + ix as f64 * dx,
-                spec.y_m[0] + iy as f64 * dy,
-                spec.altitudes_m[ih],
-            ]
-        };
-        let nodes: Vec<Result<(Estimate, usize), MimoError>> = (0..nx * ny * nh)
-            .into_par_iter()
-            .map(|i| {
-                let p = position(i);
-                let tower = best_tower(&spec.link, &spec.towers_m, p);
-                let mut rng = chunk_rng(seed, i as u64);
-                fronthaul_ergodic_bps_hz(&spec.link, p, spec.towers_m[tower], &mut rng)
-                    .map(|e| (e, tower))
-            })
-            .collect();
-        let mut rates = Vec::with_capacity(nodes.len());
-        let mut std_errors = Vec::with_capacity(nodes.len());
-        let mut towers = Vec::with_capacity(nodes.len());
-        for n in nodes {
-            let (e, t) = n?;
-            rates.push(e.mean);
-            std_errors.push(e.std_error);
-            towers.push(t as u32);
-        }
-        let mut map = Self {
-            x0: spec.x_m[0],
-            dx,
-            nx,
-            y0: spec.y_m[0],
-            dy,
-            ny,
-            altitudes_m: spec.altitudes_m.clone(),
-            rates,
-            std_errors,
-            towers,
-            trials: spec.link.trials,
-            curvature: Vec::new(),
-        };
-        map.curvature = (0..map.rates.len())
-            .map(|i| map.second_differences(i))
-            .collect();
-        Ok(map)
-    }
-
-    #[inline]
-    fn index(&self, ix: usize, iy: usize, ih: usize) -> usize {
-        (ih * self.ny + iy) * self.nx + ix
-    }
-
-    /// |second differences| at node `i` along x, y (uniform) and altitude (divided difference
-    /// times the squared spacing of each neighbouring interval, the larger); at a boundary node
-    /// the adjacent interior node's; NaN in altitude with fewer than three levels.
-    fn second_differences(&self, i: usize) -> [f64; 3] {
-        let (nx, ny, nh) = (self.nx, self.ny, self.altitudes_m.len());
-        let (ix, iy, ih) = (i % nx, (i / nx) % ny, i / (nx * ny));
-        let r = |ix: usize, iy: usize, ih: usize| self.rates[self.index(ix, iy, ih)];
-        let uniform = |k: usize, n: usize, f: &dyn Fn(usize) -> f64| {
-            if n < 3 {
-                return f64::NAN;
-            }
-            let c = k.clamp(1, n - 2);
-            (f(c - 1) - 2.0 * f(c) + f(c + 1)).abs()
-        };
-        let sx = uniform(ix, nx, &|k| r(k, iy, ih));
-        let sy = uniform(iy, ny, &|k| r(ix, k, ih));
-        let sh = if nh < 3 {
-            f64::NAN
-        } else {
-            let c = ih.clamp(1, nh - 2);
-            let h = &self.altitudes_m;
-            let (h0, h1, h2) = (h[c - 1], h[c], h[c + 1]);
-            let (f0, f1, f2) = (r(ix, iy, c - 1), r(ix, iy, c), r(ix, iy, c + 1));
-            // f'' ~ 2 f[h0, h1, h2]; times the wider spacing squared.
-            let dd = 2.0 * ((f2 - f1) / (h2 - h1) - (f1 - f0) / (h1 - h0)) / (h2 - h0);
-            let w = (h1 - h0).max(h2 - h1);
-            (dd * w * w).abs()
-        };
-        [sx, sy, sh]
-    }
-
-    /// The corners and trilinear weights of `p`: `[(node index, weight); 8]` (weights of a
-    /// missing upper level are 0 with one level).
-    #[inline]
-    fn corners(&self, p: [f64; 3]) -> ([usize; 8], [f64; 8], [f64; 3]) {
-        let (ix, tx) = locate(p[0], self.x0, self.dx, self.nx);
-        let (iy, ty) = locate(p[1], self.y0, self.dy, self.ny);
-        let (ih, th) = locate_level(p[2], &self.altitudes_m);
-        let ih1 = (ih + 1).min(self.altitudes_m.len() - 1);
-        let mut idx = [0; 8];
-        let mut w = [0.0; 8];
-        let mut k = 0;
-        for (h, wh) in [(ih, 1.0 - th), (ih1, th)] {
-            for (y, wy) in [(iy, 1.0 - ty), (iy + 1, ty)] {
-                for (x, wx) in [(ix, 1.0 - tx), (ix + 1, tx)] {
-                    idx[k] = self.index(x, y, h);
-                    w[k] = wh * wy * wx;
-                    k += 1;
-                }
-            }
-        }
-        (idx, w, [tx, ty, th])
-    }
-
-    /// The ergodic fronthaul rate at the UAV position `p = [x, y, h]` (m), bit/s/Hz:
-    /// bilinear in `x, y`, linear between altitude levels, clamped to the grid outside it
-    /// (NaN for a NaN coordinate). Allocation-free.
-    #[inline]
-    pub fn rate_bps_hz(&self, p: [f64; 3]) -> f64 {
-        let (ix, tx) = locate(p[0], self.x0, self.dx, self.nx);
-        let (iy, ty) = locate(p[1], self.y0, self.dy, self.ny);
-        let (ih, th) = locate_level(p[2], &self.altitudes_m);
-        let bilinear = |h: usize| {
-            let a = self.index(ix, iy, h);
-            let b = a + self.nx;
-            let r = &self.rates;
-            let lo = r[a] + tx * (r[a + 1] - r[a]);
-            let hi = r[b] + tx * (r[b + 1] - r[b]);
-            lo + ty * (hi - lo)
-        };
-        let lo = bilinear(ih);
-        if th == 0.0 {
-            lo
-        } else {
-            lo + th * (bilinear(ih + 1) - lo)
-        }
-    }
-
-    /// The accuracy of [`FronthaulRateMap::rate_bps_hz`] at `p`:
-    /// `(Monte Carlo standard error, interpolation error bound)`, bit/s/Hz (see the module
-    /// documentation for how the bound is estimated; infinite strictly between two levels
-    /// when the map has only two).
-    pub fn accuracy(&self, p: [f64; 3]) -> (f64, f64) {
-        let (idx, w, t) = self.corners(p);
-        let se = idx
-            .iter()
-            .zip(&w)
-            .map(|(i, w)| (w * self.std_errors[*i]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let mut bound = 0.0;
-        for (axis, t) in t.iter().enumerate() {
-            if *t == 0.0 || *t == 1.0 {
-                continue; // on a node plane: no error along this axis
-            }
-            let m = idx
-                .iter()
-                .map(|i| self.curvature[*i][axis])
-                .fold(
-                    0.0f64,
-                    |a, b| if b.is_nan() { f64::INFINITY } else { a.max(b) },
-                );
-            bound += 0.5 * t * (1.0 - t) * m;
-        }
-        (se, bound)
-    }
-
-    /// Number of nodes.
-    pub fn nodes(&self) -> usize {
-        self.rates.len()
-    }
-
-    /// Node `i` (index `(ih * ny + iy) * nx + ix`), or `None` beyond [`FronthaulRateMap::nodes`].
-    pub fn node(&self, i: usize) -> Option<FronthaulNode> {
-        let rate = *self.rates.get(i)?;
-        let (ix, iy, ih) = (
-            i % self.nx,
-            (i / self.nx) % self.ny,
-            i / (self.nx * self.ny),
-        );
-        Some(FronthaulNode {
-            position_m: [
-                self.x0 + ix as f64 * self.dx,
-                self.y0 + iy as f64 * self.dy,
-                self.altitudes_m[ih],
-            ],
-            tower: self.towers[i] as usize,
-            rate: Estimate {
-                mean: rate,
-                std_error: self.std_errors[i],
-                n: self.trials,
-            },
+/// Computes the rate at every node of `spec`'s grid, in parallel on the rayon pool; node `i`
+/// (index `(ih * ny + iy) * nx + ix`) is associated with [`best_tower`] and draws from
+/// [`chunk_rng`]`(seed, i)`, so the map is bit-identical for a seed whatever the thread count.
+pub fn build_map(spec: &FronthaulMapSpec, seed: u64) -> Result<FronthaulRateMap, MimoError> {
+    spec.check()?;
+    let grid = FronthaulGrid {
+        x_m: spec.x_m,
+        y_m: spec.y_m,
+        nx: spec.nx,
+        ny: spec.ny,
+        altitudes_m: spec.altitudes_m.clone(),
+    };
+    let count = grid.check()?;
+    let nodes: Vec<Result<(Estimate, usize), MimoError>> = (0..count)
+        .into_par_iter()
+        .map(|i| {
+            let p = grid.position_m(i);
+            let tower = best_tower(&spec.link, &spec.towers_m, p);
+            let mut rng = chunk_rng(seed, i as u64);
+            fronthaul_ergodic_bps_hz(&spec.link, p, spec.towers_m[tower], &mut rng)
+                .map(|e| (e, tower))
         })
+        .collect();
+    let mut rates = Vec::with_capacity(nodes.len());
+    let mut std_errors = Vec::with_capacity(nodes.len());
+    let mut towers = Vec::with_capacity(nodes.len());
+    for n in nodes {
+        let (e, t) = n?;
+        rates.push(e.mean);
+        std_errors.push(e.std_error);
+        towers.push(t);
     }
-
-    /// Grid shape `(nx, ny, altitude levels)`.
-    pub fn shape(&self) -> (usize, usize, usize) {
-        (self.nx, self.ny, self.altitudes_m.len())
-    }
-
-    /// The altitude levels, m.
-    pub fn altitudes_m(&self) -> &[f64] {
-        &self.altitudes_m
-    }
-
-    /// The largest Monte Carlo standard error of any node, bit/s/Hz.
-    pub fn max_std_error_bps_hz(&self) -> f64 {
-        self.std_errors.iter().copied().fold(0.0, f64::max)
-    }
+    FronthaulRateMap::from_nodes(grid, rates, std_errors, towers, spec.link.trials)
+        .map_err(MimoError::from)
 }
 
 /// The tower of lowest mean A2G path loss from `p` (the first on a tie).
@@ -424,7 +181,7 @@ mod tests {
     #[test]
     fn nodes_are_the_direct_monte_carlo_with_their_own_rng() {
         let s = spec(3, 200);
-        let m = FronthaulRateMap::build(&s, 7).unwrap();
+        let m = build_map(&s, 7).unwrap();
         assert_eq!(m.shape(), (3, 3, 3));
         for i in 0..m.nodes() {
             let n = m.node(i).unwrap();
@@ -435,7 +192,11 @@ mod tests {
                 &mut chunk_rng(7, i as u64),
             )
             .unwrap();
-            assert_eq!(n.rate, want, "node {i}");
+            assert_eq!(
+                (n.rate_bps_hz, n.std_error_bps_hz, n.trials),
+                (want.mean, want.std_error, want.n),
+                "node {i}"
+            );
             // The map passes through its nodes (exactly up to the rounding of t = 1).
             assert!(
                 (m.rate_bps_hz(n.position_m) - want.mean).abs() < 1e-12,
@@ -458,16 +219,16 @@ mod tests {
             .num_threads(2)
             .build()
             .unwrap();
-        let a = one.install(|| FronthaulRateMap::build(&s, 3)).unwrap();
-        let b = two.install(|| FronthaulRateMap::build(&s, 3)).unwrap();
+        let a = one.install(|| build_map(&s, 3)).unwrap();
+        let b = two.install(|| build_map(&s, 3)).unwrap();
         assert_eq!(a, b);
-        assert_ne!(a, FronthaulRateMap::build(&s, 4).unwrap());
+        assert_ne!(a, build_map(&s, 4).unwrap());
     }
 
     #[test]
     fn interpolation_is_trilinear_and_clamps_outside() {
-        let m = FronthaulRateMap::build(&spec(3, 50), 1).unwrap();
-        let r = |i: usize| m.node(i).unwrap().rate.mean;
+        let m = build_map(&spec(3, 50), 1).unwrap();
+        let r = |i: usize| m.node(i).unwrap().rate_bps_hz;
         // Midway between nodes 0 (0, 0, 100) and 1 (200, 0, 100): their mean.
         assert!((m.rate_bps_hz([100.0, 0.0, 100.0]) - 0.5 * (r(0) + r(1))).abs() < 1e-12);
         // Centre of the first cell at h = 125: the mean of its 8 corners.
@@ -485,7 +246,7 @@ mod tests {
         // A one-level map is exact at its level and constant in h.
         let mut s = spec(3, 50);
         s.altitudes_m = vec![150.0];
-        let one = FronthaulRateMap::build(&s, 1).unwrap();
+        let one = build_map(&s, 1).unwrap();
         assert_eq!(
             one.rate_bps_hz([10.0, 20.0, 100.0]),
             one.rate_bps_hz([10.0, 20.0, 190.0])
@@ -496,7 +257,7 @@ mod tests {
     fn each_node_uses_the_tower_of_lowest_mean_path_loss() {
         let mut s = spec(5, 20);
         s.towers_m = vec![[0.0, 400.0, 25.0], [400.0, 0.0, 25.0]];
-        let m = FronthaulRateMap::build(&s, 2).unwrap();
+        let m = build_map(&s, 2).unwrap();
         for i in 0..m.nodes() {
             let n = m.node(i).unwrap();
             let [x, y, _] = n.position_m;
@@ -524,7 +285,7 @@ mod tests {
         for (edit, field) in cases {
             let mut s = spec(3, 10);
             edit(&mut s);
-            let e = FronthaulRateMap::build(&s, 0).unwrap_err();
+            let e = build_map(&s, 0).unwrap_err();
             assert!(
                 matches!(&e, MimoError::OutOfRange { name, .. } if *name == field),
                 "{field}: {e}"
@@ -532,7 +293,7 @@ mod tests {
         }
         let mut s = spec(3, 10);
         s.link.tx_power_dbm = f64::INFINITY;
-        assert!(FronthaulRateMap::build(&s, 0).is_err());
+        assert!(build_map(&s, 0).is_err());
     }
 
     /// Accuracy against direct Monte Carlo at off-grid points: the difference must lie within
@@ -542,7 +303,7 @@ mod tests {
     #[test]
     fn matches_direct_monte_carlo_off_the_grid() {
         let s = spec(9, 2000);
-        let m = FronthaulRateMap::build(&s, 11).unwrap();
+        let m = build_map(&s, 11).unwrap();
         let direct_link = link(20_000);
         let points = [
             [13.0, 387.0, 112.0],

@@ -5,8 +5,9 @@
 //!   along the line of sight, Rician K-factor in LoS);
 //! * [`capacity`]: equal-power log-det capacity, water-filling, Monte Carlo ergodic and outage
 //!   capacity (parallel, bit-identical whatever the thread count), the fronthaul ergodic rate;
-//! * [`fronthaul`]: [`FronthaulRateMap`], the ergodic fronthaul rate on a grid of positions
-//!   times altitude levels, interpolated, for per-step queries;
+//! * [`fronthaul`]: [`fronthaul::build_map`], the ergodic fronthaul rate on a grid of
+//!   positions times altitude levels, into an [`aru_radio::FronthaulRateMap`] (interpolated,
+//!   for per-step queries);
 //! * [`modulation`]: Gray-coded QPSK and 16-QAM with unit average energy, their AWGN SER and
 //!   mutual information (the constellation-limited rate);
 //! * [`relay`]: the signal chain UE -> UAV receiver amplifier (Rapp by default, third-order
@@ -47,7 +48,7 @@ pub use capacity::{
     fronthaul_ergodic_bps_hz, monte_carlo_capacity, water_filling_bps_hz,
 };
 pub use channel::{ChannelModel, GeometricChannel};
-pub use fronthaul::{FronthaulMapSpec, FronthaulNode, FronthaulRateMap};
+pub use fronthaul::FronthaulMapSpec;
 pub use modulation::Modulation;
 pub use receiver::{Mlp, MlpSpec, ReceiverKind};
 pub use relay::{
@@ -81,6 +82,14 @@ pub enum MimoError {
     /// The machine-learning backend failed.
     #[error("MLP backend: {0}")]
     Backend(String),
+    /// This build cannot train an MLP equaliser (aru-mimo without its `mlp` feature).
+    #[error(
+        "this build has no MLP equaliser (feature `mlp` of aru-mimo; the `aru` command line enables it): use another receiver or load a trained MLP"
+    )]
+    NoMlp,
+    /// Node data that does not fit its fronthaul map's grid.
+    #[error("fronthaul rate map: {0}")]
+    Map(#[from] aru_radio::FronthaulMapError),
 }
 
 impl MimoError {
@@ -97,6 +106,7 @@ impl MimoError {
     }
 }
 
+#[cfg(feature = "mlp")]
 impl From<candle_core::Error> for MimoError {
     fn from(e: candle_core::Error) -> Self {
         Self::Backend(e.to_string())

@@ -15,16 +15,22 @@
 //! imaginary parts of the `N_t` streams: a sufficient projection of the rank-`N_u` received
 //! signal) and learns a residual correction: `x_hat = z + MLP(z)`, tanh hidden layers,
 //! trained per frame on that frame's pilots by minimising the mean squared symbol error with
-//! Adam. It is implemented with candle (`candle-core`, `candle-nn`): weights are initialised
-//! from the caller's RNG (Glorot uniform, the last layer at zero so the untrained network is
-//! the LMMSE receiver), minibatches are shuffled with it, and the trained weights can be
-//! written to and read from bytes.
+//! Adam. It is trained with candle (`candle-core`, `candle-nn`), behind the `mlp` feature of
+//! this crate: weights are initialised from the caller's RNG (Glorot uniform, the last layer
+//! at zero so the untrained network is the LMMSE receiver), minibatches are shuffled with it,
+//! and the trained weights can be written to and read from bytes. Inference and the weight
+//! format are plain Rust and need no feature; without it, [`Mlp::train`] returns
+//! [`MimoError::NoMlp`].
 
 use crate::relay::Frame;
 use crate::{C64, CMatrix, MimoError};
+#[cfg(feature = "mlp")]
 use candle_core::{DType, Device, Tensor, Var};
+#[cfg(feature = "mlp")]
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
-use rand::{Rng, RngExt};
+use rand::Rng;
+#[cfg(feature = "mlp")]
+use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 /// Which receiver.
@@ -264,7 +270,11 @@ impl Mlp {
         }
     }
 
-    /// Trains on `features` (`n x d`, row-major) toward `targets` (same shape).
+    /// Whether this build can train an MLP ([`Mlp::train`]): aru-mimo's `mlp` feature.
+    pub const CAN_TRAIN: bool = cfg!(feature = "mlp");
+
+    /// Trains on `features` (`n x d`, row-major) toward `targets` (same shape);
+    /// [`MimoError::NoMlp`] in a build without the `mlp` feature.
     pub fn train<R: Rng + ?Sized>(
         spec: &MlpSpec,
         features: &[f32],
@@ -281,6 +291,30 @@ impl Mlp {
                 "at least one pilot, features and targets of equal shape",
             ));
         }
+        Self::train_candle(spec, features, targets, n, d, rng)
+    }
+
+    #[cfg(not(feature = "mlp"))]
+    fn train_candle<R: Rng + ?Sized>(
+        _spec: &MlpSpec,
+        _features: &[f32],
+        _targets: &[f32],
+        _n: usize,
+        _d: usize,
+        _rng: &mut R,
+    ) -> Result<Self, MimoError> {
+        Err(MimoError::NoMlp)
+    }
+
+    #[cfg(feature = "mlp")]
+    fn train_candle<R: Rng + ?Sized>(
+        spec: &MlpSpec,
+        features: &[f32],
+        targets: &[f32],
+        n: usize,
+        d: usize,
+        rng: &mut R,
+    ) -> Result<Self, MimoError> {
         let dev = Device::Cpu;
         let mut sizes = vec![d];
         sizes.extend_from_slice(&spec.hidden);
@@ -421,6 +455,7 @@ impl Mlp {
     }
 }
 
+#[cfg(feature = "mlp")]
 fn forward(vars: &[Var], x: &Tensor) -> candle_core::Result<Tensor> {
     let layers = vars.len() / 2;
     let mut h = x.clone();
@@ -496,6 +531,47 @@ mod tests {
         assert!((w - a.adjoint() * C64::new(1e-6, 0.0)).norm() < 1e-9);
     }
 
+    #[cfg(not(feature = "mlp"))]
+    #[test]
+    fn without_the_feature_training_is_an_error_naming_it_and_weights_still_run() {
+        let spec = MlpSpec {
+            hidden: vec![4],
+            epochs: 1,
+            batch: 2,
+            learning_rate: 1e-2,
+        };
+        let e = Mlp::train(
+            &spec,
+            &[0.5, 0.5],
+            &[0.5, 0.5],
+            2,
+            &mut Xoshiro256PlusPlus::seed_from_u64(1),
+        )
+        .unwrap_err();
+        assert_eq!(e, MimoError::NoMlp);
+        let msg = e.to_string();
+        assert!(
+            msg.contains("no MLP equaliser") && msg.contains("feature `mlp` of aru-mimo"),
+            "{msg}"
+        );
+        const { assert!(!Mlp::CAN_TRAIN) };
+        // A stored MLP (2 -> 1 -> 2, every weight 0.5, biases 0) reads and runs in plain Rust.
+        let mut bytes = b"ARUMLP01".to_vec();
+        for v in [3u32, 2, 1, 2] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [0.5f32, 0.5, 0.0, 0.5, 0.5, 0.0, 0.0] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let mlp = Mlp::from_bytes(&bytes).unwrap();
+        assert_eq!(mlp.to_bytes(), bytes);
+        let mut x = [0.2, 0.4];
+        mlp.apply(&mut x, &mut Vec::new(), &mut Vec::new());
+        let h = 0.3f64.tanh();
+        assert!((x[0] - (0.2 + 0.5 * h)).abs() < 1e-7 && (x[1] - (0.4 + 0.5 * h)).abs() < 1e-7);
+    }
+
+    #[cfg(feature = "mlp")]
     #[test]
     fn mlp_learns_a_cubic_distortion_and_round_trips_bytes() {
         // Targets t, features z = t + 0.2 |t|^2 t: the residual net must learn the inverse.

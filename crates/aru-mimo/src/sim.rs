@@ -21,6 +21,7 @@ use crate::relay::{RelaySpec, simulate_frame};
 use crate::{C64, CMatrix, MimoError};
 use rayon::prelude::*;
 use serde::Serialize;
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// One simulated point.
 #[derive(Debug, Clone)]
@@ -259,7 +260,7 @@ pub fn paired_ser_difference(a: &ReceiverMetrics, b: &ReceiverMetrics) -> Option
     let d = a.frame_ser.iter().zip(&b.frame_ser).map(|(x, y)| x - y);
     let mean = d.clone().sum::<f64>() / n as f64;
     let var = d.map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64;
-    let half = crate::special::student_t_975(n - 1) * (var / n as f64).sqrt();
+    let half = student_t_975(n - 1) * (var / n as f64).sqrt();
     let ci95 = [mean - half, mean + half];
     let verdict = if ci95[1] < 0.0 {
         SerComparison::Lower
@@ -274,6 +275,15 @@ pub fn paired_ser_difference(a: &ReceiverMetrics, b: &ReceiverMetrics) -> Option
         frames: n,
         verdict,
     })
+}
+
+/// The 97.5% quantile of Student's t with `df >= 1` degrees of freedom (the half-width
+/// factor of a two-sided 95% interval: 12.706 at 1, 1.960 in the limit), by statrs.
+fn student_t_975(df: usize) -> f64 {
+    // `StudentsT::new` fails only for a non-positive or NaN scale or freedom.
+    StudentsT::new(0.0, 1.0, df as f64)
+        .map(|t| t.inverse_cdf(0.975))
+        .unwrap_or(f64::NAN)
 }
 
 /// Wilson score interval at 95% for `k` successes in `n` trials.
@@ -570,6 +580,9 @@ pub fn simulate_point(
     loaded: Option<&Mlp>,
 ) -> Result<PointResult, MimoError> {
     spec.check()?;
+    if loaded.is_none() && !Mlp::CAN_TRAIN && spec.receivers.contains(&ReceiverKind::Mlp) {
+        return Err(MimoError::NoMlp);
+    }
     let outs: Vec<Result<FrameOut, MimoError>> = (0..spec.frames)
         .into_par_iter()
         .map(|f| run_frame(spec, seed, f, loaded))
@@ -639,6 +652,56 @@ mod tests {
             data: 50_000,
             mlp: mlp_spec(),
         }
+    }
+
+    #[test]
+    fn student_t_quantiles_match_published_tables() {
+        // Two-sided 95% critical values of Student's t (any statistics table).
+        for (df, t) in [
+            (1, 12.706),
+            (2, 4.303),
+            (3, 3.182),
+            (4, 2.776),
+            (10, 2.228),
+            (19, 2.093),
+            (30, 2.042),
+            (100, 1.984),
+        ] {
+            let q = student_t_975(df);
+            assert!((q - t).abs() < 5e-4, "df {df}: {q} vs {t}");
+        }
+        // The Cauchy closed form at 1 degree of freedom, and the normal limit 1.959 964.
+        let t1 = (0.475 * std::f64::consts::PI).tan();
+        assert!((student_t_975(1) - t1).abs() < 1e-9, "{}", student_t_975(1));
+        assert!((student_t_975(100_000) - 1.959_964).abs() < 1e-4);
+        for df in 1..60 {
+            assert!(student_t_975(df + 1) < student_t_975(df));
+        }
+        assert!(student_t_975(0).is_nan());
+    }
+
+    #[cfg(not(feature = "mlp"))]
+    #[test]
+    fn without_the_feature_an_untrained_mlp_is_an_error_and_a_loaded_one_runs() {
+        let mut s = awgn(Modulation::Qpsk, 10.0);
+        s.frames = 2;
+        s.data = 200;
+        s.receivers = vec![ReceiverKind::LmmsePilot, ReceiverKind::Mlp];
+        let e = simulate_point(&s, 1, None).unwrap_err();
+        assert_eq!(e, MimoError::NoMlp);
+        assert!(e.to_string().contains("no MLP equaliser"), "{e}");
+        // A stored 2 -> 1 -> 2 network with zero output weights: the pilot LMMSE exactly.
+        let mut bytes = b"ARUMLP01".to_vec();
+        for v in [3u32, 2, 1, 2] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [0.5f32, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let mlp = Mlp::from_bytes(&bytes).unwrap();
+        let r = simulate_point(&s, 1, Some(&mlp)).unwrap();
+        assert_eq!(r.receivers[0].frame_ser, r.receivers[1].frame_ser);
+        assert!(r.mlp.is_none());
     }
 
     #[test]
@@ -748,6 +811,7 @@ mod tests {
         assert!(e.to_string().contains("N_t <= N_r"), "{e}");
     }
 
+    #[cfg(feature = "mlp")]
     /// The 2 x 2 x 100 relay of the paper at a strong compression.
     fn strong(beta: f64, snr_db: f64) -> SimSpec {
         SimSpec {
@@ -778,6 +842,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "mlp")]
     /// `strong` with the amplifier and receivers of a point of the MLP study.
     fn point(nl: Nonlinearity, beta: f64, backoff_db: f64, snr_db: f64) -> SimSpec {
         let mut s = strong(beta, snr_db);
@@ -787,6 +852,7 @@ mod tests {
         s
     }
 
+    #[cfg(feature = "mlp")]
     #[test]
     fn mlp_against_lmmse_on_the_same_symbols() {
         // Paired over 16 frames (channel draws), seed 1, 1000 vectors x 2 streams per frame;
@@ -829,6 +895,7 @@ mod tests {
         );
     }
 
+    #[cfg(feature = "mlp")]
     /// Checks a point's `order_exceptions` against its receivers: exactly the pairs whose SERs
     /// differ and whose SINRs order them the other way, each with the reason the rules give.
     fn assert_exceptions_are_exactly_the_disagreements(r: &PointResult, linear_chain: bool) {
@@ -864,6 +931,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "mlp")]
     #[test]
     fn figures_of_merit_agree_with_the_decisions_or_say_why_not() {
         // The case: no nonlinearity, 20 dB. 4 frames x 20 000 vectors x 2 streams =
@@ -1014,6 +1082,7 @@ mod tests {
         assert_eq!(sinr_of(0.0, 1.0), SINR_LIMITS[0]);
     }
 
+    #[cfg(feature = "mlp")]
     #[test]
     fn same_seed_same_result_and_thread_count_does_not_matter() {
         let mut s = strong(-0.1, 20.0);

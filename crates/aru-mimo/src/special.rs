@@ -1,6 +1,7 @@
 //! Special functions: the exponential integral `E1` (for the SISO Rayleigh ergodic capacity)
-//! and the Gaussian tail `Q` (for SER in AWGN), closed-form oracles of the tests, and the
-//! Student-t distribution behind the paired comparison of receivers over frames.
+//! and the Gaussian tail `Q` (for SER in AWGN), closed-form oracles of the tests. (The
+//! Student-t quantile of the paired comparison of receivers over frames is statrs', in
+//! [`crate::sim`].)
 
 /// Euler–Mascheroni constant.
 const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
@@ -80,65 +81,6 @@ pub fn qpsk_ser_awgn(snr: f64) -> f64 {
 pub fn qam16_ser_awgn(snr: f64) -> f64 {
     let p = 1.5 * q_function((snr / 5.0).sqrt());
     p * (2.0 - p)
-}
-
-/// `P(|T| <= t)` for Student's t with `df >= 1` degrees of freedom, by the finite sums of
-/// Abramowitz & Stegun 26.7.3-4 in `theta = atan(t / sqrt(df))` (exact up to rounding).
-pub fn student_t_two_sided_cdf(t: f64, df: usize) -> f64 {
-    if t.is_nan() || df == 0 {
-        return f64::NAN;
-    }
-    let t = t.abs();
-    if t.is_infinite() {
-        return 1.0;
-    }
-    let theta = (t / (df as f64).sqrt()).atan();
-    let (s, c) = theta.sin_cos();
-    let c2 = c * c;
-    if df % 2 == 1 {
-        // (2/pi) (theta + sin cos (1 + (2/3) cos^2 + (2 4)/(3 5) cos^4 + ...)), df odd.
-        let mut term = 1.0;
-        let mut sum = if df > 1 { 1.0 } else { 0.0 };
-        let mut k = 1;
-        while 2 * k + 1 < df {
-            term *= (2 * k) as f64 / (2 * k + 1) as f64 * c2;
-            sum += term;
-            k += 1;
-        }
-        (2.0 / std::f64::consts::PI * (theta + s * c * sum)).min(1.0)
-    } else {
-        // sin (1 + (1/2) cos^2 + (1 3)/(2 4) cos^4 + ...), df even.
-        let mut term = 1.0;
-        let mut sum = 1.0;
-        let mut k = 1;
-        while 2 * k < df {
-            term *= (2 * k - 1) as f64 / (2 * k) as f64 * c2;
-            sum += term;
-            k += 1;
-        }
-        (s * sum).min(1.0)
-    }
-}
-
-/// The two-sided 95% quantile of Student's t with `df >= 1` degrees of freedom (12.706 at
-/// 1, 1.960 in the limit), by bisection on [`student_t_two_sided_cdf`]; NaN for `df = 0`.
-pub fn student_t_975(df: usize) -> f64 {
-    if df == 0 {
-        return f64::NAN;
-    }
-    let (mut lo, mut hi) = (0.0f64, 1e3f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if student_t_two_sided_cdf(mid, df) < 0.95 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo < 1e-13 {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
@@ -230,47 +172,5 @@ mod tests {
         // SNR -> 0: (M - 1) / M.
         assert!((qam16_ser_awgn(0.0) - 15.0 / 16.0).abs() < 1e-15);
         assert!((qpsk_ser_awgn(0.0) - 0.75).abs() < 1e-15);
-    }
-
-    #[test]
-    fn student_t_quantiles() {
-        // Closed forms: df = 1 is Cauchy, t = tan(0.475 pi); df = 2: t = 2 (p - 1/2) /
-        // sqrt(2 p (1 - p)) at p = 0.975.
-        let t1 = (0.475 * std::f64::consts::PI).tan();
-        assert!((student_t_975(1) - t1).abs() < 1e-9, "{}", student_t_975(1));
-        let t2 = 0.95 / (2.0f64 * 0.975 * 0.025).sqrt();
-        assert!(
-            (student_t_975(2) - t2).abs() < 1e-10,
-            "{} {t2}",
-            student_t_975(2)
-        );
-        // Tabulated values (4 decimals) and the normal limit 1.959 964.
-        for (df, want) in [
-            (3, 3.1824),
-            (5, 2.5706),
-            (10, 2.2281),
-            (30, 2.0423),
-            (100, 1.9840),
-        ] {
-            assert!(
-                (student_t_975(df) - want).abs() < 1e-4,
-                "{df}: {}",
-                student_t_975(df)
-            );
-        }
-        assert!((student_t_975(100_000) - 1.959_964).abs() < 1e-4);
-        // Decreasing in df, CDF in [0, 1] and increasing in t.
-        for df in 1..60 {
-            assert!(student_t_975(df + 1) < student_t_975(df));
-        }
-        for df in [1, 2, 7, 8] {
-            let mut prev = 0.0;
-            for k in 0..200 {
-                let p = student_t_two_sided_cdf(0.05 * k as f64, df);
-                assert!((0.0..=1.0).contains(&p) && p >= prev);
-                prev = p;
-            }
-        }
-        assert!(student_t_975(0).is_nan());
     }
 }

@@ -5,11 +5,14 @@
 //! * [`table`]: the A2G path loss tabulated over horizontal distance at one height
 //!   difference (piecewise cubic, no transcendental call per evaluation).
 //! * [`budget`]: thermal noise, dB/linear conversions, SINR with interferers, Shannon rate.
+//! * [`fronthaul_map`]: [`FronthaulRateMap`], a fronthaul rate given on a grid of positions
+//!   times altitude levels (aru-mimo computes the nodes), interpolated for per-step queries.
 //!
 //! This crate knows nothing of reinforcement learning, files or terminals. Every
 //! quantity carries its unit in its name (`_db`, `_dbm`, `_m`, `_hz`, `_deg`).
 
 pub mod budget;
+pub mod fronthaul_map;
 pub mod propagation;
 pub mod table;
 
@@ -17,6 +20,7 @@ pub use budget::{
     db_to_linear, dbm_to_mw, linear_to_db, mw_to_dbm, shannon_rate_bps_hz, sinr_db, sinr_linear,
     thermal_noise_dbm,
 };
+pub use fronthaul_map::{FronthaulGrid, FronthaulMapError, FronthaulNode, FronthaulRateMap};
 pub use propagation::{
     A2gModel, Environment, EnvironmentName, LosModel, PathLoss, SPEED_OF_LIGHT_MPS,
 };

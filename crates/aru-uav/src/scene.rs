@@ -4,14 +4,14 @@
 //!   every other cluster as interference (they transmit at the same time, paper §IV);
 //! * fronthaul: the UAV associates with the tower of lowest path loss (exactly one,
 //!   `V_j in {0, 1}`); the scalar model adds the tower array's `10 log10(N_r)` gain; with a
-//!   [`FronthaulRateMap`] (aru-mimo's ergodic MIMO rate on a grid of positions times altitude
-//!   levels) the rate follows the UAV's position and altitude instead;
+//!   [`FronthaulRateMap`] (a rate on a grid of positions times altitude levels: aru-mimo's
+//!   ergodic MIMO rate, which aru-experiment computes) the rate follows the UAV's position and
+//!   altitude instead;
 //! * the objective of the paper's eq. 7, read as a well-posed problem: `R_access + R_fronthaul`,
 //!   feasible only where `R_fronthaul >= R_access`.
 
 use crate::layout::{Layout, LayoutSpec};
-use aru_mimo::FronthaulRateMap;
-use aru_radio::{A2gModel, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
+use aru_radio::{A2gModel, FronthaulRateMap, linear_to_db, shannon_rate_bps_hz, thermal_noise_dbm};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -535,30 +535,25 @@ mod tests {
         );
     }
 
-    /// A small map over the test scene: 5 x 5 nodes (100 m) at two levels, 200 draws each.
-    fn map_over(scene: &Scene, altitudes_m: Vec<f64>) -> FronthaulRateMap {
-        use aru_mimo::capacity::{FronthaulSpec, LargeScale};
-        let spec = aru_mimo::FronthaulMapSpec {
-            link: FronthaulSpec {
-                model: *scene.fronthaul_model(),
-                tx_power_dbm: 30.0,
-                noise_dbm: scene.noise_dbm(),
-                uav_antennas: 2,
-                tower_rows: 25,
-                tower_cols: 4,
-                paths: 3,
-                k_factor_db: 10.0,
-                trials: 200,
-                large_scale: LargeScale::Conditional,
-            },
-            towers_m: scene.layout.towers_m.clone(),
+    /// A small map over the test scene: 5 x 5 nodes (100 m) at the given levels, each node's
+    /// rate a smooth function of its position that differs from the scalar rate (the map's
+    /// Monte Carlo build is aru-mimo's, tested there and in aru-experiment).
+    fn map_over(altitudes_m: Vec<f64>) -> FronthaulRateMap {
+        let grid = aru_radio::FronthaulGrid {
             x_m: [0.0, 400.0],
             y_m: [0.0, 400.0],
             nx: 5,
             ny: 5,
             altitudes_m,
         };
-        FronthaulRateMap::build(&spec, 7).unwrap()
+        let n = grid.check().unwrap();
+        let rates = (0..n)
+            .map(|i| {
+                let [x, y, h] = grid.position_m(i);
+                20.0 - 0.01 * x + 0.02 * y - 0.03 * h + 1e-5 * x * y
+            })
+            .collect();
+        FronthaulRateMap::from_nodes(grid, rates, vec![0.1; n], vec![0; n], 200).unwrap()
     }
 
     #[test]
@@ -571,7 +566,7 @@ mod tests {
         assert!((s.fronthaul_rate_bps_hz(p) - want).abs() < 1e-12);
         assert_eq!(s.metric(Metric::FronthaulRate, p), m.fronthaul_rate_bps_hz);
         // With a map: the map's value at the UAV's position, everywhere the rate enters.
-        let map = Arc::new(map_over(&s, vec![100.0, 200.0]));
+        let map = Arc::new(map_over(vec![100.0, 200.0]));
         s.set_fronthaul_map(map.clone());
         assert!(s.fronthaul_map().is_some());
         for p in [
