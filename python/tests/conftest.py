@@ -14,6 +14,15 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python" / "bench"))
 sys.path.insert(0, str(ROOT / "python" / "examples"))
 
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers",
+        "sb3: needs Stable-Baselines3 (deselected by ./test.sh's run at the oldest declared "
+        "numpy and Gymnasium, target/py-oldest)",
+    )
+
+
 # Small scenarios keep the suite fast; the keys are aru's own.
 SMALL_GRID = {"grid.cells_x": 6, "grid.cells_y": 5}
 

@@ -38,6 +38,7 @@ def test_gymnasium_check_env_passes_with_a_render_mode(env_id, observation):
         gym_check_env(env.unwrapped)
 
 
+@pytest.mark.sb3
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("observation", OBSERVATIONS)
 def test_sb3_check_env_passes_without_warning(env_id, observation):

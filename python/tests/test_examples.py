@@ -68,6 +68,7 @@ def test_the_q_learning_example_runs_and_reports_equality():
     assert "best expected return" in out.stdout
 
 
+@pytest.mark.sb3
 def test_the_sb3_example_runs_on_a_small_grid_and_reports_its_exact_gap():
     out = subprocess.run(
         [sys.executable, str(ROOT / "python/examples/sb3_optimality_gap.py"), "--algo", "ppo",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.sb3
 pytest.importorskip("stable_baselines3")  # a dependency of the test environment (./test.sh)
 
 from stable_baselines3 import DQN, PPO
