@@ -1,8 +1,8 @@
 //! `aru map` at 1 m resolution over the default 400 x 400 m area (160,000 points): sampling
 //! each metric, the witness search and the heat-map rendering, without file writes.
-use aru_cli::figures::scene_overlays;
 use aru_experiment::map::sample;
 use aru_experiment::scene::build_scene;
+use aru_study::figures::scene_overlays;
 use aru_uav::convexity::{Grid, find_witness};
 use aru_uav::scene::Metric;
 use criterion::{Criterion, criterion_group, criterion_main};

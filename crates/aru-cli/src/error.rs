@@ -37,6 +37,10 @@ pub fn find_hint(err: &anyhow::Error) -> Option<&str> {
             x.hint()
         } else if let Some(c) = e.downcast_ref::<aru_config::ConfigError>() {
             c.hint()
+        } else if let Some(f) = e.downcast_ref::<aru_front::FrontError>() {
+            f.hint.as_deref()
+        } else if let Some(s) = e.downcast_ref::<aru_study::StudyError>() {
+            s.hint()
         } else {
             None
         }

@@ -2,9 +2,7 @@
 //! it parses flags and configuration, runs the libraries and writes their results.
 
 pub mod cmd;
-pub mod config;
 pub mod error;
-pub mod figures;
 pub mod limits;
 pub mod output;
 pub mod parse;
@@ -67,7 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Sweep(a) = &cli.command {
         return cmd::sweep::run(a, cli.config.as_deref(), &cli.sets);
     }
-    let base = config::base(cli.config.as_deref(), &cli.sets)?;
+    let base = aru_front::files::command_line(cli.config.as_deref(), &cli.sets)?;
     match &cli.command {
         Command::Config(a) => cmd::config::run(a, base),
         Command::Pathloss(a) => cmd::pathloss::run(a, base),

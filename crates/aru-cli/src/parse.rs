@@ -38,23 +38,6 @@ pub fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses a comma-separated list of finite numbers.
-pub fn list(s: &str) -> Result<Vec<f64>, String> {
-    if s.trim().is_empty() {
-        return Err("expected a comma-separated list of numbers, found nothing".into());
-    }
-    s.split(',').map(finite).collect()
-}
-
-/// A number as a person reads it: `1e308`, not 309 digits; `0.001`, not `1e-3`.
-pub fn readable(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e7).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,12 +48,5 @@ mod tests {
         assert!(triple("1,2").is_err());
         assert!(triple("1,nan,2").unwrap_err().contains("finite"));
         assert!(triple("a,b,c").unwrap_err().contains("not a number"));
-    }
-
-    #[test]
-    fn lists() {
-        assert_eq!(list("0, 5,10"), Ok(vec![0.0, 5.0, 10.0]));
-        assert!(list("").is_err());
-        assert!(list("1,inf").is_err());
     }
 }

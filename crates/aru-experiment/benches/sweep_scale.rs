@@ -9,16 +9,19 @@
 //!
 //! `cargo bench --profile release -p aru-experiment --bench sweep_scale` (reuses the release
 //! build); `-- --scale-only` skips the criterion part, `-- --max-side N` stops at N x N.
-use aru_experiment::sweep_spec::{RunRecord, expand, merge_csv, parse_spec};
+use aru_experiment::summary::RunSummary;
+use aru_experiment::sweep::{RunRecord, expand, merge_csv, parse_spec};
 use aru_rl::dp::{DpOptions, value_iteration};
 use aru_rl::gallery::gridworld;
 use aru_rl::learn::learn;
 use aru_rl::{Algorithm, LearnConfig, Schedule};
+use aru_uav::scenario::OptimumKind;
 use criterion::Criterion;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::ops::ControlFlow;
 use std::time::Instant;
+use toml::Value;
 
 /// 10 x 10 x 10 x 10 points x 10 seeds = 100,000 runs.
 const SPEC_100K: &str = "seeds = 10\n\
@@ -29,7 +32,7 @@ const SPEC_100K: &str = "seeds = 10\n\
 
 fn record(i: usize) -> RunRecord {
     RunRecord {
-        format: 1,
+        format: aru_experiment::sweep::FORMAT,
         spec_hash: "0123456789abcdef".into(),
         run_id: format!(
             "{:016x}-s{:04}",
@@ -37,35 +40,45 @@ fn record(i: usize) -> RunRecord {
             i % 10
         ),
         values: vec![
-            "0.8".into(),
-            "0.5".into(),
-            "0.3".into(),
-            "5".into(),
-            "5".into(),
+            Value::Float(0.8),
+            Value::Float(0.5),
+            Value::Float(0.3),
+            Value::Integer(5),
+            Value::Integer(5),
         ],
         seed_index: i % 10,
-        seed: 1 + (i % 10) as u64,
         method: "q-learning".into(),
         scenario: "grid".into(),
         states: 25,
-        greedy_return: -3.5658749211090583 - i as f64 * 1e-6,
-        expected_return: -3.19985444141237,
-        optimum: -3.172173189135763,
-        optimum_exact: true,
-        gap: 0.027681252276607005,
-        relative_gap: 0.008726273953582142,
-        success: true,
-        flight_steps: 8,
-        shortest_steps: 8,
-        flight_time_s: 32.0,
-        flight_energy_j: 5705.608533990318,
-        convergence_episode: Some(300),
-        ratio_episode: Some(22),
-        avg_reward_std: 0.02850584234359,
-        episodes: 300,
-        steps_total: 4563,
-        policy_time_s: 0.001238195,
-        wall_s: 0.001239018,
+        summary: RunSummary {
+            seed: 1 + (i % 10) as u64,
+            steps_total: 4563,
+            wall_time_s: 0.001239018,
+            final_avg_reward: 0.31,
+            final_return: -4.2,
+            final_ratio: 0.4,
+            trajectory_return: -3.5658749211090583 - i as f64 * 1e-6,
+            trajectory_steps: 8,
+            reached_goal: true,
+            flight_length_m: 640.0,
+            flight_time_s: 32.0,
+            flight_energy_j: 5705.608533990318,
+            policy_expected_return: -3.19985444141237,
+            optimality_gap: 0.027681252276607005,
+            final_ratio_consistent: 0.05,
+            policy_time_s: 0.001238195,
+            convergence_episode: Some(300),
+            final_greedy_mean_return: Some(-3.2),
+            optimum: -3.172173189135763,
+            optimum_kind: OptimumKind::Exact,
+            relative_gap: 0.008726273953582142,
+            shortest_steps: 8,
+            first_ratio_le_delta: None,
+            first_ratio_consistent_le_delta: Some(22),
+            avg_reward_std: 0.02850584234359,
+            greedy_std_over_evaluations: 0.01,
+            episodes_recorded: 300,
+        },
     }
 }
 

@@ -55,7 +55,7 @@ pub enum ExperimentError {
 
     /// A sweep specification refused.
     #[error(transparent)]
-    Spec(#[from] crate::sweep_spec::SpecError),
+    Spec(#[from] crate::sweep::SpecError),
 }
 
 impl ExperimentError {

@@ -6,12 +6,16 @@
 //! * [`scene`]: the one scene builder; [`world`]: the scenarios behind one [`World`];
 //! * [`method`] and [`policy`]: what trains ([`Method`]) and what it learns ([`Policy`]);
 //! * [`run`]: one run with its random streams ([`rng`]), the greedy flight and the optimality
-//!   gap; [`sweep`]: sweeps as data; [`sweep_spec`]: `aru sweep`'s specifications, run ids,
-//!   records and table; [`sweep_report`]: its figures and claims; [`study`]: `aru reproduce`'s study;
-//! * [`stats`], [`map`], [`link`]: statistics, maps over the area, the MIMO link studies.
+//!   gap; [`summary`]: its numbers, computed once ([`summary::RunSummary`]);
+//! * [`sweep`]: sweeps (specifications, one expansion with stable run ids and shards, plans
+//!   with shared setups, records and the merged table);
+//! * [`limits`]: memory estimates before any work; [`stats`]: statistics over runs;
+//! * [`map`], [`link`], [`energy`]: maps over the area, the MIMO link studies, the power
+//!   model at one speed.
 
 pub mod energy;
 pub mod error;
+pub mod eval;
 pub mod limits;
 pub mod link;
 pub mod map;
@@ -21,10 +25,8 @@ pub mod rng;
 pub mod run;
 pub mod scene;
 pub mod stats;
-pub mod study;
+pub mod summary;
 pub mod sweep;
-pub mod sweep_report;
-pub mod sweep_spec;
 pub mod world;
 
 pub use error::ExperimentError;

@@ -10,7 +10,7 @@ use crate::run::Setup;
 use crate::world::World;
 use aru_config::MethodKind;
 use aru_rl::dp::{DpOptions, value_iteration};
-use aru_rl::learn::{EpisodeRecord, LearnConfig, learn_thinned, q0_ratio};
+use aru_rl::learn::{Episode, EpisodeRecord, LearnConfig, Recorder, learn_thinned};
 use aru_rl::{Algorithm, Env};
 use aru_uav::scenario::Scenario;
 use std::ops::ControlFlow;
@@ -153,8 +153,8 @@ impl Method for DynamicProgramming {
     }
 }
 
-/// Flies a fixed policy for `setup.learn.episodes` episodes, recording the same per-episode
-/// metrics as the learners.
+/// Flies a fixed policy for `setup.learn.episodes` episodes, recorded by the learners' own
+/// [`Recorder`] (Q0 is the policy's value of the start, alpha and epsilon 0).
 pub fn fly_episodes(
     setup: &Setup,
     world: &mut World,
@@ -163,14 +163,8 @@ pub fn fly_episodes(
     tick: &(dyn Fn() + Sync),
 ) -> (Vec<EpisodeRecord>, u64) {
     let n = setup.learn.episodes;
-    let w = setup.learn.window;
     let max_steps = Scenario::max_steps(world);
-    let every = record_every(n);
-    let mut records = Vec::with_capacity(n.div_ceil(every).saturating_add(w).min(n));
-    let mut window = vec![0.0f64; w];
-    let mut window_disc = vec![0.0f64; w];
-    let mut sum = 0.0;
-    let mut sum_disc = 0.0;
+    let mut recorder = Recorder::new(n, setup.learn.window, record_every(n));
     let gamma = setup.learn.gamma;
     let mut steps_total = 0u64;
     for episode in 0..n {
@@ -203,35 +197,21 @@ pub fn fly_episodes(
             truncated = true;
         }
         steps_total += steps as u64;
-        let slot = episode % w;
-        sum += g - window[slot];
-        window[slot] = g;
-        sum_disc += gd - window_disc[slot];
-        window_disc[slot] = gd;
-        let running_ar = sum / (episode + 1).min(w) as f64;
-        let running_ar_discounted = sum_disc / (episode + 1).min(w) as f64;
-        if !aru_rl::learn::keeps_record(episode, n, every, w) {
-            tick();
-            continue;
-        }
-        records.push(EpisodeRecord {
+        recorder.record(
             episode,
-            start_state,
-            return_: g,
-            steps: steps.max(1),
-            avg_reward: g / steps.max(1) as f64,
-            q0,
-            running_ar,
-            ratio: q0_ratio(q0, running_ar),
-            discounted_return: gd,
-            running_ar_discounted,
-            ratio_consistent: q0_ratio(q0, running_ar_discounted),
-            terminated,
-            truncated,
-            alpha: 0.0,
-            epsilon: 0.0,
-        });
+            &Episode {
+                start_state,
+                q0,
+                return_: g,
+                discounted_return: gd,
+                steps: steps.max(1),
+                terminated,
+                truncated,
+                alpha: 0.0,
+                epsilon: 0.0,
+            },
+        );
         tick();
     }
-    (records, steps_total)
+    (recorder.into_records(), steps_total)
 }

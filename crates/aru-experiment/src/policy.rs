@@ -93,6 +93,33 @@ pub struct PolicyFile {
 }
 
 impl PolicyFile {
+    /// The file of `policy`, learned with seed `seed` on `valid` (its method, scenario and
+    /// episodes), recording the whole training configuration and its hash.
+    pub fn of(valid: &aru_config::Valid, seed: u64, policy: &dyn Policy) -> PolicyFile {
+        let rl = &valid.spec().rl;
+        PolicyFile {
+            format_version: POLICY_FORMAT_VERSION,
+            scenario: rl.scenario,
+            algo: rl.algo,
+            seed,
+            episodes: rl.episodes,
+            config: Some(valid.flat()),
+            config_hash: Some(valid.hash()),
+            policy: policy.saved(),
+        }
+    }
+
+    /// The keys of `now` whose values differ from the training configuration this file
+    /// records (`None` for a version-1 file, which records none).
+    pub fn differences(
+        &self,
+        now: &aru_config::Valid,
+    ) -> Option<Vec<aru_config::hash::KeyDifference>> {
+        self.config
+            .as_ref()
+            .map(|trained| aru_config::hash::differences(trained, &now.flat()))
+    }
+
     /// Reads a policy file's JSON text, refusing other versions and malformed tables.
     pub fn from_json(text: &str) -> Result<PolicyFile, ExperimentError> {
         #[derive(Deserialize)]

@@ -45,6 +45,8 @@ pub struct Setup {
     pub eval_every: usize,
     /// Flights per evaluation, `rl.eval_episodes`.
     pub eval_episodes: usize,
+    /// The threshold Delta of eq. 9's ratio, `rl.delta`.
+    pub delta: f64,
 }
 
 impl Setup {
@@ -83,6 +85,7 @@ impl Setup {
             power: valid.power_model(),
             eval_every: valid.spec().rl.eval_every,
             eval_episodes: valid.spec().rl.eval_episodes,
+            delta: valid.spec().rl.delta,
         })
     }
 }
@@ -258,21 +261,4 @@ pub fn run_seeds(
         .par_iter()
         .map(|&s| run_one(setup, method, s, tick))
         .collect()
-}
-
-/// The setup's optimum, where it is a lower bound raised to the best policy any of `runs`
-/// found (the optimum is at least each of them); an exact optimum is returned as it is.
-pub fn best_known(setup: &Setup, runs: &[&RunOutput]) -> Optimum {
-    let mut o = setup.optimum.clone();
-    if o.kind == aru_uav::scenario::OptimumKind::LowerBound {
-        for r in runs {
-            if r.policy_expected_return > o.value {
-                o.value = r.policy_expected_return;
-                o.method =
-                    "best policy found by the methods (more than 16 states: no exact optimum)"
-                        .into();
-            }
-        }
-    }
-    o
 }

@@ -37,6 +37,51 @@ pub fn student_t_quantile(p: f64, dof: usize) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// A sample's mean and its Student-t 95% interval accumulated one value at a time (Welford's
+/// update for the variance; the mean is the plain sum over the count), for samples too large
+/// to keep, such as millions of flights.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Moments {
+    n: u64,
+    sum: f64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Moments {
+    /// Adds a value.
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        self.sum += x;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// The number of values.
+    pub fn n(&self) -> u64 {
+        self.n
+    }
+
+    /// The mean (NaN for none).
+    pub fn mean(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.sum / self.n as f64
+        }
+    }
+
+    /// The half-width of the Student-t 95% interval of the mean; `None` for fewer than two
+    /// values.
+    pub fn ci95(&self) -> Option<f64> {
+        (self.n >= 2).then(|| {
+            let var = (self.m2 / (self.n - 1) as f64).max(0.0);
+            student_t_quantile(0.975, (self.n - 1) as usize) * (var / self.n as f64).sqrt()
+        })
+    }
+}
+
 /// The quantile `q` in `[0, 1]` of sorted values, by linear interpolation (type 7).
 fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
     match sorted.len() {
@@ -303,6 +348,22 @@ mod tests {
         }
         // Large samples approach the normal 1.96.
         assert!((student_t_quantile(0.975, 100_000) - 1.96).abs() < 1e-3);
+    }
+
+    #[test]
+    fn moments_agree_with_the_two_pass_spread() {
+        let xs = [3.0, -1.5, 2.25, 8.0, 0.5, 1e3, -7.0];
+        let mut m = Moments::default();
+        for &x in &xs {
+            m.add(x);
+        }
+        let s = spread(&xs);
+        assert_eq!(m.mean(), xs.iter().sum::<f64>() / xs.len() as f64);
+        assert!((m.ci95().unwrap() - s.ci95.unwrap()).abs() < 1e-9 * s.ci95.unwrap());
+        let mut one = Moments::default();
+        one.add(2.0);
+        assert_eq!((one.mean(), one.ci95()), (2.0, None));
+        assert!(Moments::default().mean().is_nan());
     }
 
     #[test]

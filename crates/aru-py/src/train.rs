@@ -6,7 +6,7 @@
 use crate::config;
 use crate::errors::experiment_error;
 use aru_experiment::method::method;
-use aru_experiment::run::best_known;
+use aru_experiment::summary::{RunSummary, best_known};
 use aru_experiment::{SavedPolicy, Setup, run_one};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -124,7 +124,8 @@ pub fn train<'py>(
     traj.set_item("energy_j", t.flight.energy_j)?;
     d.set_item("trajectory", traj)?;
     // As `aru train` reports it: a lower bound is raised to the run's own policy.
-    let best = best_known(&setup, &[&run]);
+    let summary = RunSummary::of(&setup, &run);
+    let best = best_known(&setup, [&summary]);
     let optimum = PyDict::new(py);
     optimum.set_item("value", best.value)?;
     optimum.set_item("kind", crate::env::optimum_kind(best.kind))?;

@@ -320,6 +320,102 @@ pub fn keeps_record(ep: usize, episodes: usize, every: usize, window: usize) -> 
     every <= 1 || ep.is_multiple_of(every) || ep.saturating_add(window) >= episodes
 }
 
+/// The per-episode records of a run, for learners and for fixed policies alike: the running
+/// averages of the undiscounted and the discounted return over the last `window` episodes
+/// (this one included, each the plain mean of the window's returns), the two forms of eq. 9's
+/// ratio, and the thinning of long runs ([`keeps_record`]). Allocation-free per episode.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    episodes: usize,
+    every: usize,
+    returns: Vec<f64>,
+    discounted: Vec<f64>,
+    records: Vec<EpisodeRecord>,
+}
+
+/// One finished episode as a learner or a flown policy sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Episode {
+    /// The start state.
+    pub start_state: usize,
+    /// `max_a Q(start, a)` (the policy's value of the start) before the episode.
+    pub q0: f64,
+    /// Undiscounted return.
+    pub return_: f64,
+    /// Discounted return.
+    pub discounted_return: f64,
+    /// Steps taken (>= 1).
+    pub steps: usize,
+    /// Ended in a terminal state.
+    pub terminated: bool,
+    /// Cut by the step limit or by the environment.
+    pub truncated: bool,
+    /// alpha used (0 for a fixed policy).
+    pub alpha: f64,
+    /// epsilon used (0 for a fixed policy).
+    pub epsilon: f64,
+}
+
+impl Recorder {
+    /// A recorder for a run of `episodes` episodes with running averages over `window`
+    /// (>= 1) episodes, keeping every `every`-th record and the last `window`.
+    pub fn new(episodes: usize, window: usize, every: usize) -> Self {
+        let every = every.max(1);
+        let window = window.max(1);
+        let kept = episodes.div_ceil(every).saturating_add(window);
+        Self {
+            episodes,
+            every,
+            returns: vec![0.0; window],
+            discounted: vec![0.0; window],
+            records: Vec::with_capacity(kept.min(episodes).min(1 << 20)),
+        }
+    }
+
+    /// Records episode `ep`; returns its record and whether it was kept.
+    #[inline]
+    pub fn record(&mut self, ep: usize, e: &Episode) -> (EpisodeRecord, bool) {
+        let w = self.returns.len();
+        self.returns[ep % w] = e.return_;
+        self.discounted[ep % w] = e.discounted_return;
+        let filled = (ep + 1).min(w);
+        let running_ar = self.returns[..filled].iter().sum::<f64>() / filled as f64;
+        let running_ar_discounted = self.discounted[..filled].iter().sum::<f64>() / filled as f64;
+        let rec = EpisodeRecord {
+            episode: ep,
+            start_state: e.start_state,
+            return_: e.return_,
+            steps: e.steps,
+            avg_reward: e.return_ / e.steps as f64,
+            q0: e.q0,
+            running_ar,
+            ratio: q0_ratio(e.q0, running_ar),
+            discounted_return: e.discounted_return,
+            running_ar_discounted,
+            ratio_consistent: q0_ratio(e.q0, running_ar_discounted),
+            terminated: e.terminated,
+            truncated: e.truncated,
+            alpha: e.alpha,
+            epsilon: e.epsilon,
+        };
+        let keep = keeps_record(ep, self.episodes, self.every, w);
+        if keep {
+            self.records.push(rec);
+        }
+        (rec, keep)
+    }
+
+    /// Keeps a record that thinning dropped (the last episode of a run stopped early).
+    pub fn keep(&mut self, rec: EpisodeRecord) {
+        self.records.push(rec);
+    }
+
+    /// The kept records, in episode order.
+    pub fn into_records(self) -> Vec<EpisodeRecord> {
+        self.records
+    }
+}
+
 /// [`learn_observed`] keeping only every `record_every`-th episode's record and the last
 /// `cfg.window` ([`keeps_record`]), so that memory stays bounded on long runs; learning, the
 /// observer (called on every episode) and the Q table are exactly those of the full run.
@@ -353,11 +449,7 @@ where
     } else {
         (QTable::new(0, na, 0.0), QTable::new(0, na, 0.0))
     };
-    let every = record_every.max(1);
-    let kept = (cfg.episodes.div_ceil(every)).saturating_add(cfg.window);
-    let mut records = Vec::with_capacity(kept.min(cfg.episodes).min(1 << 20));
-    let mut window = vec![0.0f64; cfg.window];
-    let mut window_disc = vec![0.0f64; cfg.window];
+    let mut recorder = Recorder::new(cfg.episodes, cfg.window, record_every);
     let mut steps_total: u64 = 0;
     let mut stopped_early = false;
     let gamma = cfg.gamma;
@@ -388,36 +480,24 @@ where
             }
         };
         steps_total += steps as u64;
-        window[ep % cfg.window] = g;
-        window_disc[ep % cfg.window] = gd;
-        let filled = (ep + 1).min(cfg.window);
-        let running_ar = window[..filled].iter().sum::<f64>() / filled as f64;
-        let running_ar_discounted = window_disc[..filled].iter().sum::<f64>() / filled as f64;
-        let rec = EpisodeRecord {
-            episode: ep,
-            start_state: start,
-            return_: g,
-            steps,
-            avg_reward: g / steps as f64,
-            q0,
-            running_ar,
-            ratio: q0_ratio(q0, running_ar),
-            discounted_return: gd,
-            running_ar_discounted,
-            ratio_consistent: q0_ratio(q0, running_ar_discounted),
-            terminated,
-            truncated,
-            alpha,
-            epsilon: eps,
-        };
-        let keep = keeps_record(ep, cfg.episodes, every, cfg.window);
-        if keep {
-            records.push(rec);
-        }
+        let (rec, keep) = recorder.record(
+            ep,
+            &Episode {
+                start_state: start,
+                q0,
+                return_: g,
+                discounted_return: gd,
+                steps,
+                terminated,
+                truncated,
+                alpha,
+                epsilon: eps,
+            },
+        );
         if observer(&rec, &q).is_break() {
             stopped_early = ep + 1 < cfg.episodes;
             if !keep {
-                records.push(rec);
+                recorder.keep(rec);
             }
             break;
         }
@@ -425,7 +505,7 @@ where
     Ok(LearnOutcome {
         q,
         double_tables: double.then_some((qa, qb)),
-        episodes: records,
+        episodes: recorder.into_records(),
         steps_total,
         stopped_early,
     })

@@ -55,6 +55,87 @@ pub struct Flight {
     pub energy_j: f64,
 }
 
+/// Slots of a [`FlightMeter`]'s move cache.
+const MOVE_SLOTS: usize = 8;
+
+/// A flight accumulated move by move along the cell centres (what an environment reports
+/// after each step): equal to [`PowerModel::flight`] of the same path, the same terms summed
+/// in the same order. The last few distinct moves are cached, keyed by the exact bits of the
+/// displacement (the move's cost depends on nothing else), so a gridworld, which has a
+/// handful of distinct moves, evaluates the power model a handful of times, not once per step.
+#[derive(Debug, Clone)]
+pub struct FlightMeter {
+    power: PowerModel,
+    speed_mps: f64,
+    hover_time_s: f64,
+    so_far: Flight,
+    keys: [[u64; 3]; MOVE_SLOTS],
+    values: [(f64, f64, f64); MOVE_SLOTS],
+    len: usize,
+    next: usize,
+}
+
+impl FlightMeter {
+    /// A meter for a UAV flying at `speed_mps` whose steps that go nowhere hover
+    /// `hover_time_s`.
+    pub fn new(power: PowerModel, speed_mps: f64, hover_time_s: f64) -> Self {
+        Self {
+            power,
+            speed_mps,
+            hover_time_s,
+            so_far: Flight {
+                length_m: 0.0,
+                time_s: 0.0,
+                energy_j: 0.0,
+            },
+            keys: [[0; 3]; MOVE_SLOTS],
+            values: [(0.0, 0.0, 0.0); MOVE_SLOTS],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// A new flight (the cache is kept).
+    pub fn reset(&mut self) {
+        self.so_far = Flight {
+            length_m: 0.0,
+            time_s: 0.0,
+            energy_j: 0.0,
+        };
+    }
+
+    /// Adds the move from the centre `a` to the centre `b`.
+    #[inline]
+    pub fn add(&mut self, a: [f64; 3], b: [f64; 3]) {
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let key = [d[0].to_bits(), d[1].to_bits(), d[2].to_bits()];
+        let (l, t, e) = match self.keys[..self.len].iter().position(|k| *k == key) {
+            Some(i) => self.values[i],
+            None => {
+                let length_m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                let (energy_j, time_s) =
+                    self.power
+                        .step_energy_j(a, b, self.speed_mps, self.hover_time_s);
+                let v = (length_m, time_s, energy_j);
+                let i = self.next;
+                self.keys[i] = key;
+                self.values[i] = v;
+                self.len = (self.len + 1).min(MOVE_SLOTS);
+                self.next = (i + 1) % MOVE_SLOTS;
+                v
+            }
+        };
+        self.so_far.length_m += l;
+        self.so_far.time_s += t;
+        self.so_far.energy_j += e;
+    }
+
+    /// The flight so far.
+    pub fn flight(&self) -> Flight {
+        self.so_far
+    }
+}
+
 /// Points of the coarse scan that brackets a minimum.
 const SCAN_POINTS: usize = 2000;
 /// Golden-section stopping width, m/s.
@@ -395,6 +476,31 @@ mod tests {
         );
         assert_eq!(m.flight(&path, 0.0, 4.0).energy_j, f64::INFINITY);
         assert_eq!(m.flight(&path, f64::NAN, 4.0).time_s, f64::INFINITY);
+    }
+
+    #[test]
+    fn the_meter_sums_the_flights_terms_in_order() {
+        let m = zeng();
+        let path = [
+            [0.0, 0.0, 150.0],
+            [80.0, 0.0, 150.0],
+            [80.0, 0.0, 150.0],
+            [80.0, 80.0, 200.0],
+            [160.0, 80.0, 200.0],
+            [160.0, 80.0, 100.0],
+            [240.0, 80.0, 100.0],
+            [240.0, 0.0, 100.0],
+            [320.0, 0.0, 100.0],
+            [400.0, 0.0, 100.0],
+        ];
+        let mut meter = FlightMeter::new(m, 20.0, 4.0);
+        for w in path.windows(2) {
+            meter.add(w[0], w[1]);
+        }
+        // Bit for bit: the same terms in the same order, cached or not.
+        assert_eq!(meter.flight(), m.flight(&path, 20.0, 4.0));
+        meter.reset();
+        assert_eq!(meter.flight().energy_j, 0.0);
     }
 
     #[test]

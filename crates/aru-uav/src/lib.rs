@@ -14,6 +14,7 @@
 pub mod cells;
 pub mod convexity;
 pub mod energy;
+pub mod features;
 pub mod grid;
 pub mod layout;
 pub mod reward;

@@ -31,7 +31,7 @@ impl ScenarioKind {
 }
 
 /// What a number called the optimum is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum OptimumKind {
     /// The exact best expected return of the environment the learners train in.

@@ -7,12 +7,12 @@
 //!   the `N_t log2 M` ceiling) and `DIR/summary.json` (everything, with the SINR/SER order
 //!   exceptions, the amplifier's note and the MLP-vs-LMMSE findings paired over frames).
 
-use crate::config::{flag, flag_list, flag_names};
 use crate::error::user_error;
 use crate::output::{OutputSet, print_json, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_config::Builder;
 use aru_experiment::link::{BerParams, BerSummary, CapacityParams, Drive, PointOut, ber, capacity};
+use aru_front::files::{flag, flag_list, flag_names};
 use aru_mimo::{Mlp, ReceiverKind, ReceiverMetrics};
 use clap::Subcommand;
 use std::path::PathBuf;
@@ -335,8 +335,11 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     let mut r = r?;
     r.summary.mlp_loaded_from = a.load_mlp.as_ref().map(|p| p.display().to_string());
     let s = &r.summary;
-    write_atomic(&set.path("ber.csv"), ber_csv(s).as_bytes())?;
-    write_atomic(&set.path("streams.csv"), streams_csv(s).as_bytes())?;
+    write_atomic(&set.path("ber.csv"), aru_front::tables::ber(s).as_bytes())?;
+    write_atomic(
+        &set.path("streams.csv"),
+        aru_front::tables::streams(s).as_bytes(),
+    )?;
     let mut drawn = Vec::new();
     for (name, chart) in [
         ("ber", ser_chart(s, &r.receivers)),
@@ -408,84 +411,8 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     Ok(())
 }
 
-/// An optional number as a CSV field (empty when absent).
-fn opt(v: Option<f64>) -> String {
-    v.map(|v| v.to_string()).unwrap_or_default()
-}
-
 /// `ber.csv`: one row per point and receiver. The first 18 columns are those of earlier
 /// versions (beta empty where the amplifier form does not use it); new columns come last.
-fn ber_csv(s: &BerSummary) -> String {
-    let mut csv = String::from(
-        "modulation,snr_db,beta,receiver,symbols,symbol_errors,ser,ser_lo95,ser_hi95,bits,bit_errors,ber,ber_lo95,ber_hi95,evm_percent,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz,nonlinearity,input_backoff_db,ser_equivalent_snr_db,frames\n",
-    );
-    for p in &s.points {
-        for x in &p.receivers {
-            csv.push_str(&format!(
-                "{},{},{},{},{},{},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:.4},{:.4},{:.4},{:.4},{},{},{},{}\n",
-                s.modulation,
-                p.snr_db,
-                opt(p.beta),
-                x.receiver.name(),
-                x.symbols,
-                x.symbol_errors,
-                x.ser,
-                x.ser_ci95[0],
-                x.ser_ci95[1],
-                x.bits,
-                x.bit_errors,
-                x.ber,
-                x.ber_ci95[0],
-                x.ber_ci95[1],
-                x.evm_percent,
-                x.sinr_unbiased_db,
-                x.rate_gaussian_bps_hz,
-                x.rate_constellation_bps_hz,
-                s.nonlinearity,
-                opt(p.input_backoff_db),
-                x.ser_equivalent_snr_db
-                    .map(|v| format!("{v:.4}"))
-                    .unwrap_or_default(),
-                x.frame_ser.len()
-            ));
-        }
-    }
-    csv
-}
-
-/// `streams.csv`: one row per point, receiver and stream (the unbiased gain shows the
-/// compression and the phase error each stream's decisions see).
-fn streams_csv(s: &BerSummary) -> String {
-    let mut csv = String::from(
-        "modulation,nonlinearity,snr_db,beta,input_backoff_db,receiver,stream,symbols,symbol_errors,ser,gain_re,gain_im,sinr_unbiased_db,rate_gaussian_bps_hz,rate_constellation_bps_hz\n",
-    );
-    for p in &s.points {
-        for x in &p.receivers {
-            for st in &x.streams {
-                csv.push_str(&format!(
-                    "{},{},{},{},{},{},{},{},{},{:e},{:.6},{:.6},{:.4},{:.4},{:.4}\n",
-                    s.modulation,
-                    s.nonlinearity,
-                    p.snr_db,
-                    opt(p.beta),
-                    opt(p.input_backoff_db),
-                    x.receiver.name(),
-                    st.stream,
-                    st.symbols,
-                    st.symbol_errors,
-                    st.ser,
-                    st.gain[0],
-                    st.gain[1],
-                    st.sinr_unbiased_db,
-                    st.rate_gaussian_bps_hz,
-                    st.rate_constellation_bps_hz
-                ));
-            }
-        }
-    }
-    csv
-}
-
 /// A point's drive as a legend suffix: `, back-off 3 dB`, `, beta = -0.1` or nothing.
 fn drive_label(p: &PointOut) -> String {
     match (p.beta, p.input_backoff_db) {

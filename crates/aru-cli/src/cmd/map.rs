@@ -2,17 +2,16 @@
 //! a non-convexity witness (docs/model.md §4). Writes `map.csv`, `map.png`, `map.svg`,
 //! `summary.json`.
 
-use crate::config::flag;
-use crate::figures::{metric_label_for, scene_overlays};
 use crate::output::{OutputSet, write_atomic, write_json};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_config::Builder;
 use aru_experiment::map::compute_map;
+use aru_front::files::flag;
 use aru_report::{Heatmap, Marker};
+use aru_study::figures::{metric_label_for, scene_overlays};
 use aru_uav::scene::FronthaulModel;
 use aru_uav::scene::Metric;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Arguments of `aru map`.
@@ -63,13 +62,7 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
     };
     let s = &m.sampled;
 
-    let mut csv = String::with_capacity(s.values.len() * 24 + 16);
-    csv.push_str("x_m,y_m,value\n");
-    for (i, v) in s.values.iter().enumerate() {
-        let [x, y] = s.at(i);
-        let _ = writeln!(csv, "{x},{y},{v}");
-    }
-    write_atomic(&set.path("map.csv"), csv.as_bytes())?;
+    write_atomic(&set.path("map.csv"), aru_front::tables::map(s).as_bytes())?;
 
     let mut overlays = scene_overlays(&m.scene);
     if let Some(i) = m.argmax_index {

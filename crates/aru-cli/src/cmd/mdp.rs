@@ -12,12 +12,11 @@ use crate::output::{OutputSet, print_json, write_atomic};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_rl::dp::{self, DpError, DpOptions, Evaluation, Sweep};
-use aru_rl::learn::{self, Algorithm, EpisodeRecord, LearnConfig};
+use aru_rl::learn::{self, Algorithm, LearnConfig};
 use aru_rl::{FiniteMdp, Schedule};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -356,8 +355,11 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
     }
     if let Some(set) = set {
         let path = set.path("episodes.csv");
-        write_atomic(&path, episodes_csv(&out.episodes).as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        write_atomic(
+            &path,
+            aru_front::tables::mdp_episodes(&out.episodes).as_bytes(),
+        )
+        .with_context(|| format!("cannot write {}", path.display()))?;
         set.commit()?;
     }
     let result = LearnOutput {
@@ -378,30 +380,4 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
         steps_per_second: (!a.no_timing).then(|| out.steps_total as f64 / secs.max(1e-9)),
     };
     print_json(&result)
-}
-
-/// The per-episode metrics as CSV (floats in Rust's shortest round-trip form; `inf` for an
-/// infinite ratio).
-fn episodes_csv(records: &[EpisodeRecord]) -> String {
-    let mut s = String::with_capacity(64 * (records.len() + 1));
-    s.push_str("episode,start_state,return,steps,avg_reward,q0,running_ar,ratio,terminated,truncated,alpha,epsilon\n");
-    for r in records {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.episode,
-            r.start_state,
-            r.return_,
-            r.steps,
-            r.avg_reward,
-            r.q0,
-            r.running_ar,
-            r.ratio,
-            r.terminated,
-            r.truncated,
-            r.alpha,
-            r.epsilon
-        );
-    }
-    s
 }

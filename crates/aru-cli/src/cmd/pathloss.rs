@@ -1,11 +1,11 @@
 //! `aru pathloss`: one A2G path-loss evaluation, printed as JSON.
 
-use crate::config::flag;
 use crate::error::user_error;
 use crate::output::print_json;
 use crate::parse;
 use anyhow::Result;
 use aru_config::Builder;
+use aru_front::files::flag;
 use aru_radio::A2gModel;
 
 /// Arguments of `aru pathloss`.
@@ -54,7 +54,7 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
             return Err(user_error(
                 format!(
                     "{name} coordinate {} m is out of range; allowed -1e6 to 1e6 m",
-                    crate::parse::readable(*c)
+                    aru_front::files::readable(*c)
                 ),
                 None,
             ));

@@ -13,15 +13,11 @@ use crate::error::user_error;
 use crate::output::{ensure_dir, write_atomic};
 use anyhow::{Context, Result};
 use aru_config::Valid;
-use aru_experiment::ExperimentError;
-use aru_experiment::method::method;
-use aru_experiment::run::{Setup, run_one};
-use aru_experiment::study::{builtin_name, builtin_parts};
-use aru_experiment::sweep::setup_key;
-use aru_experiment::sweep_spec::{
-    Expanded, RunRecord, Shard, SpecError, SweepSpec, check_points, expand, merge_csv,
-    missing_runs, parse_spec, point_values,
+use aru_experiment::sweep::plan::memory;
+use aru_experiment::sweep::{
+    Expanded, FORMAT, Plan, RunRecord, Shard, SweepSpec, check_points, merge_csv, missing_runs,
 };
+use aru_study::parts::{builtin_name, builtin_parts};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -187,73 +183,10 @@ fn short_what(what: &str) -> &str {
     what[..end].trim_end_matches('.')
 }
 
-/// The built-in specification `name` refers to, if any.
-fn builtin_spec(path: &Path) -> Option<Result<(SweepSpec, Expanded)>> {
-    let name = path.to_str()?;
-    let bp = match aru_experiment::study::builtin(name)? {
-        Ok(bp) => bp,
-        Err(m) => {
-            return Some(Err(user_error(
-                m,
-                Some("`aru sweep list` lists the built-in specifications".into()),
-            )));
-        }
-    };
-    Some(
-        expand(&bp.spec, bp.base)
-            .map(|ex| (bp.spec, ex))
-            .map_err(spec_error),
-    )
-}
-
-/// Reads the scene file the base configuration of `ex` names (relative to the spec, or to the
-/// file that set it), unless it is embedded (the built-in specifications). The key keeps its
-/// value, so the spec hash does not depend on where the sweep runs.
-fn read_scene(ex: &mut Expanded) -> Result<()> {
-    crate::config::read_scene_file(
-        &mut ex.base,
-        "in a sweep spec a relative path is relative to the spec's directory",
-    )?;
-    Ok(())
-}
-
-fn spec_error(e: SpecError) -> anyhow::Error {
-    user_error(e.message, e.hint)
-}
-
-/// Reads, parses and expands the spec at `path` (its `config` relative to its directory), or
-/// the built-in specification `path` names (`reproduce:PART`, `reproduce-quick:PART`).
+/// Reads, parses and expands the spec at `path` (its `config` relative to its directory, and
+/// its scene file), or the built-in specification `path` names (`reproduce:PART`).
 pub fn load(path: &Path) -> Result<(SweepSpec, Expanded)> {
-    if let Some(b) = builtin_spec(path) {
-        return b;
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        user_error(
-            format!("sweep spec {}: cannot read: {e}", path.display()),
-            Some("check the path of the spec".into()),
-        )
-    })?;
-    let name = path.display().to_string();
-    let spec = parse_spec(&name, &text).map_err(spec_error)?;
-    let config_text = match &spec.config {
-        Some(c) => {
-            let p = path.parent().unwrap_or(Path::new(".")).join(c);
-            let t = std::fs::read_to_string(&p).map_err(|e| {
-                user_error(
-                    format!(
-                        "sweep spec {name}: config = \"{c}\": cannot read {}: {e}",
-                        p.display()
-                    ),
-                    Some("`config` is relative to the spec's directory".into()),
-                )
-            })?;
-            Some((p.display().to_string(), t))
-        }
-        None => None,
-    };
-    let base = spec.base_builder(config_text.as_ref().map(|(n, t)| (n.as_str(), t.as_str())));
-    let ex = expand(&spec, base).map_err(spec_error)?;
-    Ok((spec, ex))
+    Ok(aru_front::files::sweep_spec(path)?)
 }
 
 /// Loads a sweep directory's resolved spec.
@@ -323,6 +256,21 @@ fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
         .context("cannot start the reading threads")?;
     let read_one = |p: &PathBuf| -> Result<RunRecord> {
         let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+        #[derive(serde::Deserialize)]
+        struct Format {
+            format: Option<u32>,
+        }
+        if let Ok(Format { format: Some(f) }) = serde_json::from_slice::<Format>(&bytes)
+            && f != FORMAT
+        {
+            return Err(user_error(
+                format!(
+                    "{}: a record of format {f}, written by another aru (this one writes format {FORMAT})",
+                    p.display()
+                ),
+                Some("run the sweep again into a new directory".into()),
+            ));
+        }
         let r: RunRecord = serde_json::from_slice(&bytes).map_err(|e| {
             user_error(
                 format!("{}: not a run record: {e}", p.display()),
@@ -438,50 +386,18 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let (spec, mut ex) = load(&a.spec)?;
-    read_scene(&mut ex)?;
+    aru_front::files::sweep_scene(&mut ex)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .context("cannot start the thread pool")?;
     let valid: Vec<Valid> = pool.install(|| check_points(&spec.name, &ex))?;
-    // Memory before any work: every distinct setup is held at once, and `jobs` runs are in
-    // flight (each with its records and Q table), so: the sum over the points' estimates of
-    // one run (an upper bound of the setups, which points share) plus `jobs - 1` more of the
-    // largest.
-    {
-        use aru_experiment::limits::{FIXED_BYTES, MemoryEstimate, learning};
-        let per_point: Vec<u64> = valid
-            .iter()
-            .map(|v| {
-                let s = v.spec();
-                // The program's fixed part is counted once below, not once per setup.
-                learning(v, s.rl.scenario, s.rl.episodes as u64, 1, 1)
-                    .total()
-                    .saturating_sub(FIXED_BYTES)
-            })
-            .collect();
-        let mut by_setup: BTreeMap<String, u64> = BTreeMap::new();
-        for (v, b) in valid.iter().zip(&per_point) {
-            let e = by_setup.entry(setup_key(v)).or_insert(0);
-            *e = (*e).max(*b);
-        }
-        let largest = per_point.iter().copied().max().unwrap_or(0);
-        let mut e = MemoryEstimate::default();
-        e.push(
-            format!("{} distinct setup(s) with one run each", by_setup.len()),
-            by_setup.values().fold(0u64, |a, b| a.saturating_add(*b)),
-        );
-        e.push(
-            format!("{} more run(s) in flight (--jobs)", jobs.saturating_sub(1)),
-            largest.saturating_mul(jobs.saturating_sub(1) as u64),
-        );
-        e.push("program, figures and buffers", FIXED_BYTES);
-        crate::limits::enforce(
-            &format!("aru sweep run {}", a.spec.display()),
-            &e,
-            "use fewer --jobs, smaller grids or fewer episodes",
-        )?;
-    }
+    // Memory before any work: every distinct setup at once and `jobs` runs in flight.
+    crate::limits::enforce(
+        &format!("aru sweep run {}", a.spec.display()),
+        &memory(&valid, jobs),
+        "use fewer --jobs, smaller grids or fewer episodes",
+    )?;
     claim_dir(&a.out, &ex)?;
     let done: std::collections::BTreeSet<String> = read_records(&a.out, &ex.hash)?
         .into_iter()
@@ -494,28 +410,8 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         .filter(|&i| !done.contains(&ex.runs[i].id))
         .collect();
     // The setups the pending runs need, built once each (in parallel).
-    let mut key_of_point: BTreeMap<usize, String> = BTreeMap::new();
-    for &i in &pending {
-        let p = ex.runs[i].point;
-        key_of_point
-            .entry(p)
-            .or_insert_with(|| setup_key(&valid[p]));
-    }
-    let mut first_point: BTreeMap<&str, usize> = BTreeMap::new();
-    for (&p, k) in &key_of_point {
-        first_point.entry(k.as_str()).or_insert(p);
-    }
-    let keys: Vec<(&str, usize)> = first_point.into_iter().collect();
-    let built: Vec<Setup> = pool.install(|| {
-        keys.par_iter()
-            .map(|&(_, p)| {
-                let s = valid[p].spec();
-                Setup::new(&valid[p], s.rl.scenario, s.rl.episodes)
-            })
-            .collect::<Result<Vec<_>, ExperimentError>>()
-    })?;
-    let setup_index: BTreeMap<&str, usize> =
-        keys.iter().enumerate().map(|(i, &(k, _))| (k, i)).collect();
+    let plan = pool.install(|| Plan::new(ex, valid, &pending))?;
+    let ex = &plan.expanded;
     let host = hostname();
     let pb = progress(pending.len() as u64);
     let held = AtomicUsize::new(0);
@@ -541,14 +437,12 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
                 }
                 // Another process may have finished it since we listed the records.
                 if !rec_path.exists() {
-                    let p = run.point;
-                    let setup = &built[setup_index[key_of_point[&p].as_str()]];
-                    let v = &valid[p];
-                    let m = method(v.spec().rl.algo);
-                    let out = run_one(setup, m.as_ref(), run.seed, &|| {})
+                    let out = plan
+                        .run(i, &|| {})
                         .with_context(|| format!("run {} failed", run.id))?;
-                    let rec =
-                        RunRecord::new(&ex.hash, run, point_values(&ex.points[p]), v, setup, &out);
+                    let rec = plan
+                        .record(i, &out)
+                        .with_context(|| format!("run {} has no setup", run.id))?;
                     let mut s =
                         serde_json::to_string_pretty(&rec).context("cannot serialise a record")?;
                     s.push('\n');
@@ -617,13 +511,17 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
         return Err(user_error("--jobs 0: at least 1 CPU per task", None));
     }
     let (spec, mut ex) = load(&a.spec)?;
-    read_scene(&mut ex)?;
+    aru_front::files::sweep_scene(&mut ex)?;
     check_points(&spec.name, &ex)?;
     claim_dir(&a.out, &ex)?;
     ensure_dir(&a.out.join("logs"))?;
     let aru = std::env::current_exe().context("cannot find the aru binary's path")?;
     // A built-in specification is passed on by name; a file by its absolute path.
-    let spec_abs = if builtin_spec(&a.spec).is_some() {
+    let builtin = a
+        .spec
+        .to_str()
+        .is_some_and(|n| aru_study::parts::builtin(n).is_some());
+    let spec_abs = if builtin {
         a.spec.clone()
     } else {
         std::fs::canonicalize(&a.spec)
@@ -728,12 +626,7 @@ pub fn gather(dirs: &[PathBuf]) -> Result<(Expanded, Vec<RunRecord>)> {
         for r in read_records(d, &ex.hash)? {
             match by_id.get(&r.run_id) {
                 Some(old) => {
-                    let strip = |x: &RunRecord| RunRecord {
-                        policy_time_s: 0.0,
-                        wall_s: 0.0,
-                        ..x.clone()
-                    };
-                    if strip(old) != strip(&r) {
+                    if old.without_times() != r.without_times() {
                         return Err(user_error(
                             format!(
                                 "run {} has two different records (in {})",

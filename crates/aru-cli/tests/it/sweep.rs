@@ -34,8 +34,8 @@ fn records(dir: &Path) -> Vec<(String, serde_json::Value)> {
         .map(|p| {
             let mut v: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
-            let o = v.as_object_mut().unwrap();
-            o.remove("wall_s");
+            let o = v["summary"].as_object_mut().unwrap();
+            o.remove("wall_time_s");
             o.remove("policy_time_s");
             (p.file_name().unwrap().to_string_lossy().into_owned(), v)
         })
@@ -71,7 +71,7 @@ fn shards_merge_into_the_unsharded_table_and_threads_do_not_matter() {
     // Seeds are the sweep seed plus the seed index, for every point.
     for (_, r) in &a {
         assert_eq!(
-            r["seed"].as_u64().unwrap(),
+            r["summary"]["seed"].as_u64().unwrap(),
             3 + r["seed_index"].as_u64().unwrap()
         );
     }
@@ -392,10 +392,19 @@ fn the_slurm_scripts_and_the_report_are_written() {
         serde_json::from_str(&std::fs::read_to_string(p.join("S/report/claims.json")).unwrap())
             .unwrap();
     let cs = claims["claims"].as_array().unwrap();
-    assert_eq!(cs.len(), 6);
-    // Methods and a size axis: the size claims are decided; the reward form is not on an axis.
-    assert_ne!(cs[0]["verdict"], "not testable with this sweep");
-    assert_eq!(cs[5]["verdict"], "not testable with this sweep");
+    // The one rule set of aru reproduce, every claim listed.
+    assert_eq!(cs.len(), 12);
+    let verdict = |id: &str| {
+        cs.iter()
+            .find(|c| c["id"] == id)
+            .map(|c| c["verdict"].clone())
+            .unwrap()
+    };
+    // Methods and a size axis: the size claims are decided; the reward form is not on an axis,
+    // and the DP scene is aru reproduce's alone.
+    assert_ne!(verdict("mdp-small"), "not testable here");
+    assert_eq!(verdict("inverse-sigmoid"), "not testable here");
+    assert_eq!(verdict("radio-decides"), "not testable here");
     for f in [
         "report.html",
         "greedy_return_vs_grid_cells_x.png",

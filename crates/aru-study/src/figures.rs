@@ -1,7 +1,9 @@
-//! The figures `aru train`, `aru map` and `aru reproduce` share: learning curves with a 95%
-//! band over seeds, heat maps with the scene drawn over them, trajectories.
+//! The figures the commands and the Python package share: learning curves with a 95% band
+//! over seeds, heat maps with the scene drawn over them (one set of overlays: sub-regions,
+//! clusters, towers and the scene file's zones), trajectories. Pure: figures come back as
+//! bytes ([`aru_report::Figure`]) or pixels.
 
-use anyhow::{Context, Result};
+use crate::error::StudyError;
 use aru_experiment::Trajectory;
 use aru_experiment::map::sample;
 use aru_experiment::stats::mean_band;
@@ -101,7 +103,7 @@ pub fn chart(
     series: Vec<Series>,
     hlines: Vec<(f64, String)>,
     log_y: bool,
-) -> Result<Figure> {
+) -> Result<Figure, StudyError> {
     aru_report::line_chart(
         &LineChart {
             title,
@@ -114,7 +116,7 @@ pub fn chart(
         1000,
         600,
     )
-    .with_context(|| format!("cannot draw `{title}`"))
+    .map_err(StudyError::figure(title))
 }
 
 /// A trajectory over the heat map of `metric` at `altitude_m`, with A and B marked.
@@ -125,7 +127,7 @@ pub fn trajectory_map(
     title: &str,
     traj: &Trajectory,
     goal_m: [f64; 2],
-) -> Result<Figure> {
+) -> Result<Figure, StudyError> {
     let res = (scene.layout.x_m.min(scene.layout.y_m) / 160.0).max(0.5);
     let s = sample(scene, metric, altitude_m, res);
     let mut overlays = scene_overlays(scene);
@@ -154,5 +156,5 @@ pub fn trajectory_map(
         900,
         800,
     )
-    .with_context(|| format!("cannot draw `{title}`"))
+    .map_err(StudyError::figure(title))
 }

@@ -1,0 +1,27 @@
+//! `aru reproduce`'s study, a one-way pipeline, and the figures every front end draws:
+//!
+//! * [`parts`]: the built-in parts, each a sweep specification (`reproduce:PART`), and the
+//!   two dynamic-programming studies; nothing built;
+//! * [`run`]: the parts planned (expanded, checked, their setups built) and run in one
+//!   parallel pass;
+//! * [`analyse`]: numbers only, each part's statistics a fold of its runs' summaries;
+//! * [`claims`]: the paper's claims by one rule set, decided on groups of run records (the
+//!   study's parts, or a sweep: `aru sweep report` uses the same rules);
+//! * [`present`]: results into the report and its figures, as bytes, which the front end
+//!   writes; [`sweep_report`]: the same for one sweep;
+//! * [`figures`]: the figures the commands and the Python `render()` share;
+//! * [`params`]: `[reproduce]`, the study's settings (outside the run configuration).
+//!
+//! This crate does no file or terminal I/O.
+
+pub mod analyse;
+pub mod claims;
+pub mod error;
+pub mod figures;
+pub mod params;
+pub mod parts;
+pub mod present;
+pub mod run;
+pub mod sweep_report;
+
+pub use error::StudyError;
