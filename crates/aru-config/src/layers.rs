@@ -250,15 +250,17 @@ impl Builder {
                 let what = aru_scene::SceneError { hint: None, ..e };
                 vec![problem(format!("{name}: {what}"), hint)]
             }
-            Ok(scene) => valid
-                .attach_city(crate::valid::City {
+            Ok(scene) => crate::rules::attach_city(
+                valid,
+                crate::valid::City {
                     name: name.clone(),
                     scene: std::sync::Arc::new(scene),
                     content_hash: crate::hash::fnv1a_hex(bytes),
-                })
-                .into_iter()
-                .map(|v| self.locate(v))
-                .collect(),
+                },
+            )
+            .into_iter()
+            .map(|v| self.locate(v))
+            .collect(),
         }
     }
 

@@ -4,7 +4,10 @@
 //! a [`Valid`]: the only type the rest of aru builds from. Code after the check never
 //! re-validates.
 
-use crate::fronthaul::check_map;
+use crate::fronthaul::{
+    FRONTHAUL_DRAW_COST_S, MAX_FRONTHAUL_DRAWS, flown_altitudes_m, fronthaul_levels_m,
+    fronthaul_nodes_along,
+};
 use crate::spec::Spec;
 use crate::valid::{City, Valid};
 use aru_mimo::ReceiverKind;
@@ -228,8 +231,14 @@ impl Spec {
 }
 
 /// The rules that need the parsed scene file: geometric LoS needs buildings; in 2-D, A and B
-/// free and B reachable from A around the blocked cells.
-pub(crate) fn city_rules(valid: &Valid, city: &City) -> Vec<Violation> {
+/// free and B reachable from A around the blocked cells. Attaches the file to `valid`.
+pub(crate) fn attach_city(valid: &mut Valid, city: City) -> Vec<Violation> {
+    let v = city_rules(valid, &city);
+    valid.set_city(city);
+    v
+}
+
+fn city_rules(valid: &Valid, city: &City) -> Vec<Violation> {
     let mut c = Rules::default();
     let s = valid.spec();
     let sc = &city.scene;
@@ -254,4 +263,109 @@ pub(crate) fn city_rules(valid: &Valid, city: &City) -> Vec<Violation> {
         );
     }
     c.out
+}
+
+/// The rules of the fronthaul rate map: its levels cover every altitude flown, and its size
+/// (nodes x draws) is one aru-mimo accepts and computes in minutes, not hours. Skipped where a
+/// value it needs is itself out of range (already reported).
+fn check_map(c: &mut Rules, s: &Spec) {
+    let m = &s.mimo;
+    let key = "mimo.fronthaul_altitudes_m";
+    let flown = flown_altitudes_m(s);
+    if flown.iter().any(|h| !h.is_finite()) {
+        return;
+    }
+    let levels = fronthaul_levels_m(s);
+    if !m.fronthaul_altitudes_m.is_empty() {
+        let (lo, hi) = (levels[0], levels[levels.len() - 1]);
+        if let Some(h) = flown.iter().find(|h| **h < lo || **h > hi) {
+            c.hint(
+                key,
+                format!(
+                    "[{}, {}] m does not cover the altitude {} m that the configuration flies (uav.altitude_m, grid.altitude_levels_m or updown.altitude_levels_m): the map would clamp to its nearest level there",
+                    num(lo),
+                    num(hi),
+                    num(*h)
+                ),
+                "add the level, or leave mimo.fronthaul_altitudes_m empty (every altitude flown)",
+            );
+        }
+    }
+    if levels.len() > aru_uav::cells::MAX_LEVELS {
+        c.hint(
+            key,
+            format!(
+                "{} altitude levels for the fronthaul rate map; allowed at most {}",
+                levels.len(),
+                aru_uav::cells::MAX_LEVELS
+            ),
+            "give the levels explicitly in mimo.fronthaul_altitudes_m",
+        );
+        return;
+    }
+    let a = &s.area;
+    let sp = m.fronthaul_spacing_m;
+    let sides_ok = [a.x_m, a.y_m].iter().all(|v| v.is_finite() && *v >= 1.0);
+    if !(sides_ok && sp.is_finite() && sp >= 1.0) || m.fronthaul_trials == 0 {
+        return;
+    }
+    let (nx, ny) = (
+        fronthaul_nodes_along(a.x_m, sp),
+        fronthaul_nodes_along(a.y_m, sp),
+    );
+    let most = 4096;
+    if nx.max(ny) > most {
+        c.hint(
+            "mimo.fronthaul_spacing_m",
+            format!(
+                "{} m over the {} x {} m area gives {nx} x {ny} fronthaul map nodes; allowed at most {most} along a side",
+                num(sp),
+                num(a.x_m),
+                num(a.y_m)
+            ),
+            format!(
+                "use a spacing of at least {} m",
+                num((a.x_m.max(a.y_m) / (most - 1) as f64 * 1000.0).ceil() / 1000.0)
+            ),
+        );
+        return;
+    }
+    let nodes = nx * ny * levels.len();
+    let draws = nodes as f64 * m.fronthaul_trials as f64;
+    if nodes > aru_mimo::fronthaul::MAX_NODES || draws > MAX_FRONTHAUL_DRAWS {
+        c.hint(
+            "mimo.fronthaul_spacing_m",
+            format!(
+                "the fronthaul rate map (radio.fronthaul_model = \"mimo-ergodic\") would take {nx} x {ny} nodes (spacing at most {} m over {} x {} m) x {} altitude level{} x {} draws each (mimo.fronthaul_trials) = {} channel draws, about {} of one core at ~{} us per draw; allowed at most {} draws (about {})",
+                num(sp),
+                num(a.x_m),
+                num(a.y_m),
+                levels.len(),
+                if levels.len() == 1 { "" } else { "s" },
+                m.fronthaul_trials,
+                sci(draws),
+                duration(draws * FRONTHAUL_DRAW_COST_S),
+                num(FRONTHAUL_DRAW_COST_S * 1e6),
+                sci(MAX_FRONTHAUL_DRAWS),
+                duration(MAX_FRONTHAUL_DRAWS * FRONTHAUL_DRAW_COST_S)
+            ),
+            "raise mimo.fronthaul_spacing_m, lower mimo.fronthaul_trials, or give fewer levels in mimo.fronthaul_altitudes_m",
+        );
+    }
+}
+
+/// `1.2e7`-style, two significant digits.
+fn sci(v: f64) -> String {
+    format!("{v:.1e}")
+}
+
+/// A duration in s, min or h, rounded.
+fn duration(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
 }

@@ -1,7 +1,6 @@
 //! [`Valid`]: a checked configuration, and the libraries' parameter types built from it
 //! (which cannot fail: every rule held).
 
-use crate::rules::{Violation, city_rules};
 use crate::spec::Spec;
 use aru_radio::EnvironmentName;
 use aru_rl::learn::LearnConfig;
@@ -57,11 +56,9 @@ impl Valid {
         self.city.as_ref()
     }
 
-    /// Attaches the parsed scene file and checks what needs it.
-    pub(crate) fn attach_city(&mut self, city: City) -> Vec<Violation> {
-        let v = city_rules(self, &city);
+    /// Attaches the parsed scene file (checked by the rules that need it).
+    pub(crate) fn set_city(&mut self, city: City) {
         self.city = Some(city);
-        v
     }
 
     /// The checked configuration.

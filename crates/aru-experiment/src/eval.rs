@@ -4,7 +4,8 @@
 use crate::error::ExperimentError;
 use crate::policy::PolicyFile;
 use crate::rng::{Stream, stream_rng};
-use crate::run::{Setup, fly, policy_expected_return};
+use crate::run::{fly, policy_expected_return};
+use crate::setup::Setup;
 use crate::stats::Moments;
 use aru_rl::Env;
 use aru_uav::scenario::OptimumKind;

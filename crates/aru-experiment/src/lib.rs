@@ -5,8 +5,10 @@
 //!
 //! * [`scene`]: the one scene builder; [`world`]: the scenarios behind one [`World`];
 //! * [`method`] and [`policy`]: what trains ([`Method`]) and what it learns ([`Policy`]);
-//! * [`run`]: one run with its random streams ([`rng`]), the greedy flight and the optimality
-//!   gap; [`summary`]: its numbers, computed once ([`summary::RunSummary`]);
+//! * [`setup`]: what the runs on one configuration share ([`Setup`]: the scenario, its known
+//!   model and exact optimum); [`run`]: one run with its random streams ([`rng`]), the greedy
+//!   flight and the optimality gap; [`summary`]: its numbers, computed once
+//!   ([`summary::RunSummary`]); [`eval`]: a saved policy flown again;
 //! * [`sweep`]: sweeps (specifications, one expansion with stable run ids and shards, plans
 //!   with shared setups, records and the merged table);
 //! * [`limits`]: memory estimates before any work; [`stats`]: statistics over runs;
@@ -24,6 +26,7 @@ pub mod policy;
 pub mod rng;
 pub mod run;
 pub mod scene;
+pub mod setup;
 pub mod stats;
 pub mod summary;
 pub mod sweep;
@@ -32,5 +35,6 @@ pub mod world;
 pub use error::ExperimentError;
 pub use method::{Method, Trained};
 pub use policy::{Policy, PolicyFile, SavedPolicy};
-pub use run::{RunOutput, Setup, Trajectory, run_one, run_seeds};
+pub use run::{RunOutput, Trajectory, run_one, run_seeds};
+pub use setup::Setup;
 pub use world::World;

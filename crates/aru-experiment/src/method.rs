@@ -6,7 +6,7 @@
 use crate::error::ExperimentError;
 use crate::policy::Policy;
 use crate::rng::ExpRng;
-use crate::run::Setup;
+use crate::setup::Setup;
 use crate::world::World;
 use aru_config::MethodKind;
 use aru_rl::dp::{DpOptions, value_iteration};

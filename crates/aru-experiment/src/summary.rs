@@ -2,7 +2,8 @@
 //! per run, what a sweep record holds, what the study folds into its per-method statistics
 //! and what the Python `aru.train` returns. [`TrainSummary`] is `aru train`'s `summary.json`.
 
-use crate::run::{RunOutput, Setup};
+use crate::run::RunOutput;
+use crate::setup::Setup;
 use crate::stats::{Spread, convergence, spread, tail_mean};
 use aru_config::Valid;
 use aru_rl::EpisodeRecord;

@@ -8,7 +8,7 @@
 //! * [`claims`]: the paper's claims by one rule set, decided on groups of run records (the
 //!   study's parts, or a sweep: `aru sweep report` uses the same rules);
 //! * [`present`]: results into the report and its figures, as bytes, which the front end
-//!   writes; [`sweep_report`]: the same for one sweep;
+//!   writes; [`sweep_report`]: the same for one sweep; [`render`]: numbers into words;
 //! * [`figures`]: the figures the commands and the Python `render()` share;
 //! * [`params`]: `[reproduce]`, the study's settings (outside the run configuration).
 //!
@@ -21,6 +21,7 @@ pub mod figures;
 pub mod params;
 pub mod parts;
 pub mod present;
+pub mod render;
 pub mod run;
 pub mod sweep_report;
 

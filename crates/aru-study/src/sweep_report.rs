@@ -5,7 +5,7 @@
 
 use crate::claims::{Claim, Context, Verdict, decide, sweep_group};
 use crate::error::StudyError;
-use crate::present::{OutFile, claim_block, json_bytes, render_evidence};
+use crate::render::{OutFile, claim_block, json_bytes, render_evidence};
 use aru_experiment::stats::spread;
 use aru_experiment::sweep::record::value_text;
 use aru_experiment::sweep::{RunRecord, SweepAxis};

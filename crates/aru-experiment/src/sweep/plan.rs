@@ -5,7 +5,8 @@
 use crate::error::ExperimentError;
 use crate::limits::{FIXED_BYTES, MemoryEstimate, learning};
 use crate::method::method;
-use crate::run::{RunOutput, Setup, run_one};
+use crate::run::{RunOutput, run_one};
+use crate::setup::Setup;
 use crate::summary::RunSummary;
 use crate::sweep::expand::Expanded;
 use crate::sweep::record::RunRecord;
