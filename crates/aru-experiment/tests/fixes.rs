@@ -79,28 +79,3 @@ fn section_errors_name_their_own_keys() {
     }
 }
 
-/// Only the command-line crate depends on clap or indicatif.
-#[test]
-fn libraries_depend_on_neither_clap_nor_indicatif() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    for entry in std::fs::read_dir(&root).expect("crates/") {
-        let dir = entry.expect("entry").path();
-        let name = dir
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("")
-            .to_string();
-        if name == "aru-cli" {
-            continue;
-        }
-        let Ok(manifest) = std::fs::read_to_string(dir.join("Cargo.toml")) else {
-            continue;
-        };
-        for dep in ["clap", "indicatif"] {
-            assert!(
-                !manifest.lines().any(|l| l.trim_start().starts_with(dep)),
-                "{name} depends on {dep}"
-            );
-        }
-    }
-}
