@@ -8,6 +8,7 @@ use aru_rl::{Algorithm, Schedule};
 use aru_uav::energy::PowerModel;
 use aru_uav::grid::{GridChecked, GridSpec};
 use aru_uav::layout::LayoutSpec;
+use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::SceneSpec;
 use aru_uav::uav::UavFlight;
 use aru_uav::updown::{UpDownChecked, UpDownSpec};
@@ -173,6 +174,15 @@ impl Valid {
             q_init: rl.q_init,
             max_steps,
             window: rl.window,
+        }
+    }
+
+    /// The states and actions of scenario `kind` (the actions an upper bound), from the
+    /// parameters alone: what a memory estimate needs before anything is built.
+    pub fn states_actions(&self, kind: ScenarioKind) -> (u64, u64) {
+        match kind {
+            ScenarioKind::Grid => self.grid_spec().states_actions(),
+            ScenarioKind::Updown => self.updown_spec().states_actions(),
         }
     }
 

@@ -70,23 +70,6 @@ fn mul(a: u64, b: u64) -> u64 {
     a.saturating_mul(b)
 }
 
-/// States and actions of the configured scenario (an upper bound on the actions).
-pub fn states_actions(valid: &Valid, scenario: ScenarioKind) -> (u64, u64) {
-    let s = valid.spec();
-    match scenario {
-        ScenarioKind::Grid => {
-            let levels = s.grid.altitude_levels_m.len().max(1) as u64;
-            let states = mul(mul(s.grid.cells_x as u64, s.grid.cells_y as u64), levels);
-            (states, if levels > 1 { 6 } else { 4 })
-        }
-        ScenarioKind::Updown => {
-            let levels = s.updown.altitude_levels_m.len().max(2) as u64;
-            let states = mul(mul(s.updown.columns as u64, s.updown.rows as u64), levels);
-            (states.max(levels), 3)
-        }
-    }
-}
-
 /// The learning runs of one scenario: `runs` runs of `episodes` episodes, `parallel` of them
 /// at once: their per-episode records (all kept), one Q table per parallel run (three for
 /// Double Q's pair and their sum), and the known model with the scenario's tables.
@@ -97,7 +80,7 @@ pub fn learning(
     runs: u64,
     parallel: u64,
 ) -> MemoryEstimate {
-    let (states, actions) = states_actions(valid, scenario);
+    let (states, actions) = valid.states_actions(scenario);
     let mut e = MemoryEstimate::default();
     // The records a run keeps (every k-th beyond 10^6, and the last window), twice: the
     // vector that holds them doubles its capacity as it grows.

@@ -310,6 +310,13 @@ pub struct GridSpec {
 }
 
 impl GridSpec {
+    /// States and actions: cells times levels, and 4 moves (6 in 3-D).
+    pub fn states_actions(&self) -> (u64, u64) {
+        let levels = self.altitudes_m.len().max(1) as u64;
+        let cells = (self.cells_x as u64).saturating_mul(self.cells_y as u64);
+        (cells.saturating_mul(levels), if levels > 1 { 6 } else { 4 })
+    }
+
     /// The gridworld of a checked `[grid]` flown by `uav`: 2-D at `uav.altitude_m` without
     /// levels; in 3-D, A at the level closest to `uav.altitude_m`.
     pub fn new(grid: &GridChecked, uav: &UavFlight) -> Self {

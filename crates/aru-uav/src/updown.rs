@@ -267,6 +267,16 @@ impl UpDownSpec {
         }
     }
 
+    /// States and actions (an upper bound: up, down and a held position), counting every
+    /// altitude level for both axes.
+    pub fn states_actions(&self) -> (u64, u64) {
+        let levels = self.levels_m.len().max(2) as u64;
+        let states = (self.cells_x as u64)
+            .saturating_mul(self.cells_y as u64)
+            .saturating_mul(levels);
+        (states.max(levels), 3)
+    }
+
     /// The number of lateral positions `L`.
     pub fn lateral_count(&self) -> usize {
         match self.axis {
