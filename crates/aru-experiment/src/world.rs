@@ -136,6 +136,12 @@ impl Scenario for World {
     fn step_time_s(&self) -> f64 {
         dispatch!(self, w => Scenario::step_time_s(&**w))
     }
+    fn plan_cell(&self, state: usize) -> (usize, usize, usize) {
+        dispatch!(self, w => Scenario::plan_cell(&**w, state))
+    }
+    fn plan_shape(&self) -> (usize, usize) {
+        dispatch!(self, w => Scenario::plan_shape(&**w))
+    }
     fn known_model_is_exact(&self) -> bool {
         dispatch!(self, w => Scenario::known_model_is_exact(&**w))
     }

@@ -1080,6 +1080,12 @@ impl crate::scenario::Scenario for GridWorld {
     fn step_time_s(&self) -> f64 {
         self.energy.step_time_s
     }
+    fn plan_cell(&self, state: usize) -> (usize, usize, usize) {
+        self.cell_of(state)
+    }
+    fn plan_shape(&self) -> (usize, usize) {
+        (self.spec.cells_x, self.spec.cells_y)
+    }
     fn known_model_is_exact(&self) -> bool {
         self.spec.rule == RewardRule::Markov
     }

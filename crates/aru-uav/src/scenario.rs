@@ -116,6 +116,11 @@ pub trait Scenario: Env + Clone + Send + Sync {
     fn rule(&self) -> RewardRule;
     /// The time of one step, s: a step that goes nowhere hovers that long.
     fn step_time_s(&self) -> f64;
+    /// The state's place in a plan of the scenario, `(column, row, layer)`, for text and
+    /// figures: the gridworld's cell and level; the up/down MDP's column and lateral position.
+    fn plan_cell(&self, state: usize) -> (usize, usize, usize);
+    /// Columns and rows of that plan.
+    fn plan_shape(&self) -> (usize, usize);
     /// Whether the known model is this environment in expectation (then its optimum and a
     /// policy's return on it are exact).
     fn known_model_is_exact(&self) -> bool {

@@ -675,6 +675,13 @@ impl crate::scenario::Scenario for UpDown {
     fn step_time_s(&self) -> f64 {
         self.energy.step_time_s
     }
+    fn plan_cell(&self, state: usize) -> (usize, usize, usize) {
+        let (c, l) = self.cell_of(state);
+        (c, l, 0)
+    }
+    fn plan_shape(&self) -> (usize, usize) {
+        self.shape()
+    }
 }
 
 #[cfg(test)]
