@@ -12,8 +12,9 @@
 //! * [`sweep`]: sweeps (specifications, one expansion with stable run ids and shards, plans
 //!   with shared setups, records and the merged table);
 //! * [`limits`]: memory estimates before any work; [`stats`]: statistics over runs;
-//! * [`map`], [`link`], [`energy`]: maps over the area, the MIMO link studies, the power
-//!   model at one speed.
+//! * [`map`], [`link`], [`energy`], [`pathloss`]: maps over the area, the MIMO link studies,
+//!   the power model at one speed, one path-loss evaluation;
+//! * [`mdp_file`]: a finite MDP given as data, solved or learned.
 
 pub mod energy;
 pub mod error;
@@ -21,7 +22,9 @@ pub mod eval;
 pub mod limits;
 pub mod link;
 pub mod map;
+pub mod mdp_file;
 pub mod method;
+pub mod pathloss;
 pub mod policy;
 pub mod rng;
 pub mod run;

@@ -10,15 +10,19 @@
 //! [`mlp_findings`] for a configuration.
 
 use crate::error::ExperimentError;
+use crate::limits::MemoryEstimate;
 use aru_config::Valid;
 use aru_mimo::capacity::{CapacitySpec, monte_carlo_capacity};
 use aru_mimo::params::ChannelKind;
 use aru_mimo::special::{qam16_ser_awgn, qpsk_ser_awgn, siso_rayleigh_ergodic_bps_hz};
 use aru_mimo::{
-    Array, ChannelModel, Mlp, MlpSpec, Modulation, Nonlinearity, OrderException, ReceiverKind,
-    ReceiverMetrics, RelaySpec, SerComparison, SimSpec, paired_ser_difference, simulate_point,
+    Array, ChannelModel, Mlp, MlpSpec, Modulation, Nonlinearity, OrderException, RelaySpec,
+    SerComparison, SimSpec, paired_ser_difference, simulate_point,
 };
 use serde::Serialize;
+
+/// The receivers and their metrics, as [`BerOut`] and [`PointOut`] hold them.
+pub use aru_mimo::{ReceiverKind, ReceiverMetrics};
 
 /// Largest antenna count of a link end.
 const MAX_ANTENNAS: i64 = 1024;
@@ -588,6 +592,104 @@ pub fn ber(valid: &Valid, p: BerParams) -> Result<BerOut, ExperimentError> {
     })
 }
 
+/// The memory of a receiver study before any work ([`crate::limits::link_ber`]), with the
+/// antenna counts of `p` or their defaults (a count out of range is refused later, by [`ber`]).
+pub fn ber_memory(valid: &Valid, p: &BerParams) -> MemoryEstimate {
+    let s = valid.spec();
+    let dim = |x: Option<i64>, d: usize| x.map_or(d as u64, |v| v.max(0) as u64);
+    crate::limits::link_ber(
+        valid,
+        dim(p.nt, s.nodes.antennas),
+        dim(p.nu, s.uav.rx_antennas),
+        dim(p.ncu, tower_antennas(valid)),
+    )
+}
+
+/// The amplifier parameters a caller gave explicitly (flags `--beta`, `--backoff-db`,
+/// `--rapp-smoothness`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DriveGiven {
+    /// `--beta` (`mimo.beta`).
+    pub beta: bool,
+    /// `--backoff-db` (`mimo.input_backoff_db`).
+    pub backoff_db: bool,
+    /// `--rapp-smoothness` (`mimo.rapp_smoothness`).
+    pub rapp_smoothness: bool,
+}
+
+/// An amplifier parameter given that `mimo.nonlinearity` does not use: it would change
+/// nothing, so it is refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnusedDrive {
+    /// The flag, e.g. `--beta`.
+    pub flag: &'static str,
+    /// Why it is refused (without the flag).
+    pub message: String,
+    /// What to do instead.
+    pub hint: String,
+}
+
+/// The first amplifier parameter in `given` that `nonlinearity` does not use ([`Drive`]), if
+/// any: beta is for third-order and paper-literal, the back-off and smoothness for rapp.
+pub fn unused_drive(nonlinearity: Nonlinearity, given: DriveGiven) -> Option<UnusedDrive> {
+    let drive = Drive::of(nonlinearity);
+    let backoff_flag = if given.backoff_db {
+        "--backoff-db"
+    } else {
+        "--rapp-smoothness"
+    };
+    [
+        (given.beta, "--beta", Drive::Beta, "--backoff-db"),
+        (
+            given.backoff_db || given.rapp_smoothness,
+            backoff_flag,
+            Drive::InputBackoff,
+            "--beta",
+        ),
+    ]
+    .into_iter()
+    .find(|&(g, _, wanted, _)| g && drive != wanted)
+    .map(|(_, flag, _, use_instead)| UnusedDrive {
+        flag,
+        message: format!(
+            "mimo.nonlinearity = \"{}\" does not use it (rapp uses --backoff-db and --rapp-smoothness; third-order and paper-literal use --beta; none uses neither)",
+            nonlinearity.name()
+        ),
+        hint: match drive {
+            Drive::Linear => format!("drop {flag}, or choose --nonlinearity"),
+            _ => format!("use {use_instead}, or choose --nonlinearity"),
+        },
+    })
+}
+
+/// What to read with a receiver study's results, one line each, in order: the amplifier
+/// form's caveat, the points where unbiased SINR and SER order two receivers differently,
+/// and the receiver points without a symbol error (which a log SER axis cannot show).
+pub fn ber_notes(s: &BerSummary) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let Some(note) = s.amplifier_note {
+        notes.push(note.to_string());
+    }
+    let exceptions: usize = s.points.iter().map(|p| p.order_exceptions.len()).sum();
+    if exceptions > 0 {
+        notes.push(format!(
+            "{exceptions} pair(s) of receivers whose unbiased SINR orders them against their SER, each with its reason: summary.json, points[].order_exceptions"
+        ));
+    }
+    let error_free = s
+        .points
+        .iter()
+        .flat_map(|p| &p.receivers)
+        .filter(|x| x.symbol_errors == 0)
+        .count();
+    if error_free > 0 {
+        notes.push(format!(
+            "{error_free} receiver point(s) had no symbol error: a zero SER has no place on the log axis of ber.png, so those curves stop short; their 95% upper bounds are in ber.csv (ser_hi95)"
+        ));
+    }
+    notes
+}
+
 /// The MLP against the known-channel LMMSE at every (SNR, drive) point of a configuration's
 /// receiver study, paired over its `mimo.frames` frames: runs the study with the receivers
 /// `lmmse` and `mlp` only (the MLP's decisions do not depend on which other receivers run:
@@ -614,5 +716,114 @@ pub fn serde_name<T: Serialize>(v: &T) -> String {
     match serde_json::to_value(v) {
         Ok(serde_json::Value::String(s)) => s,
         _ => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(sets: &[&str]) -> Valid {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        aru_config::load(&[], &sets).expect("config")
+    }
+
+    #[test]
+    fn a_drive_flag_the_amplifier_does_not_use_is_refused() {
+        let given = |beta, backoff_db, rapp_smoothness| DriveGiven {
+            beta,
+            backoff_db,
+            rapp_smoothness,
+        };
+        assert_eq!(
+            unused_drive(Nonlinearity::Rapp, given(false, true, true)),
+            None
+        );
+        assert_eq!(
+            unused_drive(Nonlinearity::PaperLiteral, given(true, false, false)),
+            None
+        );
+        assert_eq!(
+            unused_drive(Nonlinearity::None, DriveGiven::default()),
+            None
+        );
+        let u = unused_drive(Nonlinearity::Rapp, given(true, false, false)).unwrap();
+        assert_eq!(u.flag, "--beta");
+        assert!(
+            u.message
+                .starts_with("mimo.nonlinearity = \"rapp\" does not use it"),
+            "{}",
+            u.message
+        );
+        assert_eq!(u.hint, "use --backoff-db, or choose --nonlinearity");
+        let u = unused_drive(Nonlinearity::ThirdOrder, given(false, false, true)).unwrap();
+        assert_eq!(u.flag, "--rapp-smoothness");
+        assert_eq!(u.hint, "use --beta, or choose --nonlinearity");
+        let u = unused_drive(Nonlinearity::None, given(false, true, true)).unwrap();
+        assert_eq!(u.flag, "--backoff-db");
+        assert_eq!(u.hint, "drop --backoff-db, or choose --nonlinearity");
+        // --beta is named first when both are wrong.
+        let u = unused_drive(Nonlinearity::None, given(true, true, false)).unwrap();
+        assert_eq!(u.flag, "--beta");
+    }
+
+    #[test]
+    fn ber_memory_uses_the_default_antenna_counts() {
+        let v = config(&[]);
+        let s = v.spec();
+        let d = crate::limits::link_ber(
+            &v,
+            s.nodes.antennas as u64,
+            s.uav.rx_antennas as u64,
+            tower_antennas(&v) as u64,
+        );
+        assert_eq!(ber_memory(&v, &BerParams::default()).total(), d.total());
+        let p = BerParams {
+            nt: Some(3),
+            nu: Some(-1),
+            ncu: Some(5),
+            ..BerParams::default()
+        };
+        assert_eq!(
+            ber_memory(&v, &p).total(),
+            crate::limits::link_ber(&v, 3, 0, 5).total()
+        );
+    }
+
+    #[test]
+    fn ber_notes_count_what_the_figures_cannot_show() {
+        let v = config(&[
+            "mimo.snr_db=[10.0, 20.0]",
+            "mimo.frames=2",
+            "mimo.symbols=400",
+            "mimo.nonlinearity=\"paper-literal\"",
+        ]);
+        let mut s = ber(
+            &v,
+            BerParams {
+                receivers: Some(vec![ReceiverKind::Zf, ReceiverKind::Lmmse]),
+                ..BerParams::default()
+            },
+        )
+        .unwrap()
+        .summary;
+        for p in &mut s.points {
+            p.order_exceptions.clear();
+            for r in &mut p.receivers {
+                r.symbol_errors = 1;
+            }
+        }
+        let notes = ber_notes(&s);
+        assert_eq!(notes, vec![s.amplifier_note.unwrap().to_string()]);
+        s.amplifier_note = None;
+        assert!(ber_notes(&s).is_empty());
+        s.points[0].receivers[1].symbol_errors = 0;
+        s.points[1].receivers[0].symbol_errors = 0;
+        let notes = ber_notes(&s);
+        assert_eq!(notes.len(), 1);
+        assert!(
+            notes[0].starts_with("2 receiver point(s) had no symbol error: "),
+            "{notes:?}"
+        );
     }
 }

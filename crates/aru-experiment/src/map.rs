@@ -127,6 +127,48 @@ pub struct MapResult {
     pub summary: MapSummary,
 }
 
+/// A point a map's figure marks, with its label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mark {
+    /// Where, `[x_m, y_m]`.
+    pub xy_m: [f64; 2],
+    /// `max`, or `p` and `q` (the witness's two points).
+    pub label: &'static str,
+}
+
+impl MapResult {
+    /// The points to mark on the map: the largest value (`max`) and the non-convexity
+    /// witness's two points (`p`, `q`), where there are.
+    pub fn marks(&self) -> Vec<Mark> {
+        let mut marks = Vec::new();
+        if let Some(i) = self.argmax_index {
+            marks.push(Mark {
+                xy_m: self.sampled.at(i),
+                label: "max",
+            });
+        }
+        if let Some(w) = &self.summary.witness {
+            marks.push(Mark {
+                xy_m: w.p,
+                label: "p",
+            });
+            marks.push(Mark {
+                xy_m: w.q,
+                label: "q",
+            });
+        }
+        marks
+    }
+}
+
+/// Whether `metric` has the fronthaul rate in it (then `radio.fronthaul_model` matters).
+pub fn uses_fronthaul_rate(metric: Metric) -> bool {
+    matches!(
+        metric,
+        Metric::FronthaulRate | Metric::E2eRate | Metric::Objective
+    )
+}
+
 /// `map.metric` over the area at `uav.altitude_m` every `map.resolution_m`.
 pub fn compute_map(valid: &Valid) -> Result<MapResult, ExperimentError> {
     let s = valid.spec();
@@ -134,13 +176,9 @@ pub fn compute_map(valid: &Valid) -> Result<MapResult, ExperimentError> {
     let (altitude_m, resolution_m) = (s.uav.altitude_m, s.map.resolution_m);
     let scene = build_scene(valid)?;
     let sampled = sample(&scene, metric, altitude_m, resolution_m);
-    let uses_fronthaul_rate = matches!(
-        metric,
-        Metric::FronthaulRate | Metric::E2eRate | Metric::Objective
-    );
     let fronthaul_map = scene
         .fronthaul_map()
-        .filter(|_| uses_fronthaul_rate)
+        .filter(|_| uses_fronthaul_rate(metric))
         .map(|fm| {
             let (nx, ny, nh) = fm.shape();
             let at = |i: usize| fm.node(i).map(|n| n.position_m).unwrap_or([0.0; 3]);
@@ -215,4 +253,43 @@ pub fn compute_map(valid: &Valid) -> Result<MapResult, ExperimentError> {
         sampled,
         summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn marks_are_the_maximum_and_the_witness() {
+        let sets: Vec<String> = ["map.metric=\"objective\"", "map.resolution_m=50.0"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let v = aru_config::load(&[], &sets).unwrap();
+        let mut m = compute_map(&v).unwrap();
+        let marks = m.marks();
+        assert_eq!(marks[0].label, "max");
+        assert_eq!(Some(marks[0].xy_m), m.summary.argmax);
+        let labels: Vec<&str> = marks.iter().map(|k| k.label).collect();
+        match &m.summary.witness {
+            Some(w) => {
+                assert_eq!(labels, ["max", "p", "q"]);
+                assert_eq!((marks[1].xy_m, marks[2].xy_m), (w.p, w.q));
+            }
+            None => assert_eq!(labels, ["max"]),
+        }
+        m.argmax_index = None;
+        m.summary.witness = None;
+        assert!(m.marks().is_empty());
+    }
+
+    #[test]
+    fn only_rates_use_the_fronthaul_rate() {
+        assert!(uses_fronthaul_rate(Metric::Objective));
+        assert!(uses_fronthaul_rate(Metric::E2eRate));
+        assert!(uses_fronthaul_rate(Metric::FronthaulRate));
+        assert!(!uses_fronthaul_rate(Metric::FronthaulPl));
+        assert!(!uses_fronthaul_rate(Metric::AccessPl));
+        assert!(!uses_fronthaul_rate(Metric::Sinr));
+    }
 }

@@ -18,6 +18,7 @@ pub mod analyse;
 pub mod claims;
 pub mod error;
 pub mod figures;
+pub mod link_figures;
 pub mod params;
 pub mod parts;
 pub mod present;

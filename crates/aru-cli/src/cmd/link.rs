@@ -11,9 +11,12 @@ use crate::error::user_error;
 use crate::output::{OutputSet, print_json, write_atomic, write_json};
 use anyhow::{Context, Result};
 use aru_config::Builder;
-use aru_experiment::link::{BerParams, BerSummary, CapacityParams, Drive, PointOut, ber, capacity};
+use aru_experiment::link::{
+    BerParams, CapacityParams, DriveGiven, ber, ber_memory, ber_notes, capacity, unused_drive,
+};
 use aru_front::files::{flag, flag_list, flag_names};
-use aru_mimo::{Mlp, ReceiverKind, ReceiverMetrics};
+use aru_mimo::Mlp;
+use aru_study::link_figures::ber_figures;
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -215,48 +218,29 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     }
     flag(&mut b, "--seed", "mimo.seed", a.seed);
     let valid = b.build()?;
-    {
-        let sp = valid.spec();
-        let dim = |x: Option<i64>, d: usize| x.map_or(d as u64, |v| v.max(0) as u64);
-        crate::limits::enforce(
-            "aru link ber",
-            &aru_experiment::limits::link_ber(
-                &valid,
-                dim(a.nt, sp.nodes.antennas),
-                dim(a.nu, sp.uav.rx_antennas),
-                dim(a.ncu, sp.towers.array_rows * sp.towers.array_cols),
-            ),
-            "use fewer --symbols",
-        )?;
-    }
+    let mut params = BerParams {
+        nt: a.nt,
+        nu: a.nu,
+        ncu: a.ncu,
+        mlp: None,
+        receivers: None,
+    };
+    crate::limits::enforce(
+        "aru link ber",
+        &ber_memory(&valid, &params),
+        "use fewer --symbols",
+    )?;
     // A flag the amplifier form does not use would change nothing: refuse it.
-    let nl = valid.spec().mimo.nonlinearity;
-    let drive = Drive::of(nl);
-    for (given, name, wanted, use_instead) in [
-        (a.beta.is_some(), "--beta", Drive::Beta, "--backoff-db"),
-        (
-            a.backoff_db.is_some() || a.rapp_smoothness.is_some(),
-            if a.backoff_db.is_some() {
-                "--backoff-db"
-            } else {
-                "--rapp-smoothness"
-            },
-            Drive::InputBackoff,
-            "--beta",
-        ),
-    ] {
-        if given && drive != wanted {
-            return Err(user_error(
-                format!(
-                    "{name}: mimo.nonlinearity = \"{}\" does not use it (rapp uses --backoff-db and --rapp-smoothness; third-order and paper-literal use --beta; none uses neither)",
-                    nl.name()
-                ),
-                Some(match drive {
-                    Drive::Linear => format!("drop {name}, or choose --nonlinearity"),
-                    _ => format!("use {use_instead}, or choose --nonlinearity"),
-                }),
-            ));
-        }
+    let given = DriveGiven {
+        beta: a.beta.is_some(),
+        backoff_db: a.backoff_db.is_some(),
+        rapp_smoothness: a.rapp_smoothness.is_some(),
+    };
+    if let Some(u) = unused_drive(valid.spec().mimo.nonlinearity, given) {
+        return Err(user_error(
+            format!("{}: {}", u.flag, u.message),
+            Some(u.hint),
+        ));
     }
     // --save-mlp is checked before any work: an MLP must be trained, and FILE writable.
     let save_mlp = match &a.save_mlp {
@@ -298,7 +282,7 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         None => None,
     };
     let set = OutputSet::begin(&a.out, "--out", "link ber", a.force)?;
-    let mlp = match &a.load_mlp {
+    params.mlp = match &a.load_mlp {
         Some(p) => {
             let bytes = std::fs::read(p).map_err(|e| {
                 user_error(
@@ -321,50 +305,25 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
         valid.spec().mimo.symbols,
         valid.spec().mimo.snr_db.len()
     ));
-    let r = ber(
-        &valid,
-        BerParams {
-            nt: a.nt,
-            nu: a.nu,
-            ncu: a.ncu,
-            mlp,
-            receivers: None,
-        },
-    );
+    let r = ber(&valid, params);
     sp.finish_and_clear();
     let mut r = r?;
     r.summary.mlp_loaded_from = a.load_mlp.as_ref().map(|p| p.display().to_string());
     let s = &r.summary;
+    let figures = ber_figures(s, &r.receivers);
     write_atomic(&set.path("ber.csv"), aru_front::tables::ber(s).as_bytes())?;
     write_atomic(
         &set.path("streams.csv"),
         aru_front::tables::streams(s).as_bytes(),
     )?;
-    let mut drawn = Vec::new();
-    for (name, chart) in [
-        ("ber", ser_chart(s, &r.receivers)),
-        ("rates", rate_chart(s, &r.receivers)),
-    ] {
-        let (title, series, hlines, log_y, y_label) = chart;
-        let chart = aru_report::LineChart {
-            title: &title,
-            x_label: "SNR per receive antenna (dB)",
-            y_label,
-            series,
-            hlines,
-            log_y,
-        };
-        match aru_report::line_chart(&chart, 900, 600) {
-            Ok(fig) => {
-                write_atomic(&set.path(&format!("{name}.png")), &fig.png)?;
-                write_atomic(&set.path(&format!("{name}.svg")), fig.svg.as_bytes())?;
-                drawn.push(format!("{name}.png, {name}.svg"));
-            }
-            // E.g. no positive SER to draw on a log axis (no errors at all).
-            Err(e) => eprintln!("warning: {name}.png/{name}.svg not drawn: {e}"),
-        }
+    for (stem, fig) in &figures.drawn {
+        write_atomic(&set.path(&format!("{stem}.png")), &fig.png)?;
+        write_atomic(&set.path(&format!("{stem}.svg")), fig.svg.as_bytes())?;
     }
-    write_json(&set.path("summary.json"), &r.summary)?;
+    for w in &figures.warnings {
+        eprintln!("warning: {w}");
+    }
+    write_json(&set.path("summary.json"), s)?;
     if let Some((p, mut tmp)) = save_mlp {
         let Some(mlp) = &r.trained_mlp else {
             return Err(user_error(
@@ -381,166 +340,15 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
             .with_context(|| format!("--save-mlp {}", p.display()))?;
     }
     set.commit()?;
-    let s = &r.summary;
-    if let Some(note) = s.amplifier_note {
+    for note in ber_notes(s) {
         eprintln!("note: {note}");
-    }
-    let exceptions: usize = s.points.iter().map(|p| p.order_exceptions.len()).sum();
-    if exceptions > 0 {
-        eprintln!(
-            "note: {exceptions} pair(s) of receivers whose unbiased SINR orders them against their SER, each with its reason: summary.json, points[].order_exceptions"
-        );
-    }
-    let error_free = s
-        .points
-        .iter()
-        .flat_map(|p| &p.receivers)
-        .filter(|x| x.symbol_errors == 0)
-        .count();
-    if error_free > 0 {
-        eprintln!(
-            "note: {error_free} receiver point(s) had no symbol error: a zero SER has no place on the log axis of ber.png, so those curves stop short; their 95% upper bounds are in ber.csv (ser_hi95)"
-        );
     }
     for f in &s.mlp_findings {
         eprintln!("{f}");
     }
-    drawn.insert(0, "ber.csv, streams.csv".into());
-    drawn.push("summary.json".into());
-    eprintln!("wrote {}/{}", a.out.display(), drawn.join(", "));
+    let mut wrote = vec!["ber.csv".to_string(), "streams.csv".into()];
+    wrote.extend(figures.files());
+    wrote.push("summary.json".into());
+    eprintln!("wrote {}/{}", a.out.display(), wrote.join(", "));
     Ok(())
-}
-
-/// `ber.csv`: one row per point and receiver. The first 18 columns are those of earlier
-/// versions (beta empty where the amplifier form does not use it); new columns come last.
-/// A point's drive as a legend suffix: `, back-off 3 dB`, `, beta = -0.1` or nothing.
-fn drive_label(p: &PointOut) -> String {
-    match (p.beta, p.input_backoff_db) {
-        (_, Some(b)) => format!(", back-off {b} dB"),
-        (Some(b), _) => format!(", beta = {b}"),
-        _ => String::new(),
-    }
-}
-
-/// The points of each drive value, in order (all SNRs of one back-off or beta together).
-fn by_drive(s: &BerSummary) -> Vec<Vec<&PointOut>> {
-    let mut groups: Vec<Vec<&PointOut>> = Vec::new();
-    for p in &s.points {
-        match groups.last_mut() {
-            Some(g) if g[0].beta == p.beta && g[0].input_backoff_db == p.input_backoff_db => {
-                g.push(p)
-            }
-            _ => groups.push(vec![p]),
-        }
-    }
-    groups
-}
-
-/// One receiver's value at each point of a group (NaN where it did not run).
-fn values(pts: &[&PointOut], k: ReceiverKind, f: &dyn Fn(&ReceiverMetrics) -> f64) -> Vec<f64> {
-    pts.iter()
-        .map(|p| {
-            p.receivers
-                .iter()
-                .find(|x| x.receiver == k)
-                .map(f)
-                .unwrap_or(f64::NAN)
-        })
-        .collect()
-}
-
-/// The amplifier in a figure title: `rapp p = 2`, `third-order (held at its peak)`,
-/// `paper-literal (constant offset, see summary.json)`, `linear`.
-fn amplifier_title(s: &BerSummary) -> String {
-    match (s.nonlinearity.as_str(), s.rapp_smoothness) {
-        ("rapp", Some(p)) => format!("rapp p = {p}"),
-        ("third-order", _) => "third-order (held at its peak)".into(),
-        ("paper-literal", _) => "paper-literal (a constant offset: see the note)".into(),
-        (other, _) => other.to_string(),
-    }
-}
-
-type Chart = (
-    String,
-    Vec<aru_report::Series>,
-    Vec<(f64, String)>,
-    bool,
-    &'static str,
-);
-
-/// SER against SNR, one curve per receiver and drive value, with the Wilson bands.
-fn ser_chart(s: &BerSummary, receivers: &[ReceiverKind]) -> Chart {
-    let mut series = Vec::new();
-    for (gi, pts) in by_drive(s).iter().enumerate() {
-        for k in receivers {
-            series.push(aru_report::Series {
-                name: format!("{}{}", k.name(), drive_label(pts[0])),
-                xs: pts.iter().map(|p| p.snr_db).collect(),
-                ys: values(pts, *k, &|x| x.ser),
-                band: Some((
-                    values(pts, *k, &|x| x.ser_ci95[0]),
-                    values(pts, *k, &|x| x.ser_ci95[1]),
-                )),
-                dashed: gi % 2 == 1,
-            });
-        }
-    }
-    let title = format!(
-        "SER of the {} x {} x {} relay, {}, {}, {}",
-        s.nt,
-        s.nu,
-        s.ncu,
-        s.modulation,
-        s.channel,
-        amplifier_title(s)
-    );
-    (title, series, Vec::new(), true, "symbol error rate")
-}
-
-/// The constellation-limited rate (solid) and the Gaussian-input rate log2(1 + SINR) (dashed)
-/// against SNR, summed over streams, with the ceiling `N_t log2 M` drawn.
-fn rate_chart(s: &BerSummary, receivers: &[ReceiverKind]) -> Chart {
-    let mut series = Vec::new();
-    for pts in by_drive(s) {
-        for k in receivers {
-            let xs: Vec<f64> = pts.iter().map(|p| p.snr_db).collect();
-            let d = drive_label(pts[0]);
-            series.push(aru_report::Series {
-                name: format!("{}{d}, constellation", k.name()),
-                xs: xs.clone(),
-                ys: values(&pts, *k, &|x| x.rate_constellation_bps_hz),
-                band: None,
-                dashed: false,
-            });
-            series.push(aru_report::Series {
-                name: format!("{}{d}, Gaussian input", k.name()),
-                xs,
-                ys: values(&pts, *k, &|x| x.rate_gaussian_bps_hz),
-                band: None,
-                dashed: true,
-            });
-        }
-    }
-    let title = format!(
-        "Rates of the {} x {} x {} relay, {}, {}",
-        s.nt,
-        s.nu,
-        s.ncu,
-        s.modulation,
-        amplifier_title(s)
-    );
-    let ceiling = vec![(
-        s.rate_ceiling_bps_hz,
-        format!(
-            "N_t log2 M = {} bit/s/Hz ({} carries no more)",
-            s.rate_ceiling_bps_hz, s.modulation
-        ),
-    )];
-    (
-        title,
-        series,
-        ceiling,
-        false,
-        "rate, sum over streams (bit/s/Hz)",
-    )
 }

@@ -6,12 +6,11 @@ use crate::output::{OutputSet, write_atomic, write_json};
 use crate::parse;
 use anyhow::{Context, Result};
 use aru_config::Builder;
-use aru_experiment::map::compute_map;
+use aru_experiment::map::{compute_map, uses_fronthaul_rate};
 use aru_front::files::flag;
 use aru_report::{Heatmap, Marker};
 use aru_study::figures::{metric_label_for, scene_overlays};
 use aru_uav::scene::FronthaulModel;
-use aru_uav::scene::Metric;
 use std::path::PathBuf;
 
 /// Arguments of `aru map`.
@@ -65,27 +64,17 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
     write_atomic(&set.path("map.csv"), aru_front::tables::map(s).as_bytes())?;
 
     let mut overlays = scene_overlays(&m.scene);
-    if let Some(i) = m.argmax_index {
-        overlays.markers.push(Marker {
-            xy_m: s.at(i),
-            label: "max".into(),
-        });
-    }
-    if let Some(w) = &m.summary.witness {
-        overlays.markers.push(Marker {
-            xy_m: w.p,
-            label: "p".into(),
-        });
-        overlays.markers.push(Marker {
-            xy_m: w.q,
-            label: "q".into(),
-        });
-    }
+    overlays
+        .markers
+        .extend(m.marks().into_iter().map(|k| Marker {
+            xy_m: k.xy_m,
+            label: k.label.into(),
+        }));
     // The fronthaul model behind a rate that has the fronthaul in it.
-    let fronthaul = match (m.metric, valid.spec().radio.fronthaul_model) {
-        (Metric::AccessPl | Metric::FronthaulPl | Metric::Sinr, _) => "",
-        (_, FronthaulModel::Scalar) => ", scalar fronthaul",
-        (_, FronthaulModel::MimoErgodic) => ", mimo-ergodic fronthaul",
+    let fronthaul = match valid.spec().radio.fronthaul_model {
+        _ if !uses_fronthaul_rate(m.metric) => "",
+        FronthaulModel::Scalar => ", scalar fronthaul",
+        FronthaulModel::MimoErgodic => ", mimo-ergodic fronthaul",
     };
     let title = format!(
         "{} at h = {} m{fronthaul}",

@@ -11,15 +11,13 @@ use crate::error::user_error;
 use crate::output::{OutputSet, print_json, write_atomic};
 use crate::parse;
 use anyhow::{Context, Result};
-use aru_rl::dp::{self, DpError, DpOptions, Evaluation, Sweep};
-use aru_rl::learn::{self, Algorithm, LearnConfig};
-use aru_rl::{FiniteMdp, Schedule};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Serialize;
-use std::ops::ControlFlow;
+use aru_experiment::mdp_file::{self, LearnParams, MdpFileError, SolveParams};
+use aru_front::Limits;
+use aru_front::files::read_text;
+use aru_rl::FiniteMdp;
+use aru_rl::dp::{DpError, Method, Sweep};
+use aru_rl::learn::{self, Algorithm};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 const FORMAT_HINT: &str = "an MDP file is JSON: {\"states\": S, \"actions\": A, \"start\": s0 or [[s, p], ...], \"terminal\": [s, ...], \"transitions\": [[s, a, s_next, prob, reward], ...]}; see crates/aru-rl/examples-data/";
 
@@ -155,178 +153,78 @@ fn unit_interval(s: &str) -> Result<f64, String> {
 }
 
 fn load(path: &Path) -> Result<FiniteMdp> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        user_error(
-            format!("cannot read the MDP file {}: {e}", path.display()),
-            Some("give the path of a JSON MDP file".into()),
-        )
-    })?;
+    let text = read_text(path, Limits::DEFAULT.policy_bytes, "the MDP file")
+        .map_err(|e| user_error(e.message, Some("give the path of a JSON MDP file".into())))?;
     FiniteMdp::from_json_str(&text)
         .map_err(|e| user_error(format!("{}: {e}", path.display()), Some(FORMAT_HINT.into())))
 }
 
-fn dp_error(path: &Path, e: DpError) -> anyhow::Error {
-    let hint = match e {
-        DpError::CannotTerminate { .. } | DpError::ImproperForGammaOne { .. } => {
-            Some("pass --gamma below 1 (e.g. --gamma 0.99)".to_string())
+/// A failed solve or learning run, naming the file, with the flag that fixes it.
+fn mdp_error(path: &Path, e: MdpFileError) -> anyhow::Error {
+    let hint = match &e {
+        MdpFileError::Dp(DpError::CannotTerminate { .. } | DpError::ImproperForGammaOne { .. }) => {
+            Some("pass --gamma below 1 (e.g. --gamma 0.99)")
         }
-        DpError::NotConverged { .. } => Some("raise --max-iterations or --tol".to_string()),
-        _ => None,
+        MdpFileError::Dp(DpError::NotConverged { .. }) => Some("raise --max-iterations or --tol"),
+        MdpFileError::Dp(_) | MdpFileError::Learn(_) => None,
+        MdpFileError::Overflow { .. } => Some("scale the rewards down or lower --gamma"),
+        MdpFileError::Settings(_) => {
+            Some("alpha values lie in (0, 1], epsilon values in [0, 1], decay factors in (0, 1]")
+        }
+        MdpFileError::Diverged => Some("lower --gamma or --alpha, or scale the rewards down"),
     };
-    user_error(format!("{}: {e}", path.display()), hint)
-}
-
-#[derive(Serialize)]
-struct SolveOutput {
-    method: &'static str,
-    gamma: f64,
-    sweep: &'static str,
-    iterations: usize,
-    residual: f64,
-    start_value: f64,
-    values: Vec<f64>,
-    policy: Vec<usize>,
-    q: Vec<Vec<f64>>,
+    let message = match &e {
+        MdpFileError::Settings(_) | MdpFileError::Learn(_) => e.to_string(),
+        _ => format!("{}: {e}", path.display()),
+    };
+    user_error(message, hint.map(str::to_string))
 }
 
 fn solve(a: &SolveArgs) -> Result<()> {
     let mdp = load(&a.file)?;
-    let opts = DpOptions {
+    let p = SolveParams {
         gamma: a.gamma,
+        method: match a.method {
+            MethodArg::ValueIteration => Method::ValueIteration,
+            MethodArg::PolicyIteration => Method::PolicyIteration,
+        },
         tol: a.tol,
-        max_iterations: usize::try_from(a.max_iterations).unwrap_or(usize::MAX),
         sweep: match a.sweep {
             SweepArg::Symmetric => Sweep::Symmetric,
             SweepArg::GaussSeidel => Sweep::GaussSeidel,
             SweepArg::Jacobi => Sweep::Jacobi,
         },
-        evaluation: Evaluation::Auto,
+        max_iterations: a.max_iterations,
     };
-    let sol = match a.method {
-        MethodArg::ValueIteration => dp::value_iteration(&mdp, &opts),
-        MethodArg::PolicyIteration => dp::policy_iteration(&mdp, &opts),
-    }
-    .map_err(|e| dp_error(&a.file, e))?;
-    if !(sol.q.is_finite() && sol.values.iter().all(|v| v.is_finite())) {
-        return Err(user_error(
-            format!(
-                "{}: the values overflowed (rewards too large for gamma {})",
-                a.file.display(),
-                a.gamma
-            ),
-            Some("scale the rewards down or lower --gamma".into()),
-        ));
-    }
-    let out = SolveOutput {
-        method: sol.method.name(),
-        gamma: sol.gamma,
-        sweep: match a.sweep {
-            SweepArg::Symmetric => "symmetric",
-            SweepArg::GaussSeidel => "gauss-seidel",
-            SweepArg::Jacobi => "jacobi",
-        },
-        iterations: sol.iterations,
-        residual: sol.residual,
-        start_value: sol.start_value(&mdp),
-        values: sol.values.clone(),
-        policy: sol.policy.clone(),
-        q: sol.q.to_rows(),
-    };
-    print_json(&out)
-}
-
-/// Parses `linear:TO:EPISODES` or `exp:FLOOR:FACTOR` with start value `from`.
-fn schedule(flag: &str, from: f64, spec: Option<&str>) -> Result<Schedule> {
-    let Some(spec) = spec else {
-        return Ok(Schedule::constant(from));
-    };
-    let bad = |why: String| {
-        user_error(
-            format!("{flag} `{spec}`: {why}"),
-            Some(format!(
-                "use {flag} linear:TO:EPISODES or {flag} exp:FLOOR:FACTOR"
-            )),
-        )
-    };
-    let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
-    match parts.as_slice() {
-        ["linear", to, n] => {
-            let to = parse::finite(to).map_err(bad)?;
-            let episodes: usize = n
-                .parse()
-                .ok()
-                .filter(|&e| e >= 1)
-                .ok_or_else(|| bad(format!("EPISODES `{n}` is not an integer >= 1")))?;
-            Ok(Schedule::Linear { from, to, episodes })
-        }
-        ["exp", floor, factor] => Ok(Schedule::Exponential {
-            from,
-            floor: parse::finite(floor).map_err(bad)?,
-            decay: parse::finite(factor).map_err(bad)?,
-        }),
-        _ => Err(bad("expected linear:TO:EPISODES or exp:FLOOR:FACTOR".into())),
-    }
-}
-
-#[derive(Serialize)]
-struct LearnOutput {
-    algo: &'static str,
-    seed: u64,
-    gamma: f64,
-    alpha: Schedule,
-    epsilon: Schedule,
-    q_init: f64,
-    max_steps: usize,
-    episodes: usize,
-    episodes_terminated: usize,
-    episode_returns: Vec<f64>,
-    episode_steps: Vec<usize>,
-    q: Vec<Vec<f64>>,
-    policy: Vec<usize>,
-    steps_total: u64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    steps_per_second: Option<f64>,
+    print_json(&mdp_file::solve(&mdp, &p).map_err(|e| mdp_error(&a.file, e))?)
 }
 
 fn learn_cmd(a: &LearnArgs) -> Result<()> {
     let mdp = load(&a.file)?;
-    let cfg = LearnConfig {
-        algorithm: a.algo,
-        episodes: usize::try_from(a.episodes).unwrap_or(usize::MAX),
-        gamma: a.gamma,
-        alpha: schedule("--alpha-decay", a.alpha, a.alpha_decay.as_deref())?,
-        epsilon: schedule("--epsilon-decay", a.epsilon, a.epsilon_decay.as_deref())?,
-        q_init: a.q_init,
-        max_steps: usize::try_from(a.max_steps).unwrap_or(usize::MAX),
-        // A window longer than the run averages over every episode so far, as the whole run
-        // does: the same numbers, without a buffer of W slots (W may be 2^64 - 1).
-        window: usize::try_from(a.window.min(a.episodes)).unwrap_or(usize::MAX),
+    let decay = |flag: &str, from: f64, spec: Option<&str>| {
+        parse::schedule(from, spec).map_err(|why| {
+            user_error(
+                format!("{flag} `{}`: {why}", spec.unwrap_or_default()),
+                Some(format!(
+                    "use {flag} linear:TO:EPISODES or {flag} exp:FLOOR:FACTOR"
+                )),
+            )
+        })
     };
-    cfg.check().map_err(|e| {
-        user_error(
-            format!("invalid learning settings: {e}"),
-            Some(
-                "alpha values lie in (0, 1], epsilon values in [0, 1], decay factors in (0, 1]"
-                    .into(),
-            ),
-        )
-    })?;
-    {
-        let mut e = aru_experiment::limits::MemoryEstimate::default();
-        e.push(
-            format!("per-episode records ({} episodes)", a.episodes),
-            a.episodes
-                .saturating_mul(aru_experiment::limits::EPISODE_RECORD_BYTES)
-                .saturating_mul(2),
-        );
-        e.push(
-            "Q table",
-            (mdp.num_states() as u64)
-                .saturating_mul(mdp.num_actions() as u64)
-                .saturating_mul(16),
-        );
-        crate::limits::enforce("aru mdp learn", &e, "use fewer --episodes")?;
-    }
+    let p = LearnParams {
+        algorithm: a.algo,
+        episodes: a.episodes,
+        gamma: a.gamma,
+        alpha: decay("--alpha-decay", a.alpha, a.alpha_decay.as_deref())?,
+        epsilon: decay("--epsilon-decay", a.epsilon, a.epsilon_decay.as_deref())?,
+        q_init: a.q_init,
+        max_steps: a.max_steps,
+        window: a.window,
+        seed: a.seed,
+        timing: !a.no_timing,
+    };
+    p.config().map_err(|e| mdp_error(&a.file, e))?;
+    crate::limits::enforce("aru mdp learn", &p.memory(&mdp), "use fewer --episodes")?;
     let set = match &a.out {
         Some(dir) => Some(OutputSet::begin(dir, "--out", "mdp learn", a.force)?),
         None => None,
@@ -335,49 +233,21 @@ fn learn_cmd(a: &LearnArgs) -> Result<()> {
         Some(a.episodes),
         indicatif::ProgressDrawTarget::stderr(),
     );
-    let mut env = mdp.clone();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(a.seed);
-    let t0 = Instant::now();
-    let out = learn::learn(&mut env, &cfg, &mut rng, |r| {
-        if r.episode % 256 == 255 {
-            bar.set_position(r.episode as u64 + 1);
+    let learned = mdp_file::learn(&mdp, &p, &mut |done| {
+        if done % 256 == 0 {
+            bar.set_position(done);
         }
-        ControlFlow::Continue(())
-    })
-    .map_err(|e| user_error(format!("invalid learning settings: {e}"), None))?;
-    let secs = t0.elapsed().as_secs_f64();
+    });
     bar.finish_and_clear();
-    if !out.q.is_finite() {
-        return Err(user_error(
-            format!("{}: Q diverged to a non-finite value", a.file.display()),
-            Some("lower --gamma or --alpha, or scale the rewards down".into()),
-        ));
-    }
+    let learned = learned.map_err(|e| mdp_error(&a.file, e))?;
     if let Some(set) = set {
         let path = set.path("episodes.csv");
         write_atomic(
             &path,
-            aru_front::tables::mdp_episodes(&out.episodes).as_bytes(),
+            aru_front::tables::mdp_episodes(&learned.episodes).as_bytes(),
         )
         .with_context(|| format!("cannot write {}", path.display()))?;
         set.commit()?;
     }
-    let result = LearnOutput {
-        algo: cfg.algorithm.name(),
-        seed: a.seed,
-        gamma: cfg.gamma,
-        alpha: cfg.alpha,
-        epsilon: cfg.epsilon,
-        q_init: cfg.q_init,
-        max_steps: cfg.max_steps,
-        episodes: out.episodes.len(),
-        episodes_terminated: out.episodes.iter().filter(|r| r.terminated).count(),
-        episode_returns: out.episodes.iter().map(|r| r.return_).collect(),
-        episode_steps: out.episodes.iter().map(|r| r.steps).collect(),
-        q: out.q.to_rows(),
-        policy: out.q.greedy_policy(),
-        steps_total: out.steps_total,
-        steps_per_second: (!a.no_timing).then(|| out.steps_total as f64 / secs.max(1e-9)),
-    };
-    print_json(&result)
+    print_json(&learned.out)
 }

@@ -5,8 +5,8 @@ use crate::output::print_json;
 use crate::parse;
 use anyhow::Result;
 use aru_config::Builder;
+use aru_experiment::pathloss::access_pathloss;
 use aru_front::files::flag;
-use aru_radio::A2gModel;
 
 /// Arguments of `aru pathloss`.
 #[derive(Debug, clap::Args)]
@@ -69,29 +69,5 @@ pub fn run(args: &PathlossArgs, mut base: Builder) -> Result<()> {
             None,
         ));
     }
-    let r = &valid.spec().radio;
-    let model = A2gModel::new(
-        valid.environment(r.access_environment),
-        r.fc_hz,
-        r.los_model.probabilistic(),
-    );
-    let out = model.evaluate(args.uav, args.ground);
-    let all_finite = [
-        out.distance_m,
-        out.horizontal_m,
-        out.elevation_deg,
-        out.p_los,
-        out.fspl_db,
-        out.path_loss_db,
-    ]
-    .iter()
-    .all(|v| v.is_finite());
-    if !all_finite {
-        return Err(anyhow::anyhow!(
-            "the path loss between --uav {:?} and --ground {:?} is not finite: {out:?}",
-            args.uav,
-            args.ground
-        ));
-    }
-    print_json(&out)
+    print_json(&access_pathloss(&valid, args.uav, args.ground)?)
 }

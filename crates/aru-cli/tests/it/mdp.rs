@@ -271,7 +271,11 @@ fn refuses_bad_files_with_one_line_naming_the_entry() {
         }
     }
     let err = fails(d.path(), &["mdp", "solve", "nope.json", "--gamma", "0.9"]);
-    assert!(err.contains("cannot read the MDP file nope.json"), "{err}");
+    assert!(err.contains("the MDP file: cannot read nope.json"), "{err}");
+    assert!(
+        err.contains("hint: give the path of a JSON MDP file"),
+        "{err}"
+    );
 }
 
 #[test]
