@@ -17,9 +17,9 @@ use crate::colormap::{NAN_COLOR, viridis};
 use crate::font::FAMILY;
 use crate::render::{
     PLACEHOLDER, Plot, Sizes, Target, bad, check_size, draw_err, fmt_tick, fmt_tick_in, pad_range,
-    render,
+    render, render_rgb,
 };
-use crate::{Figure, Heatmap, ReportError};
+use crate::{Figure, Heatmap, ReportError, Rgb};
 
 /// The plotting area of the map, in metres on both axes.
 type PlotArea<DB> = DrawingArea<
@@ -147,6 +147,17 @@ pub(crate) fn heatmap(
     check_size(WHAT, width_px, height_px)?;
     let prepared = Prepared::new(map, opts)?;
     render(&prepared, width_px, height_px)
+}
+
+pub(crate) fn heatmap_rgb(
+    map: &Heatmap<'_>,
+    opts: &HeatmapOptions,
+    width_px: u32,
+    height_px: u32,
+) -> Result<Rgb, ReportError> {
+    check_size(WHAT, width_px, height_px)?;
+    let prepared = Prepared::new(map, opts)?;
+    render_rgb(&prepared, width_px, height_px)
 }
 
 /// Validated input with the derived cell edges and ranges.

@@ -2,7 +2,8 @@
 //! system fonts) and the self-contained HTML report. Everything is returned as bytes or
 //! strings: this crate never touches the file system or the terminal.
 //!
-//! - [`heatmap`] / [`heatmap_with`]: a viridis raster (NaN cells light grey) with a colour bar,
+//! - [`heatmap`] / [`heatmap_with`] (and [`heatmap_rgb`], the same figure as raw pixels): a
+//!   viridis raster (NaN cells light grey) with a colour bar,
 //!   equal axis scales, and the [`Overlays`]: sub-region grid, IoT clusters, towers, the
 //!   trajectory (arrows, start ring, end square) and labelled [`Marker`]s.
 //! - [`line_chart`] / [`line_chart_with`]: series with a legend, shaded bands, dashed series,
@@ -39,6 +40,18 @@ pub struct Figure {
     pub png: Vec<u8>,
     /// SVG document.
     pub svg: String,
+}
+
+/// A figure drawn on the bitmap backend, not encoded: row-major, 3 bytes (R, G, B) per pixel,
+/// top row first. The pixels of [`Figure::png`] before encoding.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rgb {
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// `width * height * 3` bytes.
+    pub pixels: Vec<u8>,
 }
 
 /// Errors while drawing.
@@ -177,6 +190,16 @@ pub fn heatmap_with(
     height_px: u32,
 ) -> Result<Figure, ReportError> {
     heatmap::heatmap(map, opts, width_px, height_px)
+}
+
+/// [`heatmap`] as raw RGB pixels, without PNG encoding (nor the SVG): the same drawing, so
+/// the pixels are those of the PNG decoded (for a front end that hands an image to an array
+/// library).
+///
+/// # Errors
+/// As [`heatmap`].
+pub fn heatmap_rgb(map: &Heatmap<'_>, width_px: u32, height_px: u32) -> Result<Rgb, ReportError> {
+    heatmap::heatmap_rgb(map, &HeatmapOptions::default(), width_px, height_px)
 }
 
 /// Renders a line chart, as PNG and SVG.

@@ -4,7 +4,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::{Figure, ReportError, font};
+use crate::{Figure, ReportError, Rgb, font};
 
 /// Smallest and largest accepted image side, px.
 pub(crate) const MIN_SIDE_PX: u32 = 160;
@@ -63,22 +63,8 @@ pub(crate) fn render<P: Plot>(
     width_px: u32,
     height_px: u32,
 ) -> Result<Figure, ReportError> {
-    font::ensure_font()?;
-    let png = {
-        let mut buf = vec![0u8; width_px as usize * height_px as usize * 3];
-        {
-            let root = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(
-                &mut buf,
-                (width_px, height_px),
-            )
-            .map_err(draw_err)?
-            .into_drawing_area();
-            root.fill(&WHITE).map_err(draw_err)?;
-            plot.draw(&root, Target::Png)?;
-            root.present().map_err(draw_err)?;
-        }
-        encode_png(&buf, width_px, height_px)?
-    };
+    let rgb = render_rgb(plot, width_px, height_px)?;
+    let png = encode_png(&rgb.pixels, width_px, height_px)?;
     let mut svg = String::new();
     let replacement = {
         let root = SVGBackend::with_string(&mut svg, (width_px, height_px)).into_drawing_area();
@@ -91,6 +77,32 @@ pub(crate) fn render<P: Plot>(
         svg = finish_svg(&svg, &markup)?;
     }
     Ok(Figure { png, svg })
+}
+
+/// Draws `plot` on the bitmap backend: the pixels [`render`] encodes as PNG.
+pub(crate) fn render_rgb<P: Plot>(
+    plot: &P,
+    width_px: u32,
+    height_px: u32,
+) -> Result<Rgb, ReportError> {
+    font::ensure_font()?;
+    let mut pixels = vec![0u8; width_px as usize * height_px as usize * 3];
+    {
+        let root = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(
+            &mut pixels,
+            (width_px, height_px),
+        )
+        .map_err(draw_err)?
+        .into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        plot.draw(&root, Target::Png)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(Rgb {
+        width: width_px,
+        height: height_px,
+        pixels,
+    })
 }
 
 /// Replaces the placeholder `<rect .. fill="#010203" ../>` by `markup`.

@@ -2,7 +2,7 @@
 
 use aru_report::{
     BarChart, BarSeries, Figure, Heatmap, LineChart, Marker, Overlays, ReportError, Series,
-    bar_chart, heatmap, line_chart,
+    bar_chart, heatmap, heatmap_rgb, line_chart,
 };
 use proptest::prelude::*;
 
@@ -203,6 +203,41 @@ fn figures_are_deterministic() {
     let c1 = line_chart(&chart(vec![series("s", 50, false)]), 640, 400).expect("draws");
     let c2 = line_chart(&chart(vec![series("s", 50, false)]), 640, 400).expect("draws");
     assert_eq!(c1, c2);
+}
+
+#[test]
+fn heatmap_rgb_is_the_decoded_png_of_heatmap() {
+    let xs = grid(30);
+    // Noise with NaN cells, every overlay (zones too), and two sizes (one elongated).
+    let values: Vec<f64> = (0..900)
+        .map(|i| {
+            if i % 97 == 0 {
+                f64::NAN
+            } else {
+                noise(i) * 40.0 + 80.0
+            }
+        })
+        .collect();
+    for (w, h) in [(640, 560), (900, 300)] {
+        let map = sample_map(&xs, &values);
+        let fig = heatmap(&map, w, h).expect("draws");
+        let rgb = heatmap_rgb(&map, w, h).expect("draws");
+        let (dw, dh, decoded) = decode(&fig.png);
+        assert_eq!((rgb.width, rgb.height), (dw, dh));
+        assert_eq!(rgb.pixels.len(), (w * h * 3) as usize);
+        assert!(rgb.pixels == decoded, "pixels differ at {w} x {h}");
+    }
+    // The same refusals.
+    let map = sample_map(&xs, &values);
+    assert!(matches!(
+        heatmap_rgb(&map, 100, 560),
+        Err(ReportError::BadInput { .. })
+    ));
+    let short = &values[..10];
+    assert!(matches!(
+        heatmap_rgb(&sample_map(&xs, short), 640, 560),
+        Err(ReportError::BadInput { .. })
+    ));
 }
 
 fn series(name: &str, n: usize, band: bool) -> Series {
