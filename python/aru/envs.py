@@ -31,13 +31,13 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _aru
+from ._info import ScenarioAttributes
+from ._options import SINGLE_OPTIONS, check_options, seed_one, stream_of
 
 __all__ = ["UavEnv", "StreamDraws", "observation_space", "RESET_OPTIONS"]
 
 #: The keys ``reset(options=...)`` reads.
-RESET_OPTIONS = ("stream",)
-
-_STREAMS = ("learning", "evaluation")
+RESET_OPTIONS = SINGLE_OPTIONS
 
 
 def observation_space(observation: str, num_states: int) -> spaces.Space:
@@ -69,7 +69,7 @@ class StreamDraws:
         return self._core.draw_below(n)
 
 
-class UavEnv(gym.Env):
+class UavEnv(gym.Env, ScenarioAttributes):
     """One aru scenario as a Gymnasium environment.
 
     Args:
@@ -93,6 +93,10 @@ class UavEnv(gym.Env):
     reset), ``position_m``, and the episode's ``flight_length_m``, ``flight_time_s`` and
     ``energy_j`` along the cell centres (as ``aru train`` reports its flight). Episodes are
     truncated at aru's own step limit ``max_steps`` (``grid.max_steps``).
+
+    The scenario's attributes (``max_steps``, ``optimum()``, ``state_features()``, ...: every
+    name of :data:`aru._info.SCENARIO_INFO`) are read from the native core's
+    :class:`aru._aru.ScenarioInfo`.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
@@ -119,8 +123,9 @@ class UavEnv(gym.Env):
             scenario, config, observation, origin=f"UavEnv(scenario={scenario!r})"
         )
         self.render_mode = render_mode
-        self.observation_space = observation_space(observation, self._core.num_states)
-        self.action_space = spaces.Discrete(self._core.num_actions)
+        info = self._core.info
+        self.observation_space = observation_space(observation, info.num_states)
+        self.action_space = spaces.Discrete(info.num_actions)
         self._closed = False
         self._warned_ended = False
 
@@ -134,26 +139,9 @@ class UavEnv(gym.Env):
         ``"evaluation"``, read with a seed."""
         super().reset(seed=seed)
         self._check_open()
-        stream = "learning"
-        if options:
-            unknown = sorted(set(options) - set(RESET_OPTIONS))
-            if unknown:
-                raise ValueError(
-                    f"reset options {unknown} are not known; allowed keys: {list(RESET_OPTIONS)}"
-                )
-            stream = options.get("stream", "learning")
-            if stream not in _STREAMS:
-                raise ValueError(
-                    f"options['stream'] = {stream!r} is not one of: {', '.join(map(repr, _STREAMS))}"
-                )
-            if "stream" in options and seed is None:
-                raise ValueError(
-                    "options['stream'] selects the stream of a seed: pass seed= with it"
-                )
-        if seed is not None:
-            self._core.seed(seed, stream)
-        elif not self._core.seeded:
-            self._core.seed(_entropy_seed(self.np_random), stream)
+        options = check_options(options, SINGLE_OPTIONS)
+        stream = stream_of(options, seed=seed, needs_seed=True)
+        seed_one(self._core, seed, stream, self.np_random)
         self._warned_ended = False
         return self._core.reset()
 
@@ -195,106 +183,9 @@ class UavEnv(gym.Env):
         return StreamDraws(self._core)
 
     @property
-    def scenario(self) -> str:
-        return self._core.scenario
-
-    @property
-    def observation(self) -> str:
-        return self._core.observation
-
-    @property
-    def num_states(self) -> int:
-        return self._core.num_states
-
-    @property
-    def num_actions(self) -> int:
-        return self._core.num_actions
-
-    @property
-    def max_steps(self) -> int:
-        """aru's step limit of an episode (truncation)."""
-        return self._core.max_steps
-
-    @property
-    def start_state(self) -> int:
-        return self._core.start_state
-
-    @property
-    def shortest_steps(self) -> int:
-        return self._core.shortest_steps
-
-    @property
     def state(self) -> int:
+        """The current state."""
         return self._core.state
-
-    @property
-    def action_names(self) -> list[str]:
-        return self._core.action_names
-
-    @property
-    def feature_names(self) -> list[str]:
-        return self._core.feature_names
-
-    @property
-    def metric_name(self) -> str:
-        return self._core.metric_name
-
-    @property
-    def metric_unit(self) -> str:
-        return self._core.metric_unit
-
-    @property
-    def config(self) -> dict[str, Any]:
-        """The checked configuration, a dict of sections (every key)."""
-        return self._core.config
-
-    @property
-    def config_toml(self) -> str:
-        """The checked configuration as TOML (loads back as ``config=``)."""
-        return self._core.config_toml
-
-    def is_goal(self, state: int) -> bool:
-        return self._core.is_goal(state)
-
-    def centres_m(self) -> np.ndarray:
-        """Cell centre ``[x_m, y_m, h_m]`` of every state, ``(num_states, 3)``."""
-        return self._core.centres_m()
-
-    def state_features(self) -> np.ndarray:
-        """The feature vector of every state, ``(num_states, 7)`` float32."""
-        return self._core.state_features()
-
-    def expected_metric(self) -> np.ndarray:
-        return self._core.expected_metric()
-
-    def expected_reward(self) -> np.ndarray:
-        return self._core.expected_reward()
-
-    def grid_parameters(self) -> dict[str, Any]:
-        """The parameters of a 2-D ``access-pl`` gridworld, for reimplementing it elsewhere
-        (the pure-Python baseline of the benchmarks)."""
-        return self._core.grid_parameters()
-
-    def known_model(self) -> dict[str, Any]:
-        """The scenario's known model (what aru's DP solves), as arrays."""
-        return self._core.known_model()
-
-    def optimum(self) -> dict[str, Any]:
-        """The best expected undiscounted return from A within ``max_steps``, as ``aru train``
-        reports it: ``{"value": float, "kind": "exact" | "lower-bound" | "unknown", "method":
-        str}``. ``"exact"`` under the default ``grid.reward_rule = "markov"`` (and for the
-        up/down MDP); the ``"paper"`` rule's optimum is exact only up to 16 cells. Computed once.
-        """
-        return self._core.optimum()
-
-    def best_expected_return(self) -> float:
-        """``optimum()["value"]``: ``aru train``'s ``best_expected_return``."""
-        return self._core.optimum()["value"]
-
-    def policy_expected_return(self, actions: Any) -> float:
-        """The expected undiscounted return from A within ``max_steps`` of the deterministic
-        policy ``actions[state]``, as ``aru train`` computes ``policy_expected_return``."""
-        return self._core.policy_expected_return(np.ascontiguousarray(actions, dtype=np.int64))
 
     # ---- Python conventions --------------------------------------------------------------
 
@@ -324,8 +215,3 @@ class UavEnv(gym.Env):
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError("the environment is closed")
-
-
-def _entropy_seed(rng: np.random.Generator) -> int:
-    """A 64-bit seed for aru's stream drawn from Gymnasium's ``np_random``."""
-    return int(rng.integers(0, 2**64, dtype=np.uint64))

@@ -26,7 +26,9 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from . import ENV_IDS, _aru
-from .envs import _entropy_seed, observation_space
+from ._info import SCENARIO_INFO
+from ._options import SINGLE_OPTIONS, check_options, seed_copies, stream_of
+from .envs import observation_space
 
 __all__ = ["AruVecEnv", "make_vec_env"]
 
@@ -60,8 +62,9 @@ class AruVecEnv(VecEnv):
         self.render_mode = None
         self._entropy = np.random.default_rng()
         self._actions = np.zeros(num_envs, dtype=np.int64)
-        obs_space = observation_space(observation, self._core.num_states)
-        super().__init__(num_envs, obs_space, spaces.Discrete(self._core.num_actions))
+        info = self._core.info
+        obs_space = observation_space(observation, info.num_states)
+        super().__init__(num_envs, obs_space, spaces.Discrete(info.num_actions))
         if seed is not None:
             self.seed(seed)
 
@@ -69,13 +72,10 @@ class AruVecEnv(VecEnv):
 
     def reset(self) -> VecEnvObs:
         core = self._core
-        for i, s in enumerate(self._seeds):
-            opts = self._options[i] if self._options else {}
-            stream = opts.get("stream", "learning") if opts else "learning"
-            if s is not None:
-                core.seed(i, s, stream)
-            elif not core.seeded(i):
-                core.seed(i, _entropy_seed(self._entropy), stream)
+        # SB3's per-copy options (set_options): each may select the stream of its seed.
+        options = self._options or [{}] * self.num_envs
+        streams = [stream_of(check_options(o, SINGLE_OPTIONS)) for o in options]
+        seed_copies(core, self._seeds, streams, self._entropy)
         obs, info = core.reset(None)
         self.reset_infos = [_info_at(info, i) for i in range(self.num_envs)]
         self._start_info = dict(self.reset_infos[0])
@@ -109,23 +109,19 @@ class AruVecEnv(VecEnv):
         return [None] * self.num_envs
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The attributes every copy shares: ``render_mode``, ``num_states``, ``num_actions``,
-        ``max_steps``, ``scenario``, ``observation``, ``observation_space``, ``action_space``."""
-        shared = {
-            "render_mode": None,
-            "num_states": self._core.num_states,
-            "num_actions": self._core.num_actions,
-            "max_steps": self._core.max_steps,
-            "scenario": self._core.scenario,
-            "observation": self._core.observation,
-            "observation_space": self.observation_space,
-            "action_space": self.action_space,
-        }
-        if attr_name not in shared:
+        """The attributes every copy shares: ``render_mode``, ``observation_space``,
+        ``action_space`` and the scenario's (every name of :data:`aru._info.SCENARIO_INFO`:
+        ``num_states``, ``max_steps``, ``optimum``, ...)."""
+        if attr_name in SCENARIO_INFO:
+            value = getattr(self._core.info, attr_name)
+        elif attr_name in ("render_mode", "observation_space", "action_space"):
+            value = getattr(self, attr_name)
+        else:
+            known = sorted({"render_mode", "observation_space", "action_space", *SCENARIO_INFO})
             raise AttributeError(
-                f"AruVecEnv copies have no attribute {attr_name!r}; known: {sorted(shared)}"
+                f"AruVecEnv copies have no attribute {attr_name!r}; known: {known}"
             )
-        return [shared[attr_name] for _ in self._indices(indices)]
+        return [value for _ in self._indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         raise AttributeError(
@@ -152,8 +148,8 @@ class AruVecEnv(VecEnv):
 
     def __repr__(self) -> str:
         return (
-            f"AruVecEnv(num_envs={self.num_envs}, scenario={self._core.scenario!r}, "
-            f"observation={self._core.observation!r})"
+            f"AruVecEnv(num_envs={self.num_envs}, scenario={self._core.info.scenario!r}, "
+            f"observation={self._core.info.observation!r})"
         )
 
 

@@ -18,7 +18,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from . import _aru
-from .envs import _STREAMS, _entropy_seed, observation_space
+from ._info import ScenarioAttributes
+from ._options import VECTOR_OPTIONS, check_options, reset_mask, seed_copies, stream_of, vector_seeds
+from .envs import observation_space
 
 __all__ = ["UavVectorEnv", "INFO_KEYS"]
 
@@ -32,10 +34,8 @@ INFO_KEYS = (
     "energy_j",
 )
 
-_RESET_OPTIONS = ("reset_mask", "stream")
 
-
-class UavVectorEnv(gym.vector.VectorEnv):
+class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
     """N copies of an aru scenario, stepped natively.
 
     Args:
@@ -48,7 +48,8 @@ class UavVectorEnv(gym.vector.VectorEnv):
     of N: reset only those copies) and ``"stream"`` (``"learning"`` or ``"evaluation"``, for the
     seeded copies). ``step(actions)`` takes N ints and returns ``(obs, rewards, terminations,
     truncations, info)``; ``info`` holds one array per key of :data:`INFO_KEYS` with its
-    ``_key`` mask.
+    ``_key`` mask. The scenario's attributes are those of :class:`aru.UavEnv` (every name of
+    :data:`aru._info.SCENARIO_INFO`).
     """
 
     metadata: dict[str, Any] = {
@@ -79,8 +80,9 @@ class UavVectorEnv(gym.vector.VectorEnv):
         )
         self.num_envs = int(num_envs)
         self.render_mode = None
-        self.single_observation_space = observation_space(observation, self._core.num_states)
-        self.single_action_space = spaces.Discrete(self._core.num_actions)
+        info = self._core.info
+        self.single_observation_space = observation_space(observation, info.num_states)
+        self.single_action_space = spaces.Discrete(info.num_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
@@ -92,44 +94,16 @@ class UavVectorEnv(gym.vector.VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         n = self.num_envs
         if isinstance(seed, (list, tuple)):
-            if len(seed) != n:
-                raise ValueError(
-                    f"seed has {len(seed)} entries; expected num_envs = {n} (or one int)"
-                )
-            seeds = list(seed)
+            seeds = vector_seeds(seed, n)
             super().reset(seed=None)
         else:
-            super().reset(seed=seed)
-            seeds = [None] * n if seed is None else [seed + i for i in range(n)]
-        stream = "learning"
-        mask = None
-        if options:
-            unknown = sorted(set(options) - set(_RESET_OPTIONS))
-            if unknown:
-                raise ValueError(
-                    f"reset options {unknown} are not known; allowed keys: {list(_RESET_OPTIONS)}"
-                )
-            stream = options.get("stream", "learning")
-            if stream not in _STREAMS:
-                raise ValueError(
-                    f"options['stream'] = {stream!r} is not one of: {', '.join(map(repr, _STREAMS))}"
-                )
-            if "reset_mask" in options:
-                mask = options["reset_mask"]
-                if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
-                    raise ValueError(
-                        f"options['reset_mask'] must be a numpy bool array of shape ({n},)"
-                    )
-                if not mask.any():
-                    raise ValueError("options['reset_mask'] must hold at least one True")
+            super().reset(seed=seed)  # Gymnasium's own checks first
+            seeds = vector_seeds(seed, n)
+        options = check_options(options, VECTOR_OPTIONS)
+        stream = stream_of(options)
+        mask = reset_mask(options, n)
         core = self._core
-        for i, s in enumerate(seeds):
-            if mask is not None and not mask[i]:
-                continue
-            if s is not None:
-                core.seed(i, s, stream)
-            elif not core.seeded(i):
-                core.seed(i, _entropy_seed(self.np_random), stream)
+        seed_copies(core, seeds, [stream] * n, self.np_random, mask)
         obs, info = core.reset(mask)
         return obs, _with_masks(info, n)
 
@@ -143,27 +117,7 @@ class UavVectorEnv(gym.vector.VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         pass
 
-    # ---- aru's additions -----------------------------------------------------------------
-
-    @property
-    def scenario(self) -> str:
-        return self._core.scenario
-
-    @property
-    def observation(self) -> str:
-        return self._core.observation
-
-    @property
-    def num_states(self) -> int:
-        return self._core.num_states
-
-    @property
-    def max_steps(self) -> int:
-        return self._core.max_steps
-
-    @property
-    def config_toml(self) -> str:
-        return self._core.config_toml
+    # ---- Python conventions --------------------------------------------------------------
 
     def __repr__(self) -> str:
         name = self.spec.id if self.spec is not None else f"scenario={self.scenario!r}"

@@ -70,7 +70,7 @@ def test_wrong_type_names_the_expected_type():
 
 
 def test_unreadable_file_and_bad_argument_types():
-    with pytest.raises(aru.ConfigError, match="cannot read the configuration file"):
+    with pytest.raises(aru.ConfigError, match="config: cannot read /nonexistent/aru.toml"):
         aru.UavEnv(config="/nonexistent/aru.toml")
     with pytest.raises(TypeError, match="config"):
         aru.UavEnv(config=3.5)

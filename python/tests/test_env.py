@@ -72,7 +72,7 @@ def test_spaces_and_types():
     assert info["link_metric"] == pytest.approx(pure.path_loss_db(x, y), abs=1e-6)
     assert info["flight_length_m"] == pytest.approx(400 / 6)
     assert info["flight_time_s"] == pytest.approx(info["flight_length_m"] / u.config["uav"]["speed_mps"])
-    assert info["energy_j"] == pytest.approx(info["flight_time_s"] * u._core.power_w)
+    assert info["energy_j"] == pytest.approx(info["flight_time_s"] * u._core.info.power_w)
 
     f = gym.make("aru/UavGrid-v0", observation="features", config=SMALL_GRID)
     obs, _ = f.reset(seed=3)

@@ -9,11 +9,13 @@
 //! keys (`{"grid.cells_x": 20}`; nested mappings are flattened, `{"grid": {"cells_x": 20}}`);
 //! or a pair `(path, mapping)`, the mapping applied after the file.
 
-use crate::errors::{ConfigError, config_error};
+use crate::errors::{ConfigError, config_error, front_error};
 use aru_config::{Builder, Origin, Valid};
+use aru_front::files;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyMapping, PyString, PyTuple};
+use std::path::Path;
 use toml::Value;
 
 /// The builder of a `config=` argument (not yet checked).
@@ -55,28 +57,18 @@ pub fn fix(b: &mut Builder, key: &str, value: Value, label: String) {
 }
 
 /// Checks the layers: the valid configuration, or every problem as one [`ConfigError`]. The
-/// scene file `scene.file` names, if any, is read here (the binding reads the files the user
-/// names; the libraries never do I/O), relative to the TOML file that set the key or to the
-/// current directory.
+/// scene file `scene.file` names, if any, is read here through `aru_front::files` (the front
+/// ends read the files the user names, bounded in size; the libraries never do I/O), relative
+/// to the TOML file that set the key or to the current directory, and the key set to its
+/// absolute path.
 pub fn build(b: &Builder) -> PyResult<Valid> {
     let mut b = b.clone();
-    if let Some((raw, path, origin)) = b.scene_file_request() {
-        let bytes = std::fs::read(&path).map_err(|e| {
-            ConfigError::new_err(format!(
-                "config key `scene.file` = {raw:?} ({origin}): cannot read {}: {e}\nhint: a \
-                 relative path is relative to the configuration file that sets it (the current \
-                 directory for a dict entry)",
-                path.display()
-            ))
-        })?;
-        let absolute = std::path::absolute(&path).unwrap_or(path);
-        b.set(
-            "scene.file",
-            Value::String(absolute.display().to_string()),
-            origin,
-        );
-        b.scene_file_bytes(&absolute.display().to_string(), bytes);
-    }
+    files::attach_scene_file(
+        &mut b,
+        "a relative path is relative to the configuration file that sets it (the current \
+         directory for a dict entry)",
+    )
+    .map_err(|e| front_error(&e))?;
     b.build()
         .map_err(|e| config_error(&e.to_string(), e.hint()))
 }
@@ -96,15 +88,7 @@ fn add_file(b: &mut Builder, path: &Bound<'_, PyAny>) -> PyResult<()> {
             "config: the path must be text (a str path), not bytes",
         ));
     };
-    // The binding reads the file the user names; the libraries never do I/O.
-    let text = std::fs::read_to_string(&name).map_err(|e| {
-        ConfigError::new_err(format!(
-            "config: cannot read the configuration file {name}: {e}\nhint: pass the path of a \
-             TOML file such as the one `aru config default` prints"
-        ))
-    })?;
-    b.file(&name, &text);
-    Ok(())
+    files::add_config_file(b, Path::new(&name), "config").map_err(|e| front_error(&e))
 }
 
 fn add_mapping(b: &mut Builder, keys: &Bound<'_, PyAny>) -> PyResult<()> {

@@ -24,6 +24,12 @@ pub fn config_error(message: &str, hint: Option<&str>) -> PyErr {
     }
 }
 
+/// A file the user named that cannot be used (`aru_front`'s reads) as a [`ConfigError`], its
+/// hint on its own `hint:` line.
+pub fn front_error(e: &aru_front::FrontError) -> PyErr {
+    config_error(&e.message, e.hint.as_deref())
+}
+
 /// The message of an error and all its sources, `a: b: c`.
 pub fn chain(e: &dyn Error) -> String {
     let mut s = e.to_string();

@@ -1,30 +1,22 @@
 //! `render()`: the map as an RGB array (aru-report's heat map of the scenario's metric at the
-//! UAV's altitude with the scene drawn over it and the path so far, the figure `aru train`
-//! draws for its trajectory), and the grid as text.
+//! UAV's altitude with the scene drawn over it by `aru_study::figures::scene_overlays`, the
+//! overlays of the figure `aru train` draws for its trajectory, and the path so far), and the
+//! grid as text.
 
 use aru_experiment::World;
 use aru_experiment::map::{Sampled, sample};
-use aru_report::{Heatmap, Marker, Overlays};
+use aru_report::{Heatmap, Marker, Rgb};
+use aru_study::figures::scene_overlays;
 use aru_uav::scenario::Scenario;
-use aru_uav::scene::{Metric, Scene};
+use aru_uav::scene::Metric;
 use pyo3::PyResult;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use std::fmt::Write as _;
-
-/// The `(column, row, layer)` of a state.
-type CellOf<'a> = Box<dyn Fn(usize) -> (usize, usize, usize) + 'a>;
 
 /// The sampled heat map of the last altitude drawn (sampling is the costly part).
 #[derive(Clone, Default)]
 pub struct Cache {
     map: Option<(f64, Sampled)>,
-}
-
-/// An RGB image, row-major, 3 bytes per pixel.
-pub struct Rgb {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<u8>,
 }
 
 fn metric_label(metric: Metric) -> String {
@@ -69,7 +61,7 @@ impl Cache {
             label: "B".into(),
         });
         let label = metric_label(world.metric());
-        let fig = aru_report::heatmap(
+        aru_report::heatmap_rgb(
             &Heatmap {
                 title,
                 x_label: "x (m)",
@@ -83,46 +75,8 @@ impl Cache {
             width_px,
             height_px,
         )
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot draw the map: {e}")))?;
-        decode(&fig.png)
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot draw the map: {e}")))
     }
-}
-
-fn scene_overlays(scene: &Scene) -> Overlays {
-    let l = &scene.layout;
-    Overlays {
-        grid_x_m: (0..=l.nx).map(|i| i as f64 * l.subregion_x_m).collect(),
-        grid_y_m: (0..=l.ny).map(|i| i as f64 * l.subregion_y_m).collect(),
-        clusters_m: l.clusters_m.iter().map(|c| [c[0], c[1]]).collect(),
-        towers_m: l.towers_m.iter().map(|t| [t[0], t[1]]).collect(),
-        ..Overlays::default()
-    }
-}
-
-/// aru-report's PNG (8-bit RGB) as pixels.
-fn decode(png_bytes: &[u8]) -> PyResult<Rgb> {
-    let err =
-        |e: png::DecodingError| PyRuntimeError::new_err(format!("cannot decode the map: {e}"));
-    let mut reader = png::Decoder::new(std::io::Cursor::new(png_bytes))
-        .read_info()
-        .map_err(err)?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| PyRuntimeError::new_err("the map is too large to decode"))?;
-    let mut buf = vec![0u8; size];
-    let info = reader.next_frame(&mut buf).map_err(err)?;
-    if info.color_type != png::ColorType::Rgb || info.bit_depth != png::BitDepth::Eight {
-        return Err(PyRuntimeError::new_err(format!(
-            "the map is {:?} {:?}, not 8-bit RGB",
-            info.color_type, info.bit_depth
-        )));
-    }
-    buf.truncate(info.buffer_size());
-    Ok(Rgb {
-        width: info.width,
-        height: info.height,
-        pixels: buf,
-    })
 }
 
 /// The grid as text, north up: `U` the UAV, `A`, `B`, `*` visited this episode, `.` the rest
@@ -136,24 +90,9 @@ pub fn ansi(
     return_: f64,
     metric: f64,
 ) -> String {
-    // (columns, rows, cell of a state as (column, row, layer)).
-    let (cols, rows, cell): (usize, usize, CellOf<'_>) = match world {
-        World::Grid(g) => {
-            let (nx, ny, _) = g.shape();
-            (nx, ny, Box::new(move |s| g.cell_of(s)))
-        }
-        World::Updown(u) => {
-            let (nc, nl) = u.shape();
-            (
-                nc,
-                nl,
-                Box::new(move |s| {
-                    let (c, l) = u.cell_of(s);
-                    (c, l, 0)
-                }),
-            )
-        }
-    };
+    // The scenario's plan: columns, rows, and each state's (column, row, layer).
+    let (cols, rows) = world.plan_shape();
+    let cell = |s: usize| world.plan_cell(s);
     let mut grid = vec![b'.'; cols * rows];
     let (_, _, layer) = cell(state);
     for &s in path {

@@ -1,12 +1,16 @@
 //! `aru.train(...)`: one run of `aru train` (one method, one scenario, one seed) from Python,
 //! through the same `aru_experiment::run_one`, so its numbers are the CLI's for the same
 //! configuration and seed: the per-episode records, the learned Q table, the greedy flight on
-//! the evaluation stream, and the exact optimum and gap.
+//! the evaluation stream, and the exact optimum and gap. The numbers of the run are its
+//! [`RunSummary`] (`aru train`'s `summary.json` lists the same per run), whole under the key
+//! `"summary"`.
 
 use crate::config;
+use crate::convert;
 use crate::errors::experiment_error;
+use crate::info::ScenarioInfo;
 use aru_experiment::method::method;
-use aru_experiment::summary::{RunSummary, best_known};
+use aru_experiment::summary::{RunSummary, summaries};
 use aru_experiment::{SavedPolicy, Setup, run_one};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -76,10 +80,14 @@ pub fn train<'py>(
         })
         .map_err(|e| experiment_error(&e))?;
 
+    // As `aru train` reports it: a lower bound is raised to the run's own policy.
+    let (optimum, per_run) = summaries(&setup, std::slice::from_ref(&run));
+    let summary: &RunSummary = &per_run[0];
+
     let d = PyDict::new(py);
     d.set_item("scenario", rl.scenario.name())?;
     d.set_item("algo", rl.algo.name())?;
-    d.set_item("seed", run.seed)?;
+    d.set_item("seed", summary.seed)?;
     d.set_item("episodes", rl.episodes)?;
     let SavedPolicy::Tabular { q } = run.policy.saved();
     let q_arr = PyArray1::from_slice(py, q.values()).reshape([q.num_states(), q.num_actions()])?;
@@ -104,7 +112,7 @@ pub fn train<'py>(
         "episode_truncated",
         PyArray1::from_vec(py, e.iter().map(|r| r.truncated).collect()),
     )?;
-    d.set_item("steps_total", run.steps_total)?;
+    d.set_item("steps_total", summary.steps_total)?;
     let t = &run.trajectory;
     let traj = PyDict::new(py);
     traj.set_item(
@@ -116,24 +124,18 @@ pub fn train<'py>(
         "points_m",
         PyArray1::from_vec(py, pts).reshape([t.points_m.len(), 3])?,
     )?;
-    traj.set_item("return", t.return_)?;
-    traj.set_item("steps", t.steps)?;
-    traj.set_item("reached_goal", t.reached_goal)?;
-    traj.set_item("flight_length_m", t.flight.length_m)?;
-    traj.set_item("flight_time_s", t.flight.time_s)?;
-    traj.set_item("energy_j", t.flight.energy_j)?;
+    traj.set_item("return", summary.trajectory_return)?;
+    traj.set_item("steps", summary.trajectory_steps)?;
+    traj.set_item("reached_goal", summary.reached_goal)?;
+    traj.set_item("flight_length_m", summary.flight_length_m)?;
+    traj.set_item("flight_time_s", summary.flight_time_s)?;
+    traj.set_item("energy_j", summary.flight_energy_j)?;
     d.set_item("trajectory", traj)?;
-    // As `aru train` reports it: a lower bound is raised to the run's own policy.
-    let summary = RunSummary::of(&setup, &run);
-    let best = best_known(&setup, [&summary]);
-    let optimum = PyDict::new(py);
-    optimum.set_item("value", best.value)?;
-    optimum.set_item("kind", crate::env::optimum_kind(best.kind))?;
-    optimum.set_item("method", &best.method)?;
-    d.set_item("optimum", optimum)?;
-    d.set_item("best_expected_return", best.value)?;
-    d.set_item("policy_expected_return", run.policy_expected_return)?;
-    d.set_item("optimality_gap", best.value - run.policy_expected_return)?;
+    d.set_item("optimum", ScenarioInfo::optimum_dict(py, &optimum)?)?;
+    d.set_item("best_expected_return", optimum.value)?;
+    d.set_item("policy_expected_return", summary.policy_expected_return)?;
+    d.set_item("optimality_gap", summary.optimality_gap)?;
+    d.set_item("summary", convert::to_python(py, summary)?)?;
     d.set_item("config_toml", valid.to_toml())?;
     Ok(d)
 }

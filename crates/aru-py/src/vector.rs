@@ -16,24 +16,30 @@
 //! numpy arrays (so a caller may keep what it was given).
 
 use crate::config;
+use crate::convert::{from_word, word};
 use crate::env::stream;
 use crate::errors::arg_error;
-use crate::model::{
-    FEATURE_NAMES, FlightSoFar, Model, MoveCache, N_FEATURES, Observation, step_world,
-};
+use crate::info::ScenarioInfo;
+use crate::model::{Model, Observation, step_world};
 use aru_experiment::World;
 use aru_experiment::rng::{ExpRng, stream_rng};
 use aru_rl::Env as _;
+use aru_uav::energy::FlightMeter;
+use aru_uav::features::N_FEATURES;
 use aru_uav::scenario::Scenario;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Largest number of copies.
 pub const MAX_ENVS: usize = 1 << 20;
 
-#[derive(Clone, Copy, PartialEq, Eq)]
+/// When a copy whose episode ended is reset; its word is its serde name.
+#[derive(Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 enum Autoreset {
     NextStep,
     SameStep,
@@ -45,8 +51,8 @@ struct Copy {
     world: World,
     rng: Option<ExpRng>,
     state: usize,
-    flight: FlightSoFar,
-    moves: MoveCache,
+    /// The episode's flight so far along the cell centres.
+    meter: FlightMeter,
     /// The previous step ended the episode (next-step mode: reset on this call).
     pending_reset: bool,
     /// Reset at least once.
@@ -101,7 +107,7 @@ impl Buffers {
 /// N environments.
 #[pyclass(module = "aru._aru", name = "VecEnv")]
 pub struct VecEnv {
-    model: Model,
+    model: Arc<Model>,
     copies: Vec<Copy>,
     mode: Autoreset,
     actions: Vec<i64>,
@@ -128,7 +134,7 @@ impl VecEnv {
         } else {
             c.state = c.world.start_state();
         }
-        c.flight = FlightSoFar::default();
+        c.meter.reset();
         c.pending_reset = false;
         c.started = true;
         write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
@@ -167,8 +173,7 @@ impl VecEnv {
                 &mut c.world,
                 c.state,
                 actions[i] as usize,
-                &mut c.flight,
-                &mut c.moves,
+                &mut c.meter,
                 rng,
             );
             let st = o.step;
@@ -186,9 +191,10 @@ impl VecEnv {
             out.state[i] = st.next_state as i64;
             out.metric[i] = o.metric;
             out.position_m[3 * i..3 * i + 3].copy_from_slice(&o.position_m);
-            out.length_m[i] = c.flight.length_m;
-            out.time_s[i] = c.flight.time_s;
-            out.energy_j[i] = c.flight.energy_j;
+            let f = c.meter.flight();
+            out.length_m[i] = f.length_m;
+            out.time_s[i] = f.time_s;
+            out.energy_j[i] = f.energy_j;
             let ended = st.terminated || st.truncated;
             match *mode {
                 Autoreset::NextStep => c.pending_reset = ended,
@@ -205,7 +211,7 @@ impl VecEnv {
                         if let Some(rng) = c.rng.as_mut() {
                             c.state = c.world.reset(rng);
                         }
-                        c.flight = FlightSoFar::default();
+                        c.meter.reset();
                         write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
                     }
                 }
@@ -289,16 +295,12 @@ impl VecEnv {
                 format!("= {num_envs} is out of range; allowed 1 to {MAX_ENVS}"),
             ));
         }
-        let mode = match autoreset {
-            "next-step" => Autoreset::NextStep,
-            "same-step" => Autoreset::SameStep,
-            other => {
-                return Err(arg_error(
-                    "autoreset",
-                    format!("= {other:?} is not one of: \"next-step\", \"same-step\""),
-                ));
-            }
-        };
+        let mode: Autoreset = from_word(autoreset).ok_or_else(|| {
+            arg_error(
+                "autoreset",
+                format!("= {autoreset:?} is not one of: \"next-step\", \"same-step\""),
+            )
+        })?;
         let origin = origin
             .map(str::to_string)
             .unwrap_or_else(|| format!("scenario={scenario:?}"));
@@ -310,15 +312,14 @@ impl VecEnv {
                 world: model.world.clone(),
                 rng: None,
                 state: start,
-                flight: FlightSoFar::default(),
-                moves: MoveCache::default(),
+                meter: model.flight_meter(),
                 pending_reset: false,
                 started: false,
             })
             .collect();
         let out = Buffers::new(n, model.observation);
         Ok(VecEnv {
-            model,
+            model: Arc::new(model),
             copies,
             mode,
             actions: vec![0; n],
@@ -435,64 +436,26 @@ impl VecEnv {
         self.outputs(py)
     }
 
-    // ---- the scenario -------------------------------------------------------------------
-
+    /// The scenario (read-only, the same for every copy).
     #[getter]
-    fn scenario(&self) -> &'static str {
-        self.model.kind.name()
+    fn info(&self) -> ScenarioInfo {
+        ScenarioInfo::new(self.model.clone())
     }
 
+    /// `"next-step"` or `"same-step"`.
     #[getter]
-    fn observation(&self) -> &'static str {
-        self.model.observation.name()
+    fn autoreset(&self) -> PyResult<String> {
+        word(&self.mode)
     }
 
-    #[getter]
-    fn autoreset(&self) -> &'static str {
-        match self.mode {
-            Autoreset::NextStep => "next-step",
-            Autoreset::SameStep => "same-step",
-        }
-    }
-
-    #[getter]
-    fn num_states(&self) -> usize {
-        self.model.num_states()
-    }
-
-    #[getter]
-    fn num_actions(&self) -> usize {
-        self.model.num_actions()
-    }
-
-    #[getter]
-    fn max_steps(&self) -> usize {
-        self.model.max_steps
-    }
-
-    #[getter]
-    fn feature_names(&self) -> Vec<&'static str> {
-        FEATURE_NAMES.to_vec()
-    }
-
-    #[getter]
-    fn action_names(&self) -> Vec<&'static str> {
-        self.model.world.action_names().to_vec()
-    }
-
-    #[getter]
-    fn config_toml(&self) -> String {
-        self.model.valid.to_toml()
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
+    fn __repr__(&self) -> PyResult<String> {
+        Ok(format!(
             "aru._aru.VecEnv(num_envs={}, scenario={:?}, states={}, observation={:?}, autoreset={:?})",
             self.copies.len(),
             self.model.kind.name(),
             self.model.num_states(),
-            self.model.observation.name(),
-            self.autoreset()
-        )
+            self.model.observation.name()?,
+            self.autoreset()?
+        ))
     }
 }
