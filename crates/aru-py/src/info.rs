@@ -287,20 +287,9 @@ impl ScenarioInfo {
         d.set_item("start", (spec.start[0], spec.start[1]))?;
         d.set_item("goal", (spec.goal[0], spec.goal[1]))?;
         d.set_item("reward_rule", word(&spec.rule)?)?;
-        // The `markov` rule's step costs, from the scenario's own energy cost: north, south,
-        // east, west, and a step that goes nowhere (a bump).
-        let e = g.energy_cost();
-        let o = [0.0, 0.0, 0.0];
-        d.set_item(
-            "move_costs",
-            (
-                e.of(o, [0.0, cy, 0.0]),
-                e.of(o, [0.0, cy, 0.0]),
-                e.of(o, [cx, 0.0, 0.0]),
-                e.of(o, [cx, 0.0, 0.0]),
-            ),
-        )?;
-        d.set_item("bump_cost", e.of(o, o))?;
+        let (moves, bump) = g.move_costs();
+        d.set_item("move_costs", (moves[0], moves[1], moves[2], moves[3]))?;
+        d.set_item("bump_cost", bump)?;
         d.set_item("landing_bonus", spec.landing_bonus)?;
         d.set_item("max_steps", g.max_steps())?;
         let r = g.reward_fn();

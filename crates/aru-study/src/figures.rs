@@ -158,3 +158,47 @@ pub fn trajectory_map(
     )
     .map_err(StudyError::figure(title))
 }
+
+/// `aru map`'s figure: the metric over the area with the scene, the maximum and the
+/// non-convexity witness marked, titled by the metric, the altitude and the fronthaul model
+/// behind a rate that has the fronthaul in it.
+pub fn map_figure(
+    m: &aru_experiment::map::MapResult,
+    valid: &aru_config::Valid,
+) -> Result<Figure, StudyError> {
+    use aru_experiment::map::uses_fronthaul_rate;
+    use aru_uav::scene::FronthaulModel;
+    let s = &m.sampled;
+    let mut overlays = scene_overlays(&m.scene);
+    overlays
+        .markers
+        .extend(m.marks().into_iter().map(|k| Marker {
+            xy_m: k.xy_m,
+            label: k.label.into(),
+        }));
+    let fronthaul = match valid.spec().radio.fronthaul_model {
+        _ if !uses_fronthaul_rate(m.metric) => "",
+        FronthaulModel::Scalar => ", scalar fronthaul",
+        FronthaulModel::MimoErgodic => ", mimo-ergodic fronthaul",
+    };
+    let title = format!(
+        "{} at h = {} m{fronthaul}",
+        m.metric.name(),
+        m.summary.altitude_m
+    );
+    aru_report::heatmap(
+        &Heatmap {
+            title: &title,
+            x_label: "x (m)",
+            y_label: "y (m)",
+            colorbar_label: metric_label_for(m.metric, valid.spec().radio.objective),
+            xs: &s.xs,
+            ys: &s.ys,
+            values: &s.values,
+            overlays,
+        },
+        900,
+        800,
+    )
+    .map_err(StudyError::figure(&title))
+}

@@ -836,6 +836,23 @@ impl StepCosts {
 pub const MAX_PAPER_EXACT_STATES: usize = 16;
 
 impl GridWorld {
+    /// The `markov` rule's cost of a horizontal move north, south, east, west, and of a step
+    /// that goes nowhere (a bump), from the scenario's own energy cost.
+    pub fn move_costs(&self) -> ([f64; 4], f64) {
+        let e = &self.energy;
+        let [cx, cy] = self.cell_size_m();
+        let o = [0.0, 0.0, 0.0];
+        (
+            [
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [0.0, cy, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+                e.of(o, [cx, 0.0, 0.0]),
+            ],
+            e.of(o, o),
+        )
+    }
+
     /// The energy cost model of the `markov` rule.
     pub fn energy_cost(&self) -> &EnergyCost {
         &self.energy

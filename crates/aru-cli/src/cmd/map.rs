@@ -4,13 +4,11 @@
 
 use crate::output::{OutputSet, write_atomic, write_json};
 use crate::parse;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use aru_config::Builder;
-use aru_experiment::map::{compute_map, uses_fronthaul_rate};
+use aru_experiment::map::compute_map;
 use aru_front::files::flag;
-use aru_report::{Heatmap, Marker};
-use aru_study::figures::{metric_label_for, scene_overlays};
-use aru_uav::scene::FronthaulModel;
+use aru_study::figures::map_figure;
 use std::path::PathBuf;
 
 /// Arguments of `aru map`.
@@ -63,39 +61,7 @@ pub fn run(args: &MapArgs, mut base: Builder) -> Result<()> {
 
     write_atomic(&set.path("map.csv"), aru_front::tables::map(s).as_bytes())?;
 
-    let mut overlays = scene_overlays(&m.scene);
-    overlays
-        .markers
-        .extend(m.marks().into_iter().map(|k| Marker {
-            xy_m: k.xy_m,
-            label: k.label.into(),
-        }));
-    // The fronthaul model behind a rate that has the fronthaul in it.
-    let fronthaul = match valid.spec().radio.fronthaul_model {
-        _ if !uses_fronthaul_rate(m.metric) => "",
-        FronthaulModel::Scalar => ", scalar fronthaul",
-        FronthaulModel::MimoErgodic => ", mimo-ergodic fronthaul",
-    };
-    let title = format!(
-        "{} at h = {} m{fronthaul}",
-        m.metric.name(),
-        m.summary.altitude_m
-    );
-    let fig = aru_report::heatmap(
-        &Heatmap {
-            title: &title,
-            x_label: "x (m)",
-            y_label: "y (m)",
-            colorbar_label: metric_label_for(m.metric, valid.spec().radio.objective),
-            xs: &s.xs,
-            ys: &s.ys,
-            values: &s.values,
-            overlays,
-        },
-        900,
-        800,
-    )
-    .context("cannot draw the map")?;
+    let fig = map_figure(&m, &valid)?;
     write_atomic(&set.path("map.png"), &fig.png)?;
     write_atomic(&set.path("map.svg"), fig.svg.as_bytes())?;
     write_json(&set.path("summary.json"), &m.summary)?;
