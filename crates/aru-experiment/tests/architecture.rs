@@ -73,7 +73,11 @@ fn crates_depend_only_downwards() {
     assert_eq!(aru("aru-params"), set(&[]));
     assert_eq!(aru("aru-rl"), set(&[]), "aru-rl knows nothing of radios");
     assert_eq!(aru("aru-radio"), set(&[]));
-    assert_eq!(aru("aru-report"), set(&[]), "aru-report draws, knowing no scenario");
+    assert_eq!(
+        aru("aru-report"),
+        set(&[]),
+        "aru-report draws, knowing no scenario"
+    );
     assert_eq!(aru("aru-scene"), set(&["aru-params"]));
     assert_eq!(aru("aru-mimo"), set(&["aru-params", "aru-radio"]));
     // The scenario crate never imports the MIMO crate (nor candle through it).
@@ -85,7 +89,13 @@ fn crates_depend_only_downwards() {
     for (k, never) in [
         (
             "aru-config",
-            &["aru-experiment", "aru-study", "aru-front", "aru-cli", "aru-py"][..],
+            &[
+                "aru-experiment",
+                "aru-study",
+                "aru-front",
+                "aru-cli",
+                "aru-py",
+            ][..],
         ),
         (
             "aru-experiment",
@@ -165,7 +175,13 @@ fn libraries_do_no_file_or_terminal_io() {
     for k in LIBRARIES {
         for (m, p) in modules(k) {
             let c = code(&p);
-            for what in ["std::fs", "println!", "eprintln!", "print!(", "std::io::stdin"] {
+            for what in [
+                "std::fs",
+                "println!",
+                "eprintln!",
+                "print!(",
+                "std::io::stdin",
+            ] {
                 assert!(!c.contains(what), "{k}::{m} uses {what}");
             }
         }

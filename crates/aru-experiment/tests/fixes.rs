@@ -78,4 +78,3 @@ fn section_errors_name_their_own_keys() {
         );
     }
 }
-
