@@ -161,6 +161,7 @@ impl Spec {
             u.max_altitude_m,
             flown,
         );
+        let mission = c.section("mission", s.mission.check());
         let en = &s.energy;
         c.section("energy", en.check());
         if en.u_tip_mps.is_finite() && u.speed_mps.is_finite() && u.speed_mps > en.u_tip_mps {
@@ -223,8 +224,10 @@ impl Spec {
                 "use rl.scenario = \"grid\", or clear scene.file",
             );
         }
-        match (grid, updown) {
-            (Some(grid), Some(updown)) if c.out.is_empty() => Ok(Valid::new(self, grid, updown)),
+        match (grid, updown, mission) {
+            (Some(grid), Some(updown), Some(mission)) if c.out.is_empty() => {
+                Ok(Valid::new(self, grid, updown, mission))
+            }
             _ => Err(c.out),
         }
     }

@@ -14,6 +14,7 @@ use aru_scene::SceneFileParams;
 use aru_uav::energy::PowerModel;
 use aru_uav::grid::GridParams;
 use aru_uav::layout::{AreaParams, NodesParams, TowersParams};
+use aru_uav::mission::MissionParams;
 use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::{Metric, RadioParams};
 use aru_uav::uav::UavParams;
@@ -42,6 +43,8 @@ pub struct Spec {
     pub grid: GridParams,
     /// `[updown]`.
     pub updown: UpDownParams,
+    /// `[mission]`.
+    pub mission: MissionParams,
     /// `[energy]`: the rotary-wing power model itself.
     pub energy: PowerModel,
     /// `[mimo]`.

@@ -8,6 +8,7 @@ use aru_rl::{Algorithm, Schedule};
 use aru_uav::energy::PowerModel;
 use aru_uav::grid::{GridChecked, GridSpec};
 use aru_uav::layout::LayoutSpec;
+use aru_uav::mission::{MissionChecked, MissionSpec};
 use aru_uav::scenario::ScenarioKind;
 use aru_uav::scene::SceneSpec;
 use aru_uav::uav::UavFlight;
@@ -20,6 +21,7 @@ pub struct Valid {
     spec: Spec,
     grid: GridChecked,
     updown: UpDownChecked,
+    mission: MissionChecked,
     /// The parsed scene file, when `scene.file` is set (attached by `Builder::build`).
     city: Option<City>,
 }
@@ -43,11 +45,17 @@ impl PartialEq for City {
 }
 
 impl Valid {
-    pub(crate) fn new(spec: Spec, grid: GridChecked, updown: UpDownChecked) -> Self {
+    pub(crate) fn new(
+        spec: Spec,
+        grid: GridChecked,
+        updown: UpDownChecked,
+        mission: MissionChecked,
+    ) -> Self {
         Self {
             spec,
             grid,
             updown,
+            mission,
             city: None,
         }
     }
@@ -139,6 +147,11 @@ impl Valid {
         UpDownSpec::new(&self.updown, &self.grid, &self.uav_flight())
     }
 
+    /// The mission parameters.
+    pub fn mission_spec(&self) -> MissionSpec {
+        MissionSpec::new(&self.mission, &self.uav_flight())
+    }
+
     /// The learning parameters of `algorithm` over `episodes` episodes with step limit
     /// `max_steps`.
     pub fn learn_config(
@@ -183,6 +196,9 @@ impl Valid {
         match kind {
             ScenarioKind::Grid => self.grid_spec().states_actions(),
             ScenarioKind::Updown => self.updown_spec().states_actions(),
+            ScenarioKind::Mission => self
+                .mission_spec()
+                .states_actions([self.spec.area.x_m, self.spec.area.y_m]),
         }
     }
 

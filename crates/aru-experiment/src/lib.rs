@@ -19,6 +19,7 @@
 pub mod energy;
 pub mod error;
 pub mod eval;
+pub mod import;
 pub mod limits;
 pub mod link;
 pub mod map;

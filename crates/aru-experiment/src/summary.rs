@@ -282,7 +282,7 @@ impl TrainSummary {
             flight_length_m: f.flight_length_m,
             flight_time_s: f.flight_time_s,
             flight_energy_j: f.flight_energy_j,
-            reward_rule: setup.world.rule().name(),
+            reward_rule: setup.world.rule_name(),
             best_expected_return: optimum.value,
             optimum_kind: optimum.kind,
             optimum_method: optimum.method.clone(),

@@ -8,6 +8,7 @@ use aru_config::Valid;
 use aru_rl::{Env, FiniteMdp, Step};
 use aru_uav::cells::KnownModel;
 use aru_uav::grid::GridWorld;
+use aru_uav::mission::Mission;
 use aru_uav::reward::RewardRule;
 use aru_uav::scenario::Optimum;
 use aru_uav::scenario::Scenario;
@@ -40,6 +41,7 @@ macro_rules! worlds {
 worlds! {
     Grid(GridWorld),
     Updown(UpDown),
+    Mission(Mission),
 }
 
 impl World {
@@ -60,6 +62,9 @@ impl World {
             ScenarioKind::Updown => World::Updown(Box::new(
                 UpDown::new(scene, &valid.updown_spec()).map_err(scenario_error)?,
             )),
+            ScenarioKind::Mission => World::Mission(Box::new(
+                Mission::new(scene, &valid.mission_spec()).map_err(scenario_error)?,
+            )),
         })
     }
 }
@@ -79,6 +84,10 @@ impl Env for World {
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Step {
         dispatch!(self, w => w.step(action, rng))
     }
+    #[inline]
+    fn legal_actions(&self, state: usize) -> u64 {
+        dispatch!(self, w => w.legal_actions(state))
+    }
 }
 
 impl Scenario for World {
@@ -88,8 +97,14 @@ impl Scenario for World {
     fn scene(&self) -> &Scene {
         dispatch!(self, w => Scenario::scene(&**w))
     }
-    fn metric(&self) -> Metric {
+    fn metric(&self) -> Option<Metric> {
         dispatch!(self, w => Scenario::metric(&**w))
+    }
+    fn metric_name(&self) -> &'static str {
+        dispatch!(self, w => Scenario::metric_name(&**w))
+    }
+    fn metric_unit(&self) -> &'static str {
+        dispatch!(self, w => Scenario::metric_unit(&**w))
     }
     fn action_names(&self) -> &'static [&'static str] {
         dispatch!(self, w => Scenario::action_names(&**w))
@@ -130,8 +145,11 @@ impl Scenario for World {
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         dispatch!(self, w => Scenario::cell_edges_m(&**w))
     }
-    fn rule(&self) -> RewardRule {
+    fn rule(&self) -> Option<RewardRule> {
         dispatch!(self, w => Scenario::rule(&**w))
+    }
+    fn rule_name(&self) -> &'static str {
+        dispatch!(self, w => Scenario::rule_name(&**w))
     }
     fn step_time_s(&self) -> f64 {
         dispatch!(self, w => Scenario::step_time_s(&**w))

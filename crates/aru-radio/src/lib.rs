@@ -5,6 +5,7 @@
 //! * [`table`]: the A2G path loss tabulated over horizontal distance at one height
 //!   difference (piecewise cubic, no transcendental call per evaluation).
 //! * [`budget`]: thermal noise, dB/linear conversions, SINR with interferers, Shannon rate.
+//! * [`logdistance`]: the log-distance path loss with an NLoS excess, and a user's rate.
 //! * [`fronthaul_map`]: [`FronthaulRateMap`], a fronthaul rate given on a grid of positions
 //!   times altitude levels (aru-mimo computes the nodes), interpolated for per-step queries.
 //!
@@ -13,6 +14,7 @@
 
 pub mod budget;
 pub mod fronthaul_map;
+pub mod logdistance;
 pub mod propagation;
 pub mod table;
 
@@ -20,6 +22,7 @@ pub use budget::{
     db_to_linear, dbm_to_mw, linear_to_db, mw_to_dbm, shannon_rate_bps_hz, sinr_db, sinr_linear,
     thermal_noise_dbm,
 };
+pub use logdistance::{LogDistance, dbm_to_w, user_rate_bps_hz};
 pub use fronthaul_map::{FronthaulGrid, FronthaulMapError, FronthaulNode, FronthaulRateMap};
 pub use propagation::{
     A2gModel, Environment, EnvironmentName, LosModel, PathLoss, SPEED_OF_LIGHT_MPS,

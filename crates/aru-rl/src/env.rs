@@ -18,8 +18,9 @@ pub struct Step {
 
 /// A finite-state, finite-action episodic environment.
 ///
-/// States are `0..num_states()`, actions `0..num_actions()` (every action is allowed in every
-/// state). Every random draw comes from the RNG passed in, so a seeded RNG makes a run
+/// States are `0..num_states()`, actions `0..num_actions()`. By default every action is
+/// allowed in every state; an environment that masks actions says which are legal in
+/// [`Env::legal_actions`], and the learners then only choose and bootstrap over those. Every random draw comes from the RNG passed in, so a seeded RNG makes a run
 /// reproducible. Implementations must not allocate in `step`.
 pub trait Env {
     /// Number of states.
@@ -30,4 +31,11 @@ pub trait Env {
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> usize;
     /// Takes `action` in the current state.
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Step;
+    /// The actions legal in `state` as a bit set (bit `a` set: action `a` is legal), at least
+    /// one in every state an episode can be in; every action by default. At most 64 actions
+    /// can be masked.
+    #[inline]
+    fn legal_actions(&self, _state: usize) -> u64 {
+        u64::MAX
+    }
 }

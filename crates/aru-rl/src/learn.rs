@@ -13,11 +13,14 @@
 //!   image. Actions are epsilon-greedy on `(QA + QB) / 2`, which is the table returned.
 //!
 //! Then `Q(s, a) += alpha * (T - Q(s, a))`. At termination the target is `r` (no bootstrap);
+//! in an environment that masks actions ([`Env::legal_actions`]) every choice, maximum and
+//! expectation above ranges over the legal actions of the state (exploration uniform over
+//! them), and the returned table carries the masks;
 //! at truncation (the environment's `truncated` flag, or `max_steps` steps) the target
 //! bootstraps as usual and the episode ends. Nothing is allocated per step.
 
 use crate::env::Env;
-use crate::qtable::{QTable, argmax_lowest, row_max};
+use crate::qtable::{QTable, full_mask, masked_max, row_max};
 use crate::schedule::{Schedule, ScheduleError};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -242,6 +245,51 @@ pub fn epsilon_greedy<R: Rng + ?Sized>(row: &[f64], eps: f64, rng: &mut R) -> us
     greedy_random_tie(row, rng)
 }
 
+/// [`epsilon_greedy`] over the legal actions `mask` (non-empty) of a row: with probability
+/// `eps` a uniform legal action, else a greedy legal one with ties broken uniformly at random.
+/// With every action legal it is [`epsilon_greedy`], draw for draw.
+#[inline]
+pub fn epsilon_greedy_legal<R: Rng + ?Sized>(row: &[f64], mask: u64, eps: f64, rng: &mut R) -> usize {
+    if mask == full_mask(row.len()) {
+        return epsilon_greedy(row, eps, rng);
+    }
+    if eps > 0.0 && rng.random::<f64>() < eps {
+        return nth_bit(mask, rng.random_range(0..mask.count_ones() as usize));
+    }
+    let m = masked_max(row, mask);
+    let mut count = 0usize;
+    let mut bits = mask;
+    while bits != 0 {
+        let i = bits.trailing_zeros() as usize;
+        if row[i] == m {
+            count += 1;
+        }
+        bits &= bits - 1;
+    }
+    let mut k = if count > 1 { rng.random_range(0..count) } else { 0 };
+    let mut bits = mask;
+    while bits != 0 {
+        let i = bits.trailing_zeros() as usize;
+        if row[i] == m {
+            if k == 0 {
+                return i;
+            }
+            k -= 1;
+        }
+        bits &= bits - 1;
+    }
+    mask.trailing_zeros() as usize
+}
+
+/// The index of the `k`-th set bit of `mask` (from the lowest).
+#[inline]
+fn nth_bit(mut mask: u64, k: usize) -> usize {
+    for _ in 0..k {
+        mask &= mask - 1;
+    }
+    mask.trailing_zeros() as usize
+}
+
 /// A greedy action, ties broken uniformly at random (one draw only when there is a tie).
 #[inline]
 pub fn greedy_random_tie<R: Rng + ?Sized>(row: &[f64], rng: &mut R) -> usize {
@@ -272,11 +320,20 @@ pub fn greedy_random_tie<R: Rng + ?Sized>(row: &[f64], rng: &mut R) -> usize {
     best
 }
 
-/// Expected value of a row under epsilon-greedy with uniform ties.
+/// Expected value of a row under epsilon-greedy with uniform ties, over the legal actions.
 #[inline]
-fn expected_value(row: &[f64], eps: f64) -> f64 {
-    let mean = row.iter().sum::<f64>() / row.len() as f64;
-    eps * mean + (1.0 - eps) * row_max(row)
+fn expected_value(row: &[f64], mask: u64, eps: f64) -> f64 {
+    if mask == full_mask(row.len()) {
+        let mean = row.iter().sum::<f64>() / row.len() as f64;
+        return eps * mean + (1.0 - eps) * row_max(row);
+    }
+    let mut sum = 0.0;
+    let mut bits = mask;
+    while bits != 0 {
+        sum += row[bits.trailing_zeros() as usize];
+        bits &= bits - 1;
+    }
+    eps * (sum / mask.count_ones() as f64) + (1.0 - eps) * masked_max(row, mask)
 }
 
 /// Runs `cfg.episodes` episodes of `cfg.algorithm` on `env`, calling `observer` after every
@@ -439,13 +496,18 @@ where
             num_actions: na,
         });
     }
-    let mut q = QTable::new(ns, na, cfg.q_init);
+    let legal = legal_masks(env, ns, na)?;
+    let table = |n: usize, init: f64| {
+        let q = QTable::new(n, na, init);
+        match (&legal, n) {
+            (Some(l), n) if n == ns => q.with_legal(l.clone()).expect("masks checked"),
+            _ => q,
+        }
+    };
+    let mut q = table(ns, cfg.q_init);
     let double = cfg.algorithm == Algorithm::DoubleQ;
     let (mut qa, mut qb) = if double {
-        (
-            QTable::new(ns, na, cfg.q_init),
-            QTable::new(ns, na, cfg.q_init),
-        )
+        (table(ns, cfg.q_init), table(ns, cfg.q_init))
     } else {
         (QTable::new(0, na, 0.0), QTable::new(0, na, 0.0))
     };
@@ -511,6 +573,32 @@ where
     })
 }
 
+/// The legal actions of every state, `None` when the environment masks nothing.
+fn legal_masks<E: Env + ?Sized>(
+    env: &E,
+    ns: usize,
+    na: usize,
+) -> Result<Option<Vec<u64>>, LearnError> {
+    let full = full_mask(na);
+    let masks: Vec<u64> = (0..ns).map(|s| env.legal_actions(s) & full).collect();
+    if masks.iter().all(|&m| m == full) {
+        return Ok(None);
+    }
+    if na > 64 {
+        return Err(LearnError::Invalid {
+            field: "actions",
+            message: format!("{na} actions: at most 64 can be masked"),
+        });
+    }
+    if let Some(s) = masks.iter().position(|&m| m == 0) {
+        return Err(LearnError::Invalid {
+            field: "actions",
+            message: format!("state {s} has no legal action"),
+        });
+    }
+    Ok(Some(masks))
+}
+
 const Q_LEARNING: u8 = 0;
 const SARSA: u8 = 1;
 const EXPECTED_SARSA: u8 = 2;
@@ -547,8 +635,16 @@ where
         max_steps,
     } = *ctx;
     let na = q.num_actions();
+    let masked = q.is_masked();
+    let choose = |q: &QTable, s: usize, rng: &mut R| {
+        if masked {
+            epsilon_greedy_legal(q.row(s), q.legal(s), eps, rng)
+        } else {
+            epsilon_greedy(q.row(s), eps, rng)
+        }
+    };
     let mut s = start;
-    let mut a = epsilon_greedy(q.row(s), eps, rng);
+    let mut a = choose(q, s, rng);
     let mut g = 0.0;
     let mut gd = 0.0;
     let mut disc = 1.0;
@@ -578,7 +674,7 @@ where
                 let boot = if st.terminated {
                     0.0
                 } else {
-                    next_a = epsilon_greedy(q.row(s2), eps, rng);
+                    next_a = choose(q, s2, rng);
                     gamma * q.get(s2, next_a)
                 };
                 let e = q.values_mut();
@@ -588,7 +684,7 @@ where
                 let boot = if st.terminated {
                     0.0
                 } else {
-                    gamma * expected_value(q.row(s2), eps)
+                    gamma * expected_value(q.row(s2), q.legal(s2), eps)
                 };
                 let e = q.values_mut();
                 e[i] += alpha * (r + boot - e[i]);
@@ -602,7 +698,7 @@ where
                 let boot = if st.terminated {
                     0.0
                 } else {
-                    gamma * other.get(s2, argmax_lowest(upd.row(s2)))
+                    gamma * other.get(s2, upd.greedy_action(s2))
                 };
                 let e = upd.values_mut();
                 e[i] += alpha * (r + boot - e[i]);
@@ -614,7 +710,7 @@ where
         }
         s = s2;
         a = if next_a == usize::MAX {
-            epsilon_greedy(q.row(s), eps, rng)
+            choose(q, s, rng)
         } else {
             next_a
         };

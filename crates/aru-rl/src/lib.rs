@@ -28,7 +28,7 @@ pub use learn::{
     Algorithm, EpisodeRecord, GammaSelection, LearnConfig, LearnError, LearnOutcome, Rollout,
 };
 pub use mdp::{FiniteMdp, MdpError, Transition};
-pub use qtable::QTable;
+pub use qtable::{QTable, full_mask};
 pub use schedule::{Schedule, ScheduleKind};
 
 /// The README's examples, compiled and run as doctests.

@@ -6,12 +6,19 @@ use serde::{Deserialize, Serialize};
 ///
 /// Serialises as `{"num_states": S, "num_actions": A, "values": [...]}`; deserialising checks
 /// that `values` has `S * A` entries.
+///
+/// A table of an environment that masks actions ([`crate::Env::legal_actions`]) also carries
+/// the legal actions of every state (`"legal"`, one bit set per legal action): its maximum and
+/// its greedy action then range over the legal actions only, and its other entries are never
+/// read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "QTableData")]
 pub struct QTable {
     num_states: usize,
     num_actions: usize,
     values: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    legal: Option<Vec<u64>>,
 }
 
 #[derive(Deserialize)]
@@ -19,6 +26,8 @@ struct QTableData {
     num_states: usize,
     num_actions: usize,
     values: Vec<f64>,
+    #[serde(default)]
+    legal: Option<Vec<u64>>,
 }
 
 impl TryFrom<QTableData> for QTable {
@@ -32,10 +41,24 @@ impl TryFrom<QTableData> for QTable {
                 d.num_actions
             ));
         }
+        if let Some(legal) = &d.legal {
+            if legal.len() != d.num_states {
+                return Err(format!(
+                    "legal has {} entries, expected num_states = {}",
+                    legal.len(),
+                    d.num_states
+                ));
+            }
+            let full = full_mask(d.num_actions);
+            if let Some(s) = legal.iter().position(|&m| m & full == 0) {
+                return Err(format!("legal[{s}] allows no action"));
+            }
+        }
         Ok(QTable {
             num_states: d.num_states,
             num_actions: d.num_actions,
             values: d.values,
+            legal: d.legal,
         })
     }
 }
@@ -47,6 +70,36 @@ impl QTable {
             num_states,
             num_actions,
             values: vec![init; num_states * num_actions],
+            legal: None,
+        }
+    }
+
+    /// The table restricted to the legal actions of every state (`legal[s]`, bit `a` set when
+    /// action `a` is legal; the bits above the action count are ignored). `None` when a mask
+    /// has the wrong length or allows no action in some state. A mask that allows every action
+    /// everywhere leaves the table unmasked.
+    pub fn with_legal(mut self, legal: Vec<u64>) -> Option<QTable> {
+        let full = full_mask(self.num_actions);
+        if legal.len() != self.num_states || legal.iter().any(|&m| m & full == 0) {
+            return None;
+        }
+        let legal: Vec<u64> = legal.into_iter().map(|m| m & full).collect();
+        self.legal = (!legal.iter().all(|&m| m == full)).then_some(legal);
+        Some(self)
+    }
+
+    /// Whether the table masks some action.
+    #[inline]
+    pub fn is_masked(&self) -> bool {
+        self.legal.is_some()
+    }
+
+    /// The legal actions of `state` as a bit set (every action when unmasked).
+    #[inline]
+    pub fn legal(&self, state: usize) -> u64 {
+        match &self.legal {
+            Some(l) => l[state],
+            None => full_mask(self.num_actions),
         }
     }
 
@@ -56,6 +109,7 @@ impl QTable {
             num_states,
             num_actions,
             values,
+            legal: None,
         })
     }
 
@@ -89,15 +143,21 @@ impl QTable {
         let a = self.num_actions;
         &mut self.values[state * a..state * a + a]
     }
-    /// `max_a Q(s, a)`.
+    /// `max_a Q(s, a)` over the legal actions.
     #[inline]
     pub fn max(&self, state: usize) -> f64 {
-        row_max(self.row(state))
+        match &self.legal {
+            None => row_max(self.row(state)),
+            Some(l) => masked_max(self.row(state), l[state]),
+        }
     }
-    /// The greedy action in `s`, ties broken by the lowest action index (deterministic).
+    /// The greedy legal action in `s`, ties broken by the lowest action index (deterministic).
     #[inline]
     pub fn greedy_action(&self, state: usize) -> usize {
-        argmax_lowest(self.row(state))
+        match &self.legal {
+            None => argmax_lowest(self.row(state)),
+            Some(l) => masked_argmax_lowest(self.row(state), l[state]),
+        }
     }
     /// The greedy action of every state (lowest index on ties).
     pub fn greedy_policy(&self) -> Vec<usize> {
@@ -124,6 +184,41 @@ impl QTable {
     pub fn is_finite(&self) -> bool {
         self.values.iter().all(|v| v.is_finite())
     }
+}
+
+/// The bit set of all `num_actions` actions.
+#[inline]
+pub fn full_mask(num_actions: usize) -> u64 {
+    if num_actions >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << num_actions) - 1
+    }
+}
+
+/// Maximum of a row over the actions of a non-empty `mask`.
+#[inline]
+pub(crate) fn masked_max(row: &[f64], mask: u64) -> f64 {
+    row[masked_argmax_lowest(row, mask)]
+}
+
+/// Index of the maximum over the actions of a non-empty `mask`, lowest index on ties.
+#[inline]
+pub(crate) fn masked_argmax_lowest(row: &[f64], mask: u64) -> usize {
+    let mut bits = mask;
+    let mut best = bits.trailing_zeros() as usize;
+    let mut m = row[best];
+    bits &= bits - 1;
+    while bits != 0 {
+        let i = bits.trailing_zeros() as usize;
+        let v = row[i];
+        if v > m || m.is_nan() {
+            m = v;
+            best = i;
+        }
+        bits &= bits - 1;
+    }
+    best
 }
 
 /// Maximum of a non-empty row (NaN entries are ignored unless all are NaN).
@@ -186,5 +281,30 @@ mod tests {
                 .to_string()
                 .contains("values has 1 entries")
         );
+    }
+
+    #[test]
+    fn masked_tables_range_over_legal_actions() {
+        let mut q = QTable::new(2, 4, 0.0).with_legal(vec![0b1010, 0b0001]).unwrap();
+        q.set(0, 0, 9.0); // illegal: never the maximum
+        q.set(0, 1, -2.0);
+        q.set(0, 3, -1.0);
+        q.set(1, 0, -5.0);
+        assert_eq!(q.greedy_action(0), 3);
+        assert_eq!(q.max(0), -1.0);
+        assert_eq!(q.greedy_action(1), 0);
+        assert_eq!(q.max(1), -5.0);
+        assert_eq!(q.legal(0), 0b1010);
+        let s = serde_json::to_string(&q).unwrap();
+        assert!(s.ends_with(r#""legal":[10,1]}"#), "{s}");
+        let back: QTable = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, q);
+        // A mask that allows everything leaves the table unmasked; an empty one is refused.
+        assert!(!QTable::new(1, 2, 0.0).with_legal(vec![0b11]).unwrap().is_masked());
+        assert!(QTable::new(1, 2, 0.0).with_legal(vec![0b100]).is_none());
+        let bad = serde_json::from_str::<QTable>(
+            r#"{"num_states":1,"num_actions":2,"values":[0.0,0.0],"legal":[0]}"#,
+        );
+        assert!(bad.unwrap_err().to_string().contains("allows no action"));
     }
 }

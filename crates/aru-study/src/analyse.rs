@@ -495,7 +495,7 @@ impl PartRun {
         let o = self.optimum(variant);
         VariantOut {
             label: self.def.labels[variant].clone(),
-            reward_rule: setup.world.rule().name(),
+            reward_rule: setup.world.rule_name(),
             best_expected_return: o.value,
             optimum_kind: o.kind,
             optimum_method: o.method.clone(),

@@ -1048,8 +1048,8 @@ impl crate::scenario::Scenario for GridWorld {
     fn scene(&self) -> &Scene {
         &self.scene
     }
-    fn metric(&self) -> Metric {
-        self.spec.metric
+    fn metric(&self) -> Option<Metric> {
+        Some(self.spec.metric)
     }
     fn action_names(&self) -> &'static [&'static str] {
         &ACTION_NAMES[..self.num_actions]
@@ -1091,8 +1091,8 @@ impl crate::scenario::Scenario for GridWorld {
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         self.grid.edges_m()
     }
-    fn rule(&self) -> RewardRule {
-        self.spec.rule
+    fn rule(&self) -> Option<RewardRule> {
+        Some(self.spec.rule)
     }
     fn step_time_s(&self) -> f64 {
         self.energy.step_time_s

@@ -4,9 +4,9 @@
 //! * [`scene`]: a layout plus its radio parameters; link metrics at any UAV position,
 //!   tower association, the problem's objective with its feasibility.
 //! * [`convexity`]: search for a non-convexity witness of a function sampled on a grid.
-//! * [`uav`], [`layout`], [`scene`], [`grid`], [`updown`], [`energy`]: each owns the parameter
-//!   section of the configuration it reads (`[uav]`, `[area]`/`[nodes]`/`[towers]`,
-//!   `[radio]`, `[grid]`, `[updown]`, `[energy]`) as a serde struct whose
+//! * [`uav`], [`layout`], [`scene`], [`grid`], [`updown`], [`mission`], [`energy`]: each owns
+//!   the parameter section of the configuration it reads (`[uav]`, `[area]`/`[nodes]`/
+//!   `[towers]`, `[radio]`, `[grid]`, `[updown]`, `[mission]`, `[energy]`) as a serde struct whose
 //!   [`aru_params::Section::check`] reports every field out of range by its own name.
 //!
 //! This crate does no file or terminal I/O; every random draw takes an explicit RNG.
@@ -17,6 +17,7 @@ pub mod energy;
 pub mod features;
 pub mod grid;
 pub mod layout;
+pub mod mission;
 pub mod reward;
 pub mod scenario;
 pub mod scene;

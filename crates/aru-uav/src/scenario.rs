@@ -18,6 +18,8 @@ pub enum ScenarioKind {
     Grid,
     /// Scenario 2, the up/down MDP (docs/model.md §7).
     Updown,
+    /// Scenario 3, the mission with a budget over ground users (docs/model.md §11).
+    Mission,
 }
 
 impl ScenarioKind {
@@ -26,6 +28,7 @@ impl ScenarioKind {
         match self {
             Self::Grid => "grid",
             Self::Updown => "updown",
+            Self::Mission => "mission",
         }
     }
 }
@@ -80,12 +83,21 @@ impl Optimum {
 
 /// A scenario of the aerial radio unit: an environment with a known model and a geometry.
 pub trait Scenario: Env + Clone + Send + Sync {
-    /// The scenario's name, as typed in `rl.scenario` (`grid`, `updown`).
+    /// The scenario's name, as typed in `rl.scenario` (`grid`, `updown`, `mission`).
     fn name(&self) -> &'static str;
     /// The scene the UAV flies over.
     fn scene(&self) -> &Scene;
-    /// The link metric behind the reward.
-    fn metric(&self) -> Metric;
+    /// The scene's link metric behind the reward; `None` when the scenario has its own (the
+    /// mission's user metric), named by [`Scenario::metric_name`].
+    fn metric(&self) -> Option<Metric>;
+    /// The name of the metric behind the reward.
+    fn metric_name(&self) -> &'static str {
+        self.metric().map_or("metric", Metric::name)
+    }
+    /// Its unit.
+    fn metric_unit(&self) -> &'static str {
+        self.metric().map_or("", Metric::unit)
+    }
     /// The names of the actions, indexed by action number.
     fn action_names(&self) -> &'static [&'static str];
     /// The known model: every transition with its probability and expected reward.
@@ -112,8 +124,12 @@ pub trait Scenario: Env + Clone + Send + Sync {
     fn last_metric(&self) -> f64;
     /// The cell edges along x and y, m (for figures).
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>);
-    /// The reward rule.
-    fn rule(&self) -> RewardRule;
+    /// The gridworld's reward rule, where the scenario has one.
+    fn rule(&self) -> Option<RewardRule>;
+    /// The reward rule's name (`markov`, `paper`, `mission`).
+    fn rule_name(&self) -> &'static str {
+        self.rule().map_or("none", RewardRule::name)
+    }
     /// The time of one step, s: a step that goes nowhere hovers that long.
     fn step_time_s(&self) -> f64;
     /// The state's place in a plan of the scenario, `(column, row, layer)`, for text and

@@ -254,6 +254,7 @@ pub struct Scene {
     noise_mw: f64,
     uav_tx_power_dbm: f64,
     noise_dbm: f64,
+    noise_figure_db: f64,
     array_gain_db: f64,
     /// The ergodic MIMO fronthaul rate over positions and altitude levels, when set; shared
     /// by the clones of a scene (every world built from it).
@@ -285,6 +286,7 @@ impl Scene {
             noise_mw: 10f64.powf(noise_dbm / 10.0),
             uav_tx_power_dbm: spec.uav_tx_power_dbm,
             noise_dbm,
+            noise_figure_db: spec.noise_figure_db,
             array_gain_db: linear_to_db(spec.tower_antennas.max(1) as f64),
             fronthaul_map: None,
             interference: spec.access_interference,
@@ -367,6 +369,11 @@ impl Scene {
     /// Thermal noise power, dBm.
     pub fn noise_dbm(&self) -> f64 {
         self.noise_dbm
+    }
+
+    /// The receiver's noise figure, dB.
+    pub fn noise_figure_db(&self) -> f64 {
+        self.noise_figure_db
     }
 
     /// The access model of sub-region `i`.

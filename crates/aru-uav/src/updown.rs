@@ -627,8 +627,8 @@ impl crate::scenario::Scenario for UpDown {
     fn scene(&self) -> &Scene {
         &self.scene
     }
-    fn metric(&self) -> Metric {
-        self.spec.metric
+    fn metric(&self) -> Option<Metric> {
+        Some(self.spec.metric)
     }
     fn action_names(&self) -> &'static [&'static str] {
         &ACTION_NAMES
@@ -669,8 +669,8 @@ impl crate::scenario::Scenario for UpDown {
     fn cell_edges_m(&self) -> (Vec<f64>, Vec<f64>) {
         self.grid.edges_m()
     }
-    fn rule(&self) -> RewardRule {
-        self.spec.rule
+    fn rule(&self) -> Option<RewardRule> {
+        Some(self.spec.rule)
     }
     fn step_time_s(&self) -> f64 {
         self.energy.step_time_s
