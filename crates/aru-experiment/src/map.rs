@@ -51,6 +51,38 @@ pub fn sample(scene: &Scene, metric: Metric, altitude_m: f64, resolution_m: f64)
     Sampled { xs, ys, values }
 }
 
+/// The map behind a scenario's figures: its scene metric sampled every `resolution_m` at
+/// `altitude_m`, or, for a scenario with its own per-cell metric (the mission), that metric at
+/// the cells' middles (NaN where a cell is blocked).
+pub fn scenario_map(world: &crate::World, altitude_m: f64, resolution_m: f64) -> Sampled {
+    use aru_uav::scenario::Scenario;
+    if let Some(metric) = world.metric() {
+        return sample(world.scene(), metric, altitude_m, resolution_m);
+    }
+    match world {
+        crate::World::Mission(m) => {
+            let (nx, ny) = m.shape();
+            let (ex, ey) = world.cell_edges_m();
+            let mid = |e: &[f64]| e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+            let values = (0..nx * ny)
+                .map(|c| {
+                    if m.is_blocked_cell(c) {
+                        f64::NAN
+                    } else {
+                        m.cell_metric()[c]
+                    }
+                })
+                .collect();
+            Sampled {
+                xs: mid(&ex),
+                ys: mid(&ey),
+                values,
+            }
+        }
+        _ => sample(world.scene(), Metric::AccessPl, altitude_m, resolution_m),
+    }
+}
+
 /// What `aru map` reports (`summary.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct MapSummary {

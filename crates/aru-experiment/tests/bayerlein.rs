@@ -6,9 +6,9 @@
 //! optimum by a backward induction written in that script.
 
 use aru_config::Builder;
+use aru_experiment::Policy as _;
 use aru_experiment::import::cfoh_q_table;
 use aru_experiment::{Setup, World};
-use aru_experiment::Policy as _;
 use aru_rl::Env;
 use aru_uav::mission::{EAST, Mission, NORTH, SOUTH, WEST};
 use aru_uav::scenario::{OptimumKind, Scenario, ScenarioKind};
@@ -117,13 +117,20 @@ fn rewards_and_end_flags_equal_cfoh_on_hand_written_flights() {
             let step = w.step(action(a.as_u64().unwrap()), &mut rng);
             let [col, row, t] = [0, 1, 2].map(|i| st["state"][i].as_u64().unwrap() as usize);
             assert_eq!(step.next_state, t * 225 + cell(col, row), "{name}: state");
-            assert_eq!(step.reward, st["reward"].as_f64().unwrap(), "{name}: reward at {t}");
+            assert_eq!(
+                step.reward,
+                st["reward"].as_f64().unwrap(),
+                "{name}: reward at {t}"
+            );
             let ends = st["terminated"].as_bool().unwrap() || st["truncated"].as_bool().unwrap();
             assert_eq!(step.terminated, ends, "{name}: end at move {t}");
             total += step.reward;
         }
         let theirs = p["total"].as_f64().unwrap();
-        assert!((total - theirs).abs() <= 1e-12 * theirs.abs(), "{name}: {total} vs {theirs}");
+        assert!(
+            (total - theirs).abs() <= 1e-12 * theirs.abs(),
+            "{name}: {total} vs {theirs}"
+        );
     }
 }
 
@@ -133,7 +140,11 @@ fn exact_optimum_equals_an_independent_induction_and_no_saved_table_beats_it() {
     let s = setup(&[]);
     assert_eq!(s.optimum.kind, OptimumKind::Exact);
     let theirs = o["optimum"]["value"].as_f64().unwrap();
-    assert!((s.optimum.value - theirs).abs() < 1e-9, "{} vs {theirs}", s.optimum.value);
+    assert!(
+        (s.optimum.value - theirs).abs() < 1e-9,
+        "{} vs {theirs}",
+        s.optimum.value
+    );
     // Flying the optimal action sequence of the oracle gives the same value here.
     let m = mission(&s);
     let actions: Vec<usize> = o["optimum"]["actions"]
@@ -164,15 +175,30 @@ fn saved_tables_imported_fly_as_in_cfoh() {
     let o = oracle();
     let s = setup(&[]);
     let m = mission(&s);
-    for (key, file) in [("q_learning", "Q-Learning-load.json"), ("sarsa", "SARSA-load.json")] {
+    for (key, file) in [
+        ("q_learning", "Q-Learning-load.json"),
+        ("sarsa", "SARSA-load.json"),
+    ] {
         let text = std::fs::read_to_string(PathBuf::from(&dir).join(file)).unwrap();
         let imp = cfoh_q_table(&text, m).unwrap();
         let mut w = s.world.clone();
-        let t = aru_experiment::run::fly(&s, &mut w, &imp.q, &mut aru_experiment::rng::stream_rng(1, aru_experiment::rng::Stream::Evaluation));
+        let t = aru_experiment::run::fly(
+            &s,
+            &mut w,
+            &imp.q,
+            &mut aru_experiment::rng::stream_rng(1, aru_experiment::rng::Stream::Evaluation),
+        );
         let theirs = o["saved_table"][key]["total_return"].as_f64().unwrap();
-        assert!((t.return_ - theirs).abs() < 1e-9, "{file}: {} vs {theirs}", t.return_);
+        assert!(
+            (t.return_ - theirs).abs() < 1e-9,
+            "{file}: {} vs {theirs}",
+            t.return_
+        );
         assert!(t.reached_goal, "{file} lands");
-        assert_eq!(imp.states, o["saved_table"][key]["states_in_table"].as_u64().unwrap() as usize);
+        assert_eq!(
+            imp.states,
+            o["saved_table"][key]["states_in_table"].as_u64().unwrap() as usize
+        );
     }
 }
 
@@ -201,7 +227,10 @@ fn importer_reads_cfoh_keys_and_keeps_the_legal_moves() {
     let text = r#"{"(0,14,0)": [5.0, 0.0, 0.0, 4.0], "(1,13,2)": [1.0, 2.0, 3.0, 9.0],
                    "round": 12, "epsilon": 0.5}"#;
     let imp = cfoh_q_table(text, m).unwrap();
-    assert_eq!((imp.states, imp.round, imp.epsilon), (2, Some(12), Some(0.5)));
+    assert_eq!(
+        (imp.states, imp.round, imp.epsilon),
+        (2, Some(12), Some(0.5))
+    );
     assert_eq!(imp.q.action(m.state_of(0, 0, 0)), NORTH);
     assert_eq!(imp.q.action(m.state_of(1, 1, 2)), EAST);
     // At the start (bottom-left) south and west are off the grid: never chosen.

@@ -103,13 +103,13 @@ impl ScenarioInfo {
     /// The link metric's name (`grid.metric`).
     #[getter]
     fn metric_name(&self) -> &'static str {
-        self.model.world.metric().name()
+        self.model.world.metric_name()
     }
 
     /// The link metric's unit.
     #[getter]
     fn metric_unit(&self) -> &'static str {
-        self.model.world.metric().unit()
+        self.model.world.metric_unit()
     }
 
     /// UAV speed, m/s (the flight's time).

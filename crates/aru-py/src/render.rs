@@ -4,11 +4,10 @@
 //! grid as text.
 
 use aru_experiment::World;
-use aru_experiment::map::{Sampled, sample};
+use aru_experiment::map::{Sampled, scenario_map};
 use aru_report::{Heatmap, Marker, Rgb};
 use aru_study::figures::scene_overlays;
 use aru_uav::scenario::Scenario;
-use aru_uav::scene::Metric;
 use pyo3::PyResult;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use std::fmt::Write as _;
@@ -19,8 +18,8 @@ pub struct Cache {
     map: Option<(f64, Sampled)>,
 }
 
-fn metric_label(metric: Metric) -> String {
-    format!("{} ({})", metric.name(), metric.unit())
+fn metric_label(world: &World) -> String {
+    format!("{} ({})", world.metric_name(), world.metric_unit())
 }
 
 impl Cache {
@@ -43,7 +42,7 @@ impl Cache {
         let fresh = !matches!(&self.map, Some((h, _)) if *h == altitude_m);
         if fresh {
             let res = (scene.layout.x_m.min(scene.layout.y_m) / 120.0).max(0.5);
-            self.map = Some((altitude_m, sample(scene, world.metric(), altitude_m, res)));
+            self.map = Some((altitude_m, scenario_map(world, altitude_m, res)));
         }
         let Some((_, s)) = &self.map else {
             return Err(PyRuntimeError::new_err("no map sampled"));
@@ -60,7 +59,7 @@ impl Cache {
             xy_m: [b[0], b[1]],
             label: "B".into(),
         });
-        let label = metric_label(world.metric());
+        let label = metric_label(world);
         aru_report::heatmap_rgb(
             &Heatmap {
                 title,
@@ -114,17 +113,16 @@ pub fn ansi(
         out.push_str(std::str::from_utf8(&grid[r * cols..(r + 1) * cols]).unwrap_or(""));
         out.push('\n');
     }
-    let m = world.metric();
     let _ = write!(
         out,
         "step {steps}  return {return_:.4}  state {state}  level {layer}  {} {} {}",
-        m.name(),
+        world.metric_name(),
         if metric.is_finite() {
             format!("{metric:.3}")
         } else {
             "-".into()
         },
-        m.unit()
+        world.metric_unit()
     );
     out.push('\n');
     out

@@ -22,8 +22,8 @@ pub use budget::{
     db_to_linear, dbm_to_mw, linear_to_db, mw_to_dbm, shannon_rate_bps_hz, sinr_db, sinr_linear,
     thermal_noise_dbm,
 };
-pub use logdistance::{LogDistance, dbm_to_w, user_rate_bps_hz};
 pub use fronthaul_map::{FronthaulGrid, FronthaulMapError, FronthaulNode, FronthaulRateMap};
+pub use logdistance::{LogDistance, dbm_to_w, user_rate_bps_hz};
 pub use propagation::{
     A2gModel, Environment, EnvironmentName, LosModel, PathLoss, SPEED_OF_LIGHT_MPS,
 };

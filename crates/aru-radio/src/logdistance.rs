@@ -84,7 +84,10 @@ mod tests {
         for &d in &[1.0, 10.0, 106.0, 1234.5] {
             for los in [true, false] {
                 let from_gain = -10.0 * FREE.gain(d, los).log10();
-                assert!((from_gain - FREE.path_loss_db(d, los)).abs() < 1e-11, "{d} {los}");
+                assert!(
+                    (from_gain - FREE.path_loss_db(d, los)).abs() < 1e-11,
+                    "{d} {los}"
+                );
             }
         }
         // Closed forms: 20 log10(100) = 40 dB in LoS, +20 dB in NLoS.

@@ -249,7 +249,12 @@ pub fn epsilon_greedy<R: Rng + ?Sized>(row: &[f64], eps: f64, rng: &mut R) -> us
 /// `eps` a uniform legal action, else a greedy legal one with ties broken uniformly at random.
 /// With every action legal it is [`epsilon_greedy`], draw for draw.
 #[inline]
-pub fn epsilon_greedy_legal<R: Rng + ?Sized>(row: &[f64], mask: u64, eps: f64, rng: &mut R) -> usize {
+pub fn epsilon_greedy_legal<R: Rng + ?Sized>(
+    row: &[f64],
+    mask: u64,
+    eps: f64,
+    rng: &mut R,
+) -> usize {
     if mask == full_mask(row.len()) {
         return epsilon_greedy(row, eps, rng);
     }
@@ -266,7 +271,11 @@ pub fn epsilon_greedy_legal<R: Rng + ?Sized>(row: &[f64], mask: u64, eps: f64, r
         }
         bits &= bits - 1;
     }
-    let mut k = if count > 1 { rng.random_range(0..count) } else { 0 };
+    let mut k = if count > 1 {
+        rng.random_range(0..count)
+    } else {
+        0
+    };
     let mut bits = mask;
     while bits != 0 {
         let i = bits.trailing_zeros() as usize;

@@ -285,7 +285,9 @@ mod tests {
 
     #[test]
     fn masked_tables_range_over_legal_actions() {
-        let mut q = QTable::new(2, 4, 0.0).with_legal(vec![0b1010, 0b0001]).unwrap();
+        let mut q = QTable::new(2, 4, 0.0)
+            .with_legal(vec![0b1010, 0b0001])
+            .unwrap();
         q.set(0, 0, 9.0); // illegal: never the maximum
         q.set(0, 1, -2.0);
         q.set(0, 3, -1.0);
@@ -300,7 +302,12 @@ mod tests {
         let back: QTable = serde_json::from_str(&s).unwrap();
         assert_eq!(back, q);
         // A mask that allows everything leaves the table unmasked; an empty one is refused.
-        assert!(!QTable::new(1, 2, 0.0).with_legal(vec![0b11]).unwrap().is_masked());
+        assert!(
+            !QTable::new(1, 2, 0.0)
+                .with_legal(vec![0b11])
+                .unwrap()
+                .is_masked()
+        );
         assert!(QTable::new(1, 2, 0.0).with_legal(vec![0b100]).is_none());
         let bad = serde_json::from_str::<QTable>(
             r#"{"num_states":1,"num_actions":2,"values":[0.0,0.0],"legal":[0]}"#,

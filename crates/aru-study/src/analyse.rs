@@ -227,12 +227,11 @@ pub fn metric_spread(world: &World) -> MetricSpread {
                 (a.min(x), b.max(x))
             })
     };
-    let m = Scenario::metric(world);
     let (lo, hi) = range(world.expected_metric());
     let (rlo, rhi) = range(world.expected_reward());
     MetricSpread {
-        metric: m.name(),
-        unit: m.unit(),
+        metric: world.metric_name(),
+        unit: world.metric_unit(),
         metric_min: lo,
         metric_max: hi,
         metric_span: hi - lo,

@@ -5,7 +5,7 @@
 
 use crate::error::StudyError;
 use aru_experiment::Trajectory;
-use aru_experiment::map::sample;
+use aru_experiment::map::{sample, scenario_map};
 use aru_experiment::stats::mean_band;
 use aru_report::{Figure, Heatmap, LineChart, Marker, Overlays, Series, Zone, ZoneKind};
 use aru_rl::EpisodeRecord;
@@ -148,6 +148,65 @@ pub fn trajectory_map(
             x_label: "x (m)",
             y_label: "y (m)",
             colorbar_label: metric_label(metric),
+            xs: &s.xs,
+            ys: &s.ys,
+            values: &s.values,
+            overlays,
+        },
+        900,
+        800,
+    )
+    .map_err(StudyError::figure(title))
+}
+
+/// A scenario's trajectory over the map behind its reward ([`scenario_map`]: the scene metric
+/// at `altitude_m`, or the mission's per-cell user metric), with the start and the goal (or
+/// landing cell) marked.
+pub fn trajectory_figure(
+    world: &aru_experiment::World,
+    altitude_m: f64,
+    title: &str,
+    traj: &Trajectory,
+) -> Result<Figure, StudyError> {
+    use aru_uav::scenario::Scenario;
+    let scene = world.scene();
+    let res = (scene.layout.x_m.min(scene.layout.y_m) / 160.0).max(0.5);
+    let s = scenario_map(world, altitude_m, res);
+    let mut overlays = scene_overlays(scene);
+    overlays.path_m = traj.points_m.iter().map(|p| [p[0], p[1]]).collect();
+    let a = world.centre_m(world.start_state());
+    let b = world.goal_centre_m();
+    let (la, lb) = if world.metric().is_some() {
+        ("A", "B")
+    } else {
+        ("start", "landing")
+    };
+    overlays.markers.push(Marker {
+        xy_m: [a[0], a[1]],
+        label: la.into(),
+    });
+    if a != b || world.metric().is_some() {
+        overlays.markers.push(Marker {
+            xy_m: [b[0], b[1]],
+            label: lb.into(),
+        });
+    }
+    let label = match world.metric() {
+        Some(m) => metric_label(m).to_string(),
+        None => format!("{} ({})", world.metric_name(), world.metric_unit()),
+    };
+    if world.metric().is_none() {
+        // The mission's map is its cells; no tower serves its users.
+        overlays.grid_x_m = world.cell_edges_m().0;
+        overlays.grid_y_m = world.cell_edges_m().1;
+        overlays.towers_m.clear();
+    }
+    aru_report::heatmap(
+        &Heatmap {
+            title,
+            x_label: "x (m)",
+            y_label: "y (m)",
+            colorbar_label: &label,
             xs: &s.xs,
             ys: &s.ys,
             values: &s.values,

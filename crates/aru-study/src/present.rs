@@ -410,13 +410,12 @@ pub fn present(
                 "An arbitrary shortest path: east, then north",
             ),
         ] {
-            let f = trajectory_map(
-                w.scene(),
-                Scenario::metric(w),
+            let _ = g;
+            let f = crate::figures::trajectory_figure(
+                w,
                 c.setup.world.centre_m(0)[2],
                 &format!("{title} ({} steps)", t.steps),
                 t,
-                [g[0], g[1]],
             )?;
             radio_figs.push(save(name, f)?);
         }

@@ -235,9 +235,18 @@ impl Section for MissionParams {
         c.count("budget_moves", self.budget_moves, 1, 1_000_000);
         c.range("budget_j", self.budget_j, 0.0, 1.0e12, " J");
         c.range("bump_penalty", self.bump_penalty, -1.0e6, 1.0e6, "");
-        c.range("energy_cost_per_kj", self.energy_cost_per_kj, 0.0, 1.0e6, "");
+        c.range(
+            "energy_cost_per_kj",
+            self.energy_cost_per_kj,
+            0.0,
+            1.0e6,
+            "",
+        );
         for (field, v) in [
-            ("early_factor_per_move_left", self.early_factor_per_move_left),
+            (
+                "early_factor_per_move_left",
+                self.early_factor_per_move_left,
+            ),
             ("on_time_factor", self.on_time_factor),
             ("not_landed_factor", self.not_landed_factor),
             ("not_landed_penalty", self.not_landed_penalty),
@@ -246,10 +255,22 @@ impl Section for MissionParams {
             c.range(field, v, -1.0e6, 1.0e6, "");
         }
         let ld = &self.log_distance;
-        c.range("log_distance.ref_loss_db", ld.ref_loss_db, -100.0, 300.0, " dB");
+        c.range(
+            "log_distance.ref_loss_db",
+            ld.ref_loss_db,
+            -100.0,
+            300.0,
+            " dB",
+        );
         c.positive("log_distance.ref_distance_m", ld.ref_distance_m, " m");
         c.range("log_distance.exponent", ld.exponent, 0.0, 10.0, "");
-        c.range("log_distance.nlos_excess_db", ld.nlos_excess_db, 0.0, 300.0, " dB");
+        c.range(
+            "log_distance.nlos_excess_db",
+            ld.nlos_excess_db,
+            0.0,
+            300.0,
+            " dB",
+        );
         if self.metric == UserMetric::MinE2eRate && self.channel == UserChannel::LogDistance {
             c.push_hint(
                 "metric",
@@ -388,8 +409,10 @@ impl Mission {
             .collect();
         let start = spec.start[1] * nx + spec.start[0];
         let landing = spec.landing[1] * nx + spec.landing[0];
-        for (which, cell, c) in [("start", spec.start, start), ("landing", spec.landing, landing)]
-        {
+        for (which, cell, c) in [
+            ("start", spec.start, start),
+            ("landing", spec.landing, landing),
+        ] {
             if blocked[c] {
                 return Err(ScenarioError::Blocked { which, cell });
             }

@@ -10,8 +10,7 @@ use aru_experiment::stats::smoothing;
 use aru_experiment::summary::TrainSummary;
 use aru_experiment::{RunOutput, Setup, run_seeds};
 use aru_front::files::flag;
-use aru_study::figures::{chart, series, trajectory_map};
-use aru_uav::scenario::Scenario;
+use aru_study::figures::{chart, series, trajectory_figure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -195,15 +194,7 @@ pub fn write_outputs(
         "{name}: greedy trajectory, {} steps",
         first.trajectory.steps
     );
-    let goal = setup.world.goal_centre_m();
-    let fig = trajectory_map(
-        setup.world.scene(),
-        valid.spec().grid.metric,
-        altitude,
-        &t,
-        &first.trajectory,
-        [goal[0], goal[1]],
-    )?;
+    let fig = trajectory_figure(&setup.world, altitude, &t, &first.trajectory)?;
     write_atomic(&out.join("trajectory.png"), &fig.png)?;
     write_atomic(&out.join("trajectory.svg"), fig.svg.as_bytes())?;
     write_json(&out.join("summary.json"), summary)?;
