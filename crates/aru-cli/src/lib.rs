@@ -36,6 +36,9 @@ pub struct Cli {
 pub enum Command {
     /// Reproduce the paper's study with the embedded defaults: figures, tables, claims, report.
     Reproduce(cmd::reproduce::ReproduceArgs),
+    /// A published scenario from its authors' own definitions against its exact optimum
+    /// (`aru scenario bayerlein2018`); none lists them.
+    Scenario(cmd::scenario::ScenarioArgs),
     /// Train one method on a scenario (one or several seeds): curves, Q table, trajectory.
     Train(cmd::train::TrainArgs),
     /// Fly a saved policy again on the configuration it was trained with.
@@ -62,6 +65,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Eval(a) = &cli.command {
         return cmd::eval::run(a, cli.config.as_deref(), &cli.sets);
     }
+    if let Command::Scenario(a) = &cli.command {
+        return cmd::scenario::run(a, cli.config.as_deref(), &cli.sets);
+    }
     if let Command::Sweep(a) = &cli.command {
         return cmd::sweep::run(a, cli.config.as_deref(), &cli.sets);
     }
@@ -75,7 +81,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energy(a) => cmd::energy::run(a, base),
         Command::Train(a) => cmd::train::run(a, base),
         Command::Reproduce(a) => cmd::reproduce::run(a, base),
-        Command::Eval(_) | Command::Sweep(_) => Ok(()),
+        Command::Eval(_) | Command::Sweep(_) | Command::Scenario(_) => Ok(()),
     }
 }
 

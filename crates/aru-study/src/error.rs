@@ -17,6 +17,12 @@ pub enum StudyError {
         #[source]
         source: aru_report::ReportError,
     },
+    /// A built-in configuration was refused (with the user's `--set`s over it).
+    #[error(transparent)]
+    Config(#[from] aru_config::ConfigError),
+    /// Anything else, said in full.
+    #[error("{0}")]
+    Other(String),
     /// A part the report draws did not run.
     #[error("the study has no {0} part")]
     MissingPart(&'static str),

@@ -9,6 +9,8 @@
 //!   study's parts, or a sweep: `aru sweep report` uses the same rules);
 //! * [`present`]: results into the report and its figures, as bytes, which the front end
 //!   writes; [`sweep_report`]: the same for one sweep; [`render`]: numbers into words;
+//! * [`published`]: published scenarios from their authors' definitions, held against the
+//!   exact optimum (`aru scenario`, and a section of `aru reproduce`);
 //! * [`figures`]: the figures the commands and the Python `render()` share;
 //! * [`params`]: `[reproduce]`, the study's settings (outside the run configuration).
 //!
@@ -22,6 +24,7 @@ pub mod link_figures;
 pub mod params;
 pub mod parts;
 pub mod present;
+pub mod published;
 pub mod render;
 pub mod run;
 pub mod sweep_report;

@@ -94,11 +94,13 @@ fn greedy_title(prefix: &str, m: MethodKind, t: &Trajectory) -> String {
 }
 
 /// The study's output set: every file `aru reproduce` writes, from the study (its runs, for
-/// the curves), its objective and its results.
+/// the curves), its objective and its results; `extra` sections (the published scenarios)
+/// go into the report before the parameters.
 pub fn present(
     study: &Study,
     results: &Results,
     obj: &Objective,
+    extra: Vec<Section>,
 ) -> Result<Vec<OutFile>, StudyError> {
     let base_spec = study.base.spec().clone();
     let delta = base_spec.rl.delta;
@@ -771,6 +773,10 @@ pub fn present(
         rows: per_part_rows,
     }));
     rep.push(Block::Section(s));
+
+    for s in extra {
+        rep.push(Block::Section(s));
+    }
 
     let mut s = Section::new("Table I as used");
     s.push(Block::Table(Table {

@@ -8,6 +8,7 @@ pub mod map;
 pub mod mdp;
 pub mod pathloss;
 pub mod reproduce;
+pub mod scenario;
 pub mod sweep;
 pub mod sweep_report;
 pub mod train;

@@ -50,7 +50,26 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
     pb.finish_and_clear();
     let objective = study.objective()?;
     let results = study.analyse(&objective)?;
-    for f in present(&study, &results, &objective)? {
+    let mut sections = Vec::new();
+    let mut published_files = Vec::new();
+    for p in aru_study::published::ALL.iter() {
+        let opts = if args.quick {
+            aru_study::published::Options::quick(p)
+        } else {
+            aru_study::published::Options::full(p)
+        };
+        let sp = spinner(&format!("published scenario {}", p.name));
+        let run = aru_study::published::run(p, &opts, &|| {})?;
+        sp.finish_and_clear();
+        let (files, section) =
+            aru_study::published::present(&run, &format!("published/{}", p.name))?;
+        published_files.extend(files);
+        sections.push(section);
+    }
+    for f in present(&study, &results, &objective, sections)?
+        .into_iter()
+        .chain(published_files)
+    {
         let path = set.path(&f.path);
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)
