@@ -246,3 +246,100 @@ fn importer_reads_cfoh_keys_and_keeps_the_legal_moves() {
         assert!(e.contains(what), "{bad}: {e}");
     }
 }
+
+/// What the optimal flight should look like, written before looking: it lands on time, it
+/// never flies in either user's shadow, and it spends most of the flight at the cells of the
+/// best worst-user rate; and no flight beats it: 3000 random legal flights and a hand-written
+/// "fly to the best cell, hover, fly back" are all below it.
+#[test]
+fn the_optimal_flight_lands_avoids_the_shadow_and_nothing_beats_it() {
+    use rand::{RngExt, SeedableRng};
+    let s = setup(&[]);
+    let m = mission(&s);
+    let opt = s.optimum.value;
+    let city = s.world.scene().city().unwrap();
+    let users = s.world.scene().layout.clusters_m.clone();
+    let dp = aru_experiment::run::run_one(
+        &s,
+        aru_experiment::method::method(aru_config::MethodKind::Mdp).as_ref(),
+        1,
+        &|| {},
+    )
+    .unwrap();
+    let t = &dp.trajectory;
+    assert!(t.reached_goal && t.steps == 50, "lands at move 50");
+    assert!((t.return_ - opt).abs() < 1e-9);
+    let cells: Vec<usize> = t.states.iter().map(|&st| st % 225).collect();
+    // The start is in the second user's shadow: the flight leaves it by the shortest way and
+    // enters it again only to land (no obstacle near the start: Manhattan distances).
+    let lit = |c: usize| {
+        users
+            .iter()
+            .all(|u| city.line_of_sight(m.cell_centre_m(c), *u))
+    };
+    let d = (0..225)
+        .filter(|&c| !m.is_blocked_cell(c) && lit(c))
+        .map(|c| c % 15 + c / 15)
+        .min()
+        .unwrap();
+    let shadowed = cells.iter().filter(|&&c| !lit(c)).count();
+    assert!(
+        d >= 1 && shadowed <= 2 * d,
+        "{shadowed} shadowed cells, nearest lit cell {d} moves"
+    );
+    let best = m
+        .cell_metric()
+        .iter()
+        .enumerate()
+        .filter(|(c, _)| !m.is_blocked_cell(*c))
+        .map(|(_, &v)| v)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let at_best = cells
+        .iter()
+        .filter(|&&c| m.cell_metric()[c] >= best - 1e-12)
+        .count();
+    assert!(
+        at_best >= 15,
+        "{at_best} of 51 cells at the best rate {best}"
+    );
+    // Random legal flights (uniform over the legal moves, some returning home by luck).
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut best_random = f64::NEG_INFINITY;
+    for _ in 0..3000 {
+        let mut w = s.world.clone();
+        let mut st = w.reset(&mut rng);
+        let mut g = 0.0;
+        loop {
+            let mask = w.legal_actions(st);
+            let legal: Vec<usize> = (0..4).filter(|a| mask >> a & 1 == 1).collect();
+            let step = w.step(legal[rng.random_range(0..legal.len())], &mut rng);
+            g += step.reward;
+            st = step.next_state;
+            if step.terminated {
+                break;
+            }
+        }
+        best_random = best_random.max(g);
+    }
+    assert!(best_random < opt, "{best_random} >= {opt}");
+    // Out along the optimal route to the best cell, hover by alternating with its
+    // neighbour, back the same way: the same cells as the optimum in a fixed order.
+    let out: Vec<usize> = vec![
+        NORTH, NORTH, NORTH, NORTH, EAST, NORTH, EAST, EAST, EAST, NORTH, EAST, EAST, NORTH, EAST,
+        NORTH, NORTH, EAST, NORTH,
+    ];
+    let back: Vec<usize> = vec![
+        WEST, SOUTH, SOUTH, WEST, SOUTH, WEST, WEST, SOUTH, WEST, WEST, WEST, SOUTH, WEST, SOUTH,
+        SOUTH, SOUTH, SOUTH,
+    ];
+    let hover = 50 - out.len() - back.len() - 1;
+    let mut actions = out.clone();
+    for k in 0..hover {
+        actions.push(if k % 2 == 0 { SOUTH } else { NORTH });
+    }
+    actions.push(SOUTH);
+    actions.extend(&back);
+    let (g, _, landed) = m.fly_actions(&actions);
+    assert!(g <= opt + 1e-9, "hand-written {g} > {opt}");
+    assert!(landed);
+}

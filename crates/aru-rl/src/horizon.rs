@@ -103,8 +103,20 @@ pub fn best_return(mdp: &FiniteMdp, horizon: usize, max_work: u64) -> Option<Bes
         // One backward pass in reverse topological order: every successor's value is final
         // before its predecessors read it, so the values are exact in O(transitions).
         let values = dag_values(mdp, &order);
+        let mut value = start_value(mdp, &values);
+        if mdp.is_deterministic() {
+            // The optimal flight's own return, summed in flight order as every policy's
+            // return is ([`policy_return`]): the backward pass sums the same rewards in the
+            // opposite order, which can differ in the last bits.
+            let policy = dag_policy(mdp, &values);
+            value = mdp
+                .start()
+                .iter()
+                .map(|&(s, p)| p * walk(mdp, &policy, s, horizon).0)
+                .sum();
+        }
         return Some(BestReturn {
-            value: start_value(mdp, &values),
+            value,
             method: OptimumMethod::Acyclic,
         });
     }
@@ -160,6 +172,23 @@ fn walk(mdp: &FiniteMdp, policy: &[usize], mut s: usize, horizon: usize) -> (f64
 /// topological `order` of them (terminal states are 0).
 fn dag_values(mdp: &FiniteMdp, order: &[usize]) -> Vec<f64> {
     dag_pass(mdp, order, None)
+}
+
+/// The greedy policy of optimal acyclic values (lowest action on ties; terminal states 0).
+fn dag_policy(mdp: &FiniteMdp, v: &[f64]) -> Vec<usize> {
+    let na = mdp.num_actions();
+    (0..mdp.num_states())
+        .map(|s| {
+            if mdp.is_terminal(s) {
+                return 0;
+            }
+            let q = |a: usize| {
+                mdp.expected_reward(s, a)
+                    + mdp.outcomes(s, a).map(|(t, p, _)| p * v[t]).sum::<f64>()
+            };
+            (1..na).fold(0, |best, a| if q(a) > q(best) { a } else { best })
+        })
+        .collect()
 }
 
 /// One pass in reverse topological order: the optimal values, or those of `policy`.
