@@ -11,9 +11,14 @@ use std::path::PathBuf;
 /// Arguments of `aru eval`.
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// The `q_table.json` written by `aru train` (its `config.toml` must be beside it).
+    /// The `q_table.json` written by `aru train` (its `config.toml` must be beside it), or with
+    /// `--format cfoh` a table saved by cfoh/UAV-Trajectory-Optimization.
     #[arg(long, value_name = "FILE")]
     pub q: PathBuf,
+    /// `aru` (a table of `aru train`) or `cfoh` (cfoh's `Q-Learning-load.json`: flown on the
+    /// mission of `--config`, e.g. examples/scenes/bayerlein2018.toml).
+    #[arg(long, value_enum, default_value = "aru")]
+    pub format: TableFormat,
     /// Greedy flights to average over.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub episodes: u64,
@@ -23,12 +28,24 @@ pub struct EvalArgs {
     pub seed: Option<u64>,
 }
 
+/// The format of `--q`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TableFormat {
+    /// `aru train`'s `q_table.json`.
+    Aru,
+    /// cfoh/UAV-Trajectory-Optimization's saved table (`"(col,row,t)"` keys).
+    Cfoh,
+}
+
 /// Runs `aru eval`; `sets` are the global `--set` overrides, applied after the saved config.
 pub fn run(
     args: &EvalArgs,
     global_config: Option<&std::path::Path>,
     sets: &[String],
 ) -> Result<()> {
+    if args.format == TableFormat::Cfoh {
+        return run_cfoh(args, global_config, sets);
+    }
     if global_config.is_some() {
         return Err(user_error(
             "--config cannot be used with `aru eval`: it uses the config.toml saved beside the Q table",
@@ -103,5 +120,49 @@ pub fn run(
     let seed = args.seed.unwrap_or(saved.seed);
     let out = fly_saved(&setup, &saved, args.episodes, seed)
         .map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
+    print_json(&out)
+}
+
+/// `aru eval --format cfoh`: cfoh's saved table imported onto the mission of `--config` and
+/// flown like an aru table (its exact return, the optimum beside it).
+fn run_cfoh(
+    args: &EvalArgs,
+    global_config: Option<&std::path::Path>,
+    sets: &[String],
+) -> Result<()> {
+    let Some(config) = global_config else {
+        return Err(user_error(
+            "--format cfoh needs --config: the mission the table was learned on",
+            Some("e.g. aru --config examples/scenes/bayerlein2018.toml eval --format cfoh --q Q-Learning-load.json".into()),
+        ));
+    };
+    let valid = aru_front::files::command_line(Some(config), sets)?.build()?;
+    if valid.spec().rl.scenario != aru_uav::scenario::ScenarioKind::Mission {
+        return Err(user_error(
+            format!(
+                "--format cfoh: {} sets rl.scenario = \"{}\"; cfoh's tables are missions",
+                config.display(),
+                valid.spec().rl.scenario.name()
+            ),
+            Some("use a mission configuration, e.g. examples/scenes/bayerlein2018.toml".into()),
+        ));
+    }
+    let shown = args.q.display().to_string();
+    let text = aru_front::files::policy_text(&args.q, &format!("--q {shown}"))?;
+    let setup = Setup::new(&valid, aru_uav::scenario::ScenarioKind::Mission, 1)?;
+    let aru_experiment::World::Mission(m) = &setup.world else {
+        unreachable!("a mission setup holds a mission");
+    };
+    let imported = aru_experiment::import::cfoh_q_table(&text, m)
+        .map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
+    let saved = PolicyFile::of(&valid, valid.spec().rl.seed, &imported.q);
+    let seed = args.seed.unwrap_or(saved.seed);
+    let out = fly_saved(&setup, &saved, args.episodes, seed)
+        .map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
+    eprintln!(
+        "note: --q {shown}: {} states of cfoh's table, {} rounds",
+        imported.states,
+        imported.round.map_or("?".into(), |r| r.to_string())
+    );
     print_json(&out)
 }
