@@ -901,3 +901,101 @@ mod thinning_tests {
         );
     }
 }
+
+#[cfg(test)]
+mod mask_tests {
+    use super::*;
+    use crate::env::Step;
+    use rand::SeedableRng;
+
+    /// States 0 -> 1 -> 2 (terminal). In state 0 action 1 is masked: taken, it would pay 100
+    /// (the env panics instead). In state 1 action 0 pays 1 and action 1 pays 0.5, both legal.
+    #[derive(Clone)]
+    struct Masked {
+        s: usize,
+    }
+    impl Env for Masked {
+        fn num_states(&self) -> usize {
+            3
+        }
+        fn num_actions(&self) -> usize {
+            2
+        }
+        fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R) -> usize {
+            self.s = 0;
+            0
+        }
+        fn step<R: Rng + ?Sized>(&mut self, action: usize, _rng: &mut R) -> Step {
+            assert!(
+                self.legal_actions(self.s) >> action & 1 == 1,
+                "masked action taken"
+            );
+            let (next, reward) = match (self.s, action) {
+                (0, _) => (1, 0.0),
+                (1, 0) => (2, 1.0),
+                _ => (2, 0.5),
+            };
+            self.s = next;
+            Step {
+                next_state: next,
+                reward,
+                terminated: next == 2,
+                truncated: false,
+            }
+        }
+        fn legal_actions(&self, state: usize) -> u64 {
+            if state == 0 { 0b01 } else { 0b11 }
+        }
+    }
+
+    #[test]
+    fn learners_choose_and_bootstrap_over_legal_actions_only() {
+        for alg in Algorithm::ALL {
+            let mut cfg = LearnConfig::new(alg, 300);
+            cfg.epsilon = Schedule::constant(0.5);
+            cfg.gamma = 1.0;
+            cfg.q_init = 50.0; // optimistic: an unmasked learner would try action 1 in state 0
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+            let out = learn(&mut Masked { s: 0 }, &cfg, &mut rng, |_| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+            let q = &out.q;
+            assert!(q.is_masked(), "{alg:?}");
+            assert_eq!(q.greedy_action(0), 0, "{alg:?}");
+            assert_eq!(q.greedy_action(1), 0, "{alg:?}");
+            // The masked entry was never updated; Q-learning's value of state 0 is the
+            // legal route's 1.
+            assert_eq!(q.get(0, 1), 50.0, "{alg:?}");
+            if alg == Algorithm::QLearning {
+                assert!((q.max(0) - 1.0).abs() < 1e-6, "{}", q.max(0));
+            }
+        }
+    }
+
+    #[test]
+    fn legal_epsilon_greedy_is_uniform_over_legal_actions() {
+        let row = [0.0, 5.0, 1.0, 9.0];
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut counts = [0usize; 4];
+        for _ in 0..40_000 {
+            counts[epsilon_greedy_legal(&row, 0b0110, 1.0, &mut rng)] += 1;
+        }
+        assert_eq!(counts[0] + counts[3], 0);
+        assert!(
+            (counts[1] as f64 / 40_000.0 - 0.5).abs() < 0.02,
+            "{counts:?}"
+        );
+        // Greedy over the legal ones: 1 (5.0), not 3 (9.0, masked).
+        assert_eq!(epsilon_greedy_legal(&row, 0b0110, 0.0, &mut rng), 1);
+        // All legal: the unmasked draw, draw for draw.
+        let mut a = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut b = a.clone();
+        for _ in 0..1000 {
+            assert_eq!(
+                epsilon_greedy_legal(&row, 0b1111, 0.3, &mut a),
+                epsilon_greedy(&row, 0.3, &mut b)
+            );
+        }
+    }
+}

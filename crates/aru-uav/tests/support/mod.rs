@@ -7,6 +7,7 @@ use aru_params::Section;
 use aru_uav::energy::PowerModel;
 use aru_uav::grid::{GridParams, GridSpec};
 use aru_uav::layout::{AreaParams, LayoutSpec, NodesParams, TowersParams};
+use aru_uav::mission::{MissionParams, MissionSpec};
 use aru_uav::scene::{RadioParams, SceneSpec};
 use aru_uav::uav::{UavFlight, UavParams};
 use aru_uav::updown::{UpDownParams, UpDownSpec};
@@ -33,6 +34,16 @@ pub fn grid_params() -> GridParams {
 /// `[updown]`.
 pub fn updown_params() -> UpDownParams {
     section("updown")
+}
+
+/// `[mission]`.
+pub fn mission_params() -> MissionParams {
+    section("mission")
+}
+
+/// The mission of `p` (checked) flown at `altitude_m`.
+pub fn mission_spec_of(p: &MissionParams, altitude_m: f64) -> MissionSpec {
+    MissionSpec::new(&p.check().expect("valid [mission]"), &flight(altitude_m))
 }
 
 /// `[energy]`.
