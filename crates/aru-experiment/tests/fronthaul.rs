@@ -125,7 +125,7 @@ fn the_gridworld_reads_the_map_per_altitude_level() {
     let levels = [100.0, 150.0, 200.0];
     assert_eq!(scene.fronthaul_map().unwrap().altitudes_m(), levels);
     let mut w = World::build(&v, ScenarioKind::Grid, &scene).unwrap();
-    assert_eq!(w.metric(), Metric::FronthaulRate);
+    assert_eq!(w.metric(), Some(Metric::FronthaulRate));
     let mut rng = chunk_rng(5, 0);
     w.reset(&mut rng);
     let mut seen = [false; 3];

@@ -18,6 +18,7 @@
 //! * **Reward** of the move entering cell `c` as move `t`: the base `b = m(c) - w E` with
 //!   `m(c)` the user metric at `c`'s centre (min, sum or mean over the users of their rate,
 //!   no co-channel interference; or each user's end-to-end rate through the relay) and
+//!   or one of the scene's own link metrics (`sinr`, `e2e-rate`, `fronthaul-rate`); and
 //!   `w E` the energy cost of the move (`energy_cost_per_kj` per kJ of propulsion energy).
 //!   Landing rules, all data: entering the landing cell before the budget is spent ends the
 //!   flight (when `land_on_entry`) and pays `b + b k (T - t)` plus the landing bonus, `k` =
@@ -85,6 +86,13 @@ pub enum UserMetric {
     MeanRate,
     /// The smallest end-to-end relay rate `min(user rate, fronthaul rate)` over the users.
     MinE2eRate,
+    /// The scene's access SINR of the sub-region under the UAV (co-channel as `[radio]`
+    /// says), dB.
+    Sinr,
+    /// The scene's end-to-end rate of the sub-region under the UAV, bit/s/Hz.
+    E2eRate,
+    /// The fronthaul rate to the associated tower, bit/s/Hz.
+    FronthaulRate,
 }
 
 impl UserMetric {
@@ -95,7 +103,25 @@ impl UserMetric {
             Self::SumRate => "sum-rate",
             Self::MeanRate => "mean-rate",
             Self::MinE2eRate => "min-e2e-rate",
+            Self::Sinr => "sinr",
+            Self::E2eRate => "e2e-rate",
+            Self::FronthaulRate => "fronthaul-rate",
         }
+    }
+
+    /// The scene metric it is, for the metrics of the scene's own links.
+    pub fn scene_metric(self) -> Option<Metric> {
+        match self {
+            Self::Sinr => Some(Metric::Sinr),
+            Self::E2eRate => Some(Metric::E2eRate),
+            Self::FronthaulRate => Some(Metric::FronthaulRate),
+            _ => None,
+        }
+    }
+
+    /// Its unit.
+    pub fn unit(self) -> &'static str {
+        if self == Self::Sinr { "dB" } else { "bit/s/Hz" }
     }
 }
 
@@ -429,7 +455,10 @@ impl Mission {
             } else {
                 f64::NAN
             };
-            let m = combine(p.metric, &rates, fronthaul);
+            let m = match p.metric.scene_metric() {
+                Some(sm) => scene.metric(sm, pos),
+                None => combine(p.metric, &rates, fronthaul),
+            };
             if !m.is_finite() && !blocked[c] {
                 return Err(ScenarioError::NotFinite {
                     metric: p.metric.name(),
@@ -768,6 +797,7 @@ fn combine(metric: UserMetric, rates: &[f64], fronthaul: f64) -> f64 {
             .iter()
             .map(|r| r.min(fronthaul))
             .fold(f64::INFINITY, f64::min),
+        UserMetric::Sinr | UserMetric::E2eRate | UserMetric::FronthaulRate => f64::NAN,
     }
 }
 
@@ -827,7 +857,7 @@ impl crate::scenario::Scenario for Mission {
         self.spec.params.metric.name()
     }
     fn metric_unit(&self) -> &'static str {
-        "bit/s/Hz"
+        self.spec.params.metric.unit()
     }
     fn action_names(&self) -> &'static [&'static str] {
         &ACTION_NAMES[..self.num_actions]
