@@ -1,11 +1,15 @@
 """aru for Python: the aerial radio unit's trajectory environments behind Gymnasium's API.
 
-Importing ``aru`` registers two Gymnasium environments:
+Importing ``aru`` registers three Gymnasium environments:
 
 * ``aru/UavGrid-v0``: scenario 1, the gridworld from take-off A to landing B;
-* ``aru/UavUpDown-v0``: scenario 2, the up/down MDP.
+* ``aru/UavUpDown-v0``: scenario 2, the up/down MDP;
+* ``aru/UavMission-v0``: scenario 3, the mission, a flight with a budget of moves over ground
+  users back to a landing cell, its illegal moves masked (``info["action_mask"]``,
+  ``env.action_masks()``); ``config="examples/scenes/bayerlein2018.toml"`` is Bayerlein et
+  al. 2018.
 
-Both take one configuration keyword, ``config=``, read exactly as the ``aru`` command line reads
+Each takes one configuration keyword, ``config=``, read exactly as the ``aru`` command line reads
 ``--config FILE`` and ``--set key=value``: a TOML path, a dict of dotted keys such as
 ``{"grid.cells_x": 20}``, or ``(path, dict)``. A refused configuration raises
 :class:`ConfigError` (a ``ValueError``) with aru's message.
@@ -40,12 +44,13 @@ __all__ = [
 ENV_IDS: dict[str, str] = {
     "aru/UavGrid-v0": "grid",
     "aru/UavUpDown-v0": "updown",
+    "aru/UavMission-v0": "mission",
 }
 
 
 def register_envs() -> None:
-    """Registers ``aru/UavGrid-v0`` and ``aru/UavUpDown-v0`` with Gymnasium (done on import;
-    calling it again does nothing)."""
+    """Registers every id of :data:`ENV_IDS` with Gymnasium (done on import; calling it again
+    does nothing)."""
     from gymnasium.envs.registration import register, registry
 
     for env_id, scenario in ENV_IDS.items():
@@ -55,7 +60,8 @@ def register_envs() -> None:
             id=env_id,
             entry_point="aru.envs:UavEnv",
             vector_entry_point="aru.vector:UavVectorEnv",
-            # aru truncates at its own step limit (grid.max_steps), as `aru train` does.
+            # aru truncates at its own step limit (grid.max_steps), as `aru train` does; the
+            # mission ends at its budget (mission.budget_moves).
             max_episode_steps=None,
             nondeterministic=False,
             kwargs={"scenario": scenario},

@@ -1,4 +1,16 @@
-"""The Gymnasium environment :class:`UavEnv` (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``).
+"""The Gymnasium environment :class:`UavEnv` (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``,
+``aru/UavMission-v0``).
+
+Action masks
+------------
+Every ``info`` (of ``reset()`` and ``step()``) holds ``"action_mask"``: a numpy int8 array of
+``num_actions``, 1 for the actions legal in the current state (the convention of Gymnasium's
+toy-text environments), and :meth:`UavEnv.action_masks` returns the same (the method
+sb3-contrib's ``MaskablePPO`` calls). Only the mission with ``mission.invalid_moves =
+"masked"`` has illegal actions (moves off the grid or into a blocked cell); elsewhere the mask
+is all ones. An illegal action is refused with a ``ValueError`` naming it and the legal ones,
+before the world moves; there ``action_space`` is a :class:`LegalDiscrete`, whose ``sample()``
+draws among the legal actions of the current state.
 
 Seeding
 -------
@@ -34,22 +46,78 @@ from . import _aru
 from ._info import ScenarioAttributes
 from ._options import SINGLE_OPTIONS, check_options, seed_one, stream_of
 
-__all__ = ["UavEnv", "StreamDraws", "observation_space", "RESET_OPTIONS"]
+__all__ = [
+    "UavEnv",
+    "StreamDraws",
+    "LegalDiscrete",
+    "observation_space",
+    "observation_space_of",
+    "RESET_OPTIONS",
+]
 
 #: The keys ``reset(options=...)`` reads.
 RESET_OPTIONS = SINGLE_OPTIONS
 
 
-def observation_space(observation: str, num_states: int) -> spaces.Space:
+def observation_space(
+    observation: str,
+    num_states: int,
+    feature_low: Any = None,
+    feature_high: Any = None,
+) -> spaces.Space:
     """The observation space of one environment: ``Discrete(num_states)`` for
-    ``"index"``, the 7 features as a float32 ``Box`` for ``"features"``."""
+    ``"index"``, the features as a float32 ``Box`` for ``"features"`` (bounds
+    ``feature_low`` and ``feature_high``, the scenario's; by default the 7 of
+    ``aru._aru.FEATURE_LOW`` and ``FEATURE_HIGH``)."""
     if observation == "features":
+        low = _aru.FEATURE_LOW if feature_low is None else feature_low
+        high = _aru.FEATURE_HIGH if feature_high is None else feature_high
         return spaces.Box(
-            low=np.asarray(_aru.FEATURE_LOW, dtype=np.float32),
-            high=np.asarray(_aru.FEATURE_HIGH, dtype=np.float32),
+            low=np.asarray(low, dtype=np.float32),
+            high=np.asarray(high, dtype=np.float32),
             dtype=np.float32,
         )
     return spaces.Discrete(num_states)
+
+
+def observation_space_of(info: _aru.ScenarioInfo) -> spaces.Space:
+    """:func:`observation_space` of a built scenario (its observation, states and feature
+    bounds)."""
+    return observation_space(
+        info.observation, info.num_states, info.feature_low, info.feature_high
+    )
+
+
+class LegalDiscrete(spaces.Discrete):
+    """``Discrete(n)`` whose ``sample()`` without a mask draws among the actions legal in the
+    current state of its environment (``core.action_mask()``), so that a random agent, and
+    Gymnasium's and Stable-Baselines3's checkers, take only legal actions. With ``mask=`` or
+    ``probability=`` it is ``Discrete.sample`` itself. It equals ``Discrete(n)``. A deep copy
+    follows the copied environment (``copy.deepcopy(env)``); a pickled copy holds no
+    environment and samples as ``Discrete(n)`` does."""
+
+    def __init__(self, n: int, core: Any, seed: Any = None) -> None:
+        super().__init__(n, seed=seed)
+        self._core = core
+
+    def sample(self, mask: Any = None, probability: Any = None) -> Any:
+        if mask is None and probability is None and self._core is not None:
+            mask = self._core.action_mask()
+        return super().sample(mask=mask, probability=probability)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> LegalDiscrete:
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            setattr(new, k, copy.deepcopy(v, memo))
+        return new
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The environment is not pickled with its space.
+        return {**self.__dict__, "_core": None}
+
+    def __repr__(self) -> str:
+        return f"LegalDiscrete({int(self.n)})"
 
 
 class StreamDraws:
@@ -73,26 +141,34 @@ class UavEnv(gym.Env, ScenarioAttributes):
     """One aru scenario as a Gymnasium environment.
 
     Args:
-        scenario: ``"grid"`` (scenario 1, 4 actions north/south/east/west, 6 in 3-D) or
-            ``"updown"`` (scenario 2, actions up/down). The registered ids set it.
+        scenario: ``"grid"`` (scenario 1, 4 actions north/south/east/west, 6 in 3-D),
+            ``"updown"`` (scenario 2, actions up/down) or ``"mission"`` (scenario 3, a flight
+            with a budget of moves over ground users back to a landing cell: north, south,
+            east, west, and hover with ``mission.hover``). The registered ids set it.
         config: aru's configuration, read as the command line reads it: ``None`` (the
             embedded defaults), a TOML file path, a dict of dotted keys (``{"grid.cells_x":
             20}``; nested dicts are flattened), or ``(path, dict)``. Refused with
             :class:`aru.ConfigError` (a ``ValueError``) naming the key, where it was set and
             the allowed range.
-        observation: ``"index"`` (the state, ``Discrete(num_states)``) or ``"features"`` (a
+        observation: ``"index"`` (the state, ``Discrete(num_states)``; the mission's is
+            ``t * cells + cell``, so it carries the moves made ``t``) or ``"features"`` (a
             float32 vector for function approximation: the cell centre's normalised x and y,
             its normalised altitude, the distance to B over the area's diagonal, the cell's
-            expected link metric min-max normalised, the unit vector to the associated tower;
-            names in ``feature_names``). Features are a function of the state.
+            expected link metric min-max normalised, the unit vector to the associated tower,
+            and for the mission the moves left over the budget ``(T - t) / T``; names in
+            ``feature_names``). Features are a function of the state.
         render_mode: ``None``, ``"rgb_array"`` (the heat map of the metric, sub-regions,
-            clusters, towers, A, B and the path so far) or ``"ansi"`` (the grid as text).
+            clusters, towers, A, B and the path so far; the mission's per-cell user metric,
+            its cells, users, start and landing) or ``"ansi"`` (the grid as text).
 
     ``step`` returns ``(obs, reward, terminated, truncated, info)``; ``info`` carries
     ``state``, ``link_metric`` (measured at the drawn position, in ``metric_unit``; NaN after a
     reset), ``position_m``, and the episode's ``flight_length_m``, ``flight_time_s`` and
-    ``energy_j`` along the cell centres (as ``aru train`` reports its flight). Episodes are
-    truncated at aru's own step limit ``max_steps`` (``grid.max_steps``).
+    ``energy_j`` along the cell centres (as ``aru train`` reports its flight), and
+    ``action_mask`` (the legal actions of the new state, see the module docs). Episodes are
+    truncated at aru's own step limit ``max_steps`` (``grid.max_steps``); the mission's flight
+    is terminated at its budget ``max_steps`` (``mission.budget_moves``) or on landing, and a
+    step after its end is refused (``RuntimeError``: reset it).
 
     The scenario's attributes (``max_steps``, ``optimum()``, ``state_features()``, ...: every
     name of :data:`aru._info.SCENARIO_INFO`) are read from the native core's
@@ -124,8 +200,14 @@ class UavEnv(gym.Env, ScenarioAttributes):
         )
         self.render_mode = render_mode
         info = self._core.info
-        self.observation_space = observation_space(observation, info.num_states)
-        self.action_space = spaces.Discrete(info.num_actions)
+        self.observation_space = observation_space_of(info)
+        self.action_space = (
+            LegalDiscrete(info.num_actions, self._core)
+            if info.masks_actions
+            else spaces.Discrete(info.num_actions)
+        )
+        # The mission's flight cannot go on after it ends (the core refuses the step).
+        self._steps_after_end = info.scenario != "mission"
         self._closed = False
         self._warned_ended = False
 
@@ -146,9 +228,10 @@ class UavEnv(gym.Env, ScenarioAttributes):
         return self._core.reset()
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
-        """One move; ``action`` an int in ``action_space``."""
+        """One move; ``action`` an int in ``action_space``, legal in the current state
+        (``info["action_mask"]``; an illegal one raises ``ValueError``)."""
         core = self._core
-        if core.ended and not self._warned_ended:
+        if core.ended and not self._warned_ended and self._steps_after_end:
             self._warned_ended = True
             gym.logger.warn(
                 "step() called after the episode ended (terminated or truncated); "
@@ -186,6 +269,11 @@ class UavEnv(gym.Env, ScenarioAttributes):
     def state(self) -> int:
         """The current state."""
         return self._core.state
+
+    def action_masks(self) -> np.ndarray:
+        """The legal actions of the current state: an int8 array of ``num_actions``, 1 for a
+        legal action (``info["action_mask"]``; sb3-contrib's ``MaskablePPO`` calls this)."""
+        return self._core.action_mask()
 
     # ---- Python conventions --------------------------------------------------------------
 

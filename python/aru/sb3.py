@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 from . import ENV_IDS, _aru
 from ._info import SCENARIO_INFO
 from ._options import SINGLE_OPTIONS, check_options, seed_copies, stream_of
-from .envs import observation_space
+from .envs import observation_space_of
 
 __all__ = ["AruVecEnv", "make_vec_env"]
 
@@ -41,6 +41,11 @@ class AruVecEnv(VecEnv):
         scenario, config, observation: as for :class:`aru.UavEnv`.
         seed: if given, copy ``i`` is seeded with ``seed + i`` at the first ``reset()`` (as
             ``VecEnv.seed(seed)`` does).
+
+    ``infos[i]["action_mask"]`` is the legal actions of the state of that info (the last
+    state of an episode that ended, as ``DummyVecEnv``'s info is); :meth:`action_masks`
+    (also through ``env_method("action_masks")``, as sb3-contrib's ``MaskablePPO`` calls it)
+    gives those of every copy's current state, the next observation's.
     """
 
     def __init__(
@@ -63,7 +68,7 @@ class AruVecEnv(VecEnv):
         self._entropy = np.random.default_rng()
         self._actions = np.zeros(num_envs, dtype=np.int64)
         info = self._core.info
-        obs_space = observation_space(observation, info.num_states)
+        obs_space = observation_space_of(info)
         super().__init__(num_envs, obs_space, spaces.Discrete(info.num_actions))
         if seed is not None:
             self.seed(seed)
@@ -78,7 +83,7 @@ class AruVecEnv(VecEnv):
         seed_copies(core, self._seeds, streams, self._entropy)
         obs, info = core.reset(None)
         self.reset_infos = [_info_at(info, i) for i in range(self.num_envs)]
-        self._start_info = dict(self.reset_infos[0])
+        self._start_info = _copy_info(self.reset_infos[0])
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -99,7 +104,7 @@ class AruVecEnv(VecEnv):
             infos[i]["TimeLimit.truncated"] = bool(time_limit[i])
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = final[i]
-            self.reset_infos[i] = dict(self._start_info)
+            self.reset_infos[i] = _copy_info(self._start_info)
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -108,16 +113,26 @@ class AruVecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs
 
+    def action_masks(self) -> np.ndarray:
+        """The legal actions of every copy's current state: ``(num_envs, num_actions)`` int8,
+        1 for a legal action."""
+        return self._core.action_masks()
+
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         """The attributes every copy shares: ``render_mode``, ``observation_space``,
         ``action_space`` and the scenario's (every name of :data:`aru._info.SCENARIO_INFO`:
-        ``num_states``, ``max_steps``, ``optimum``, ...)."""
+        ``num_states``, ``max_steps``, ``optimum``, ...); and each copy's ``action_masks``
+        (a function of no argument)."""
+        if attr_name == "action_masks":
+            return [lambda i=i: self.action_masks()[i] for i in self._indices(indices)]
         if attr_name in SCENARIO_INFO:
             value = getattr(self._core.info, attr_name)
         elif attr_name in ("render_mode", "observation_space", "action_space"):
             value = getattr(self, attr_name)
         else:
-            known = sorted({"render_mode", "observation_space", "action_space", *SCENARIO_INFO})
+            known = sorted(
+                {"render_mode", "observation_space", "action_space", "action_masks", *SCENARIO_INFO}
+            )
             raise AttributeError(
                 f"AruVecEnv copies have no attribute {attr_name!r}; known: {known}"
             )
@@ -131,8 +146,14 @@ class AruVecEnv(VecEnv):
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
     ) -> list[Any]:
+        """``"action_masks"``: each copy's legal actions (sb3-contrib's ``MaskablePPO``);
+        there is no other method to call."""
+        if method_name == "action_masks" and not method_args and not method_kwargs:
+            masks = self.action_masks()
+            return [masks[i] for i in self._indices(indices)]
         raise AttributeError(
-            f"AruVecEnv copies have no Python methods to call ({method_name!r}); use aru.UavEnv"
+            f"AruVecEnv copies have no Python methods to call ({method_name!r}) but "
+            "'action_masks'; use aru.UavEnv"
         )
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
@@ -154,8 +175,9 @@ class AruVecEnv(VecEnv):
 
 
 def make_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None, **kwargs: Any) -> AruVecEnv:
-    """:class:`AruVecEnv` of a registered id (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``), like
-    SB3's ``make_vec_env``; ``kwargs`` are ``config=`` and ``observation=``."""
+    """:class:`AruVecEnv` of a registered id (``aru/UavGrid-v0``, ``aru/UavUpDown-v0``,
+    ``aru/UavMission-v0``), like SB3's ``make_vec_env``; ``kwargs`` are ``config=`` and
+    ``observation=``."""
     if env_id not in ENV_IDS:
         raise ValueError(f"env_id = {env_id!r} is not one of: {', '.join(ENV_IDS)}")
     return AruVecEnv(n_envs, ENV_IDS[env_id], seed=seed, **kwargs)
@@ -167,4 +189,10 @@ _KEYS = ("state", "link_metric", "flight_length_m", "flight_time_s", "energy_j")
 def _info_at(info: dict[str, Any], i: int) -> dict[str, Any]:
     d = {k: info[k][i].item() for k in _KEYS}
     d["position_m"] = info["position_m"][i].copy()
+    d["action_mask"] = info["action_mask"][i].copy()
     return d
+
+
+def _copy_info(info: dict[str, Any]) -> dict[str, Any]:
+    """A copy of a per-copy info that shares no array with it."""
+    return {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in info.items()}

@@ -2,9 +2,10 @@
 call from Rust, numpy arrays in and out, with Gymnasium's default next-step autoreset.
 
 ``gymnasium.make_vec("aru/UavGrid-v0", num_envs=N, vectorization_mode="vector_entry_point")``
-returns it. Copy ``i`` is exactly a :class:`aru.UavEnv` reset with the same seed (``reset(seed=S)``
-gives copy ``i`` the seed ``S + i``, as Gymnasium's ``SyncVectorEnv`` does), so it is equal, step
-for step, to ``SyncVectorEnv`` over N single environments with the same seeds.
+returns it (so do ``aru/UavUpDown-v0`` and ``aru/UavMission-v0``). Copy ``i`` is exactly a
+:class:`aru.UavEnv` reset with the same seed (``reset(seed=S)`` gives copy ``i`` the seed
+``S + i``, as Gymnasium's ``SyncVectorEnv`` does), so it is equal, step for step, to
+``SyncVectorEnv`` over N single environments with the same seeds.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from gymnasium.vector.utils import batch_space
 from . import _aru
 from ._info import ScenarioAttributes
 from ._options import VECTOR_OPTIONS, check_options, reset_mask, seed_copies, stream_of, vector_seeds
-from .envs import observation_space
+from .envs import observation_space_of
 
 __all__ = ["UavVectorEnv", "INFO_KEYS"]
 
@@ -32,6 +33,7 @@ INFO_KEYS = (
     "flight_length_m",
     "flight_time_s",
     "energy_j",
+    "action_mask",
 )
 
 
@@ -48,7 +50,11 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
     of N: reset only those copies) and ``"stream"`` (``"learning"`` or ``"evaluation"``, for the
     seeded copies). ``step(actions)`` takes N ints and returns ``(obs, rewards, terminations,
     truncations, info)``; ``info`` holds one array per key of :data:`INFO_KEYS` with its
-    ``_key`` mask. The scenario's attributes are those of :class:`aru.UavEnv` (every name of
+    ``_key`` mask, ``info["action_mask"]`` the ``(num_envs, num_actions)`` int8 legal actions
+    of every copy's state (all ones unless the scenario masks actions, as the mission does);
+    :meth:`action_masks` returns the same. An action illegal in its copy's state raises
+    ``ValueError`` before any copy moves; ``action_space.sample(mask=tuple(masks))`` draws
+    legal ones. The scenario's attributes are those of :class:`aru.UavEnv` (every name of
     :data:`aru._info.SCENARIO_INFO`).
     """
 
@@ -81,7 +87,7 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
         self.num_envs = int(num_envs)
         self.render_mode = None
         info = self._core.info
-        self.single_observation_space = observation_space(observation, info.num_states)
+        self.single_observation_space = observation_space_of(info)
         self.single_action_space = spaces.Discrete(info.num_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -113,6 +119,11 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
         a = actions if type(actions) is np.ndarray and actions.dtype == np.int64 else np.asarray(actions, dtype=np.int64)
         obs, rewards, terminations, truncations, info = self._core.step(a.reshape(-1))
         return obs, rewards, terminations, truncations, _with_masks(info, self.num_envs)
+
+    def action_masks(self) -> np.ndarray:
+        """The legal actions of every copy's current state: ``(num_envs, num_actions)`` int8,
+        1 for a legal action (``info["action_mask"]`` of the last call)."""
+        return self._core.action_masks()
 
     def close_extras(self, **kwargs: Any) -> None:
         pass

@@ -15,7 +15,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 import aru
 from conftest import SMALL_GRID
 
-IDS = ["aru/UavGrid-v0", "aru/UavUpDown-v0"]
+IDS = ["aru/UavGrid-v0", "aru/UavUpDown-v0", "aru/UavMission-v0"]
 OBSERVATIONS = ["index", "features"]
 
 
@@ -58,7 +58,7 @@ def test_spaces_and_types():
     assert env.action_space == gym.spaces.Discrete(4)
     obs, info = env.reset(seed=3)
     assert type(obs) is int and obs == u.start_state == 0
-    assert set(info) == {"state", "link_metric", "position_m", "flight_length_m", "flight_time_s", "energy_j"}
+    assert set(info) == {"state", "link_metric", "position_m", "flight_length_m", "flight_time_s", "energy_j", "action_mask"}
     assert np.isnan(info["link_metric"]) and info["flight_length_m"] == 0.0
     obs, r, term, trunc, info = env.step(2)
     assert type(obs) is int and obs == 1

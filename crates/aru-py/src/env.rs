@@ -20,7 +20,6 @@ use crate::render;
 use aru_experiment::rng::{ExpRng, Stream, stream_rng};
 use aru_rl::Env as _;
 use aru_uav::energy::FlightMeter;
-use aru_uav::features::N_FEATURES;
 use aru_uav::scenario::Scenario;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
@@ -68,10 +67,16 @@ impl Env {
         Ok(match self.model.observation {
             Observation::Index => s.into_pyobject(py)?.into_any(),
             Observation::Features => {
-                let row = &self.model.features[s * N_FEATURES..(s + 1) * N_FEATURES];
-                PyArray1::from_slice(py, row).into_any()
+                PyArray1::from_slice(py, self.model.features.row(s)).into_any()
             }
         })
+    }
+
+    /// The legal actions of the current state, one int8 `0`/`1` per action.
+    fn mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        let mut m = vec![0i8; self.model.num_actions()];
+        Model::write_mask(self.model.legal_mask(&self.world, self.state), &mut m);
+        PyArray1::from_vec(py, m)
     }
 
     fn step_info<'py>(
@@ -88,6 +93,7 @@ impl Env {
         d.set_item("flight_length_m", f.length_m)?;
         d.set_item("flight_time_s", f.time_s)?;
         d.set_item("energy_j", f.energy_j)?;
+        d.set_item("action_mask", self.mask(py))?;
         Ok(d)
     }
 
@@ -165,7 +171,9 @@ impl Env {
         Ok((self.obs(py, s)?, self.step_info(py, f64::NAN, pos)?))
     }
 
-    /// One step: `(obs, reward, terminated, truncated, info)`.
+    /// One step: `(obs, reward, terminated, truncated, info)`. An action that is not legal in
+    /// the current state (`info["action_mask"]`) is refused with a `ValueError` before the
+    /// world moves; so is a step after the mission's flight has ended (`RuntimeError`).
     fn step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepResult<'py>> {
         if !self.started {
             return Err(PyRuntimeError::new_err(
@@ -173,6 +181,13 @@ impl Env {
             ));
         }
         let a = self.model.check_action(action)?;
+        self.model.check_not_ended(self.ended, "")?;
+        if !self.model.is_legal(&self.world, self.state, a) {
+            let what = format!("action {a}");
+            return Err(self
+                .model
+                .illegal_action(&self.world, self.state, a, &what, ""));
+        }
         let Env {
             model,
             world,
@@ -196,6 +211,12 @@ impl Env {
         let obs = self.obs(py, st.next_state)?;
         let info = self.step_info(py, out.metric, out.position_m)?;
         Ok((obs, st.reward, st.terminated, st.truncated, info))
+    }
+
+    /// The legal actions of the current state: an int8 array, 1 for a legal action (what
+    /// `info["action_mask"]` holds; all ones unless the scenario masks actions).
+    fn action_mask<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i8>> {
+        self.mask(py)
     }
 
     /// Whether the last step ended the episode (terminated or truncated).
@@ -253,8 +274,9 @@ impl Env {
 
     // ---- rendering ------------------------------------------------------------------------
 
-    /// The map (the metric's heat map at the UAV's altitude, sub-regions, clusters, towers),
-    /// A, B and the path so far, as an `(height, width, 3)` uint8 array.
+    /// The map (the metric's heat map at the UAV's altitude, sub-regions, clusters, towers;
+    /// the mission's per-cell user metric, its cells and users), A and B (the mission's start
+    /// and landing cells) and the path so far, as an `(height, width, 3)` uint8 array.
     #[pyo3(signature = (width_px=640, height_px=560))]
     fn render_rgb<'py>(
         &mut self,
@@ -263,12 +285,20 @@ impl Env {
         height_px: u32,
     ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
         let points: Vec<[f64; 3]> = self.path.iter().map(|&s| self.model.centres_m[s]).collect();
-        let title = format!(
-            "aru {}: step {}, return {:.3}",
-            self.model.kind.name(),
-            self.steps,
-            self.return_
-        );
+        let title = match &self.world {
+            aru_experiment::World::Mission(m) => format!(
+                "aru mission: move {} of {}, return {:.3}",
+                m.cell_of(self.state).2.min(m.budget()),
+                m.budget(),
+                self.return_
+            ),
+            _ => format!(
+                "aru {}: step {}, return {:.3}",
+                self.model.kind.name(),
+                self.steps,
+                self.return_
+            ),
+        };
         let img = self
             .renderer
             .rgb(&self.world, &points, &title, width_px, height_px)?;
@@ -276,7 +306,8 @@ impl Env {
         PyArray1::from_vec(py, img.pixels).reshape([h, w, 3])
     }
 
-    /// The grid as text: `A`, `B`, `U` (the UAV), `*` (visited), `.`; then a status line.
+    /// The grid as text: `A`, `B`, `U` (the UAV), `*` (visited), `.` (the mission: `S` start,
+    /// `L` landing, `#` blocked, `u` a user); then a status line.
     fn render_ansi(&self) -> String {
         render::ansi(
             &self.world,

@@ -8,7 +8,6 @@ use crate::config;
 use crate::convert::word;
 use crate::errors::arg_error;
 use crate::model::Model;
-use aru_uav::features::{FEATURE_NAMES, N_FEATURES, feature_table};
 use aru_uav::scenario::Scenario;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyRuntimeError;
@@ -46,7 +45,7 @@ impl ScenarioInfo {
 
 #[pymethods]
 impl ScenarioInfo {
-    /// `"grid"` or `"updown"`.
+    /// `"grid"`, `"updown"` or `"mission"`.
     #[getter]
     fn scenario(&self) -> &'static str {
         self.model.kind.name()
@@ -94,10 +93,30 @@ impl ScenarioInfo {
         self.model.world.action_names().to_vec()
     }
 
-    /// The features' names, in order (`observation="features"`).
+    /// The features' names, in order (`observation="features"`): seven, and for the mission
+    /// an eighth, `moves_left`.
     #[getter]
     fn feature_names(&self) -> Vec<&'static str> {
-        FEATURE_NAMES.to_vec()
+        self.model.features.names.clone()
+    }
+
+    /// The features' lower bounds (the `Box`'s `low`).
+    #[getter]
+    fn feature_low(&self) -> Vec<f32> {
+        self.model.features.low.clone()
+    }
+
+    /// The features' upper bounds (the `Box`'s `high`).
+    #[getter]
+    fn feature_high(&self) -> Vec<f32> {
+        self.model.features.high.clone()
+    }
+
+    /// Whether some state has an action that is not legal (`info["action_mask"]` is not all
+    /// ones): the mission with `mission.invalid_moves = "masked"`.
+    #[getter]
+    fn masks_actions(&self) -> bool {
+        self.model.masks_actions
     }
 
     /// The link metric's name (`grid.metric`).
@@ -151,14 +170,15 @@ impl ScenarioInfo {
         PyArray1::from_vec(py, flat).reshape([self.model.num_states(), 3])
     }
 
-    /// The feature vector of every state, `(num_states, 7)` float32.
+    /// The feature vector of every state, `(num_states, len(feature_names))` float32.
     fn state_features<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let table = if self.model.features.is_empty() {
-            feature_table(&self.model.world)
+        let f = &self.model.features;
+        let table = if f.table.is_empty() {
+            f.build(&self.model.world)
         } else {
-            self.model.features.clone()
+            f.table.clone()
         };
-        PyArray1::from_vec(py, table).reshape([self.model.num_states(), N_FEATURES])
+        PyArray1::from_vec(py, table).reshape([self.model.num_states(), f.dim])
     }
 
     /// The expected metric of every state (midpoint rule), in the metric's unit.
@@ -200,8 +220,8 @@ impl ScenarioInfo {
     /// The best expected undiscounted return from A within `max_steps`, as `aru train`
     /// reports it: `{"value": float, "kind": "exact" | "lower-bound" | "unknown", "method":
     /// str}`. `"exact"` under the default `grid.reward_rule = "markov"` (and for the up/down
-    /// MDP); the `"paper"` rule's optimum is exact only up to 16 cells. Computed once per
-    /// configuration.
+    /// MDP and the mission); the `"paper"` rule's optimum is exact only up to 16 cells.
+    /// Computed once per configuration.
     fn optimum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let o = py.detach(|| self.model.optimum())?;
         Self::optimum_dict(py, &o)

@@ -1,6 +1,7 @@
 //! What the single and the vector environment share: a checked configuration, the scenario
 //! built from it (the same [`World`] `aru train` builds), the geometry of its states, the
-//! feature table of `observation="features"` ([`aru_uav::features`]), the flight model
+//! feature table of `observation="features"` ([`aru_uav::features`], with the moves left for
+//! the mission), the legal actions of a state (`info["action_mask"]`), the flight model
 //! ([`aru_uav::energy::FlightMeter`]), and `aru train`'s setup for the exact optimum.
 //!
 //! The metric the UAV measures at its drawn position after each step is in `info["link_metric"]`.
@@ -13,9 +14,10 @@ use aru_experiment::scene::build_scene;
 use aru_experiment::{Setup, World};
 use aru_rl::{Env as _, Step};
 use aru_uav::energy::{FlightMeter, PowerModel};
-use aru_uav::features::feature_table;
+use aru_uav::features::{FEATURE_HIGH, FEATURE_LOW, FEATURE_NAMES, N_FEATURES, feature_table};
 use aru_uav::scenario::ScenarioKind;
 use aru_uav::scenario::{Optimum, Scenario};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
@@ -27,7 +29,7 @@ use toml::Value;
 pub enum Observation {
     /// The state index (`Discrete(num_states)`).
     Index,
-    /// The feature vector (`Box(low, high, (7,), float32)`).
+    /// The feature vector (`Box(low, high, (7,), float32)`; 8 for the mission).
     Features,
 }
 
@@ -56,8 +58,14 @@ pub struct Model {
     pub observation: Observation,
     /// Cell centre `[x_m, y_m, h_m]` of every state.
     pub centres_m: Vec<[f64; 3]>,
-    /// `num_states x N_FEATURES`, row-major (empty unless `observation="features"`).
-    pub features: Vec<f32>,
+    /// The features' names, bounds and table ([`Features`]; the table is empty unless
+    /// `observation="features"`).
+    pub features: Features,
+    /// Every action's bit.
+    pub full_mask: u64,
+    /// Whether some state has an action that is not legal (the mission with
+    /// `mission.invalid_moves = "masked"`).
+    pub masks_actions: bool,
     pub speed_mps: f64,
     /// The power model behind the flight's time and energy (`aru train`'s).
     pub power: PowerModel,
@@ -96,14 +104,16 @@ impl Model {
         let world = World::build(&valid, kind, &scene).map_err(|e| experiment_error(&e))?;
         let n = world.num_states();
         let centres_m: Vec<[f64; 3]> = (0..n).map(|s| world.centre_m(s)).collect();
-        let features = match observation {
-            Observation::Features => feature_table(&world),
-            Observation::Index => Vec::new(),
-        };
+        let features = Features::of(&world, observation == Observation::Features);
+        let na = world.num_actions();
+        let full_mask = if na >= 64 { u64::MAX } else { (1u64 << na) - 1 };
+        let masks_actions = (0..n).any(|s| world.legal_actions(s) & full_mask != full_mask);
         Ok(Model {
             kind,
             centres_m,
             features,
+            full_mask,
+            masks_actions,
             speed_mps: valid.spec().uav.speed_mps,
             power: valid.power_model(),
             hover_time_s: world.step_time_s(),
@@ -153,6 +163,74 @@ impl Model {
         Ok(setup.world.policy_return(&setup.known, actions))
     }
 
+    /// The legal actions of `state` as a bit set (bit `a`: action `a` is legal).
+    #[inline]
+    pub fn legal_mask(&self, world: &World, state: usize) -> u64 {
+        world.legal_actions(state) & self.full_mask
+    }
+
+    /// Writes the bit set `bits` as one `0`/`1` per action into `out` (`num_actions` long).
+    #[inline]
+    pub fn write_mask(bits: u64, out: &mut [i8]) {
+        for (a, m) in out.iter_mut().enumerate() {
+            *m = (bits >> a & 1) as i8;
+        }
+    }
+
+    /// Whether `action` is legal in `state`.
+    #[inline]
+    pub fn is_legal(&self, world: &World, state: usize, action: usize) -> bool {
+        self.legal_mask(world, state) >> action & 1 == 1
+    }
+
+    /// The error of an action that is not legal in `state` (a masked move of the mission,
+    /// which the environment would otherwise take as a refused move that ends the flight with
+    /// `aru_uav::mission::REFUSED_MOVE_REWARD`), naming it and the legal ones. `what` names
+    /// the action as the message starts (`"action 1"`, `"actions[3] = 1"`), `whose` the state
+    /// (`""`, `" of copy 3"`).
+    #[cold]
+    pub fn illegal_action(
+        &self,
+        world: &World,
+        state: usize,
+        action: usize,
+        what: &str,
+        whose: &str,
+    ) -> PyErr {
+        let legal = self.legal_mask(world, state);
+        let names = world.action_names();
+        let name = |a: usize| format!("{a} ({})", names.get(a).copied().unwrap_or("?"));
+        let allowed: Vec<String> = (0..self.num_actions())
+            .filter(|&a| legal >> a & 1 == 1)
+            .map(name)
+            .collect();
+        let place = match world {
+            World::Mission(m) => {
+                let (ix, iy, t) = m.cell_of(state);
+                format!(" (cell [{ix}, {iy}] after {t} of {} moves)", m.budget())
+            }
+            _ => String::new(),
+        };
+        PyValueError::new_err(format!(
+            "{what} ({}) is not legal in state {state}{whose}{place}: the legal actions there \
+             are {} (info[\"action_mask\"], action_masks())",
+            names.get(action).copied().unwrap_or("?"),
+            allowed.join(", ")
+        ))
+    }
+
+    /// Refuses a step once the flight has ended, for a scenario that cannot go on after its
+    /// end (the mission: a state past its budget does not exist).
+    #[inline]
+    pub fn check_not_ended(&self, ended: bool, whose: &str) -> PyResult<()> {
+        if ended && self.kind == ScenarioKind::Mission {
+            return Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+                "the mission's flight{whose} has ended: call reset() to fly again"
+            )));
+        }
+        Ok(())
+    }
+
     /// Checks an action number.
     #[inline]
     pub fn check_action(&self, action: i64) -> PyResult<usize> {
@@ -164,6 +242,73 @@ impl Model {
             ));
         }
         Ok(action as usize)
+    }
+}
+
+/// The name of the mission's eighth feature.
+pub const MOVES_LEFT: &str = "moves_left";
+
+/// The features of `observation="features"`: [`aru_uav::features`]' seven of every state
+/// (a function of the state's cell), and for the mission an eighth, `moves_left`, the moves
+/// left over the budget `(T - t) / T` (0 in the refused state), so that the features determine
+/// the state `(cell, t)` as its index does. A feature that is NaN (the metric of a blocked cell
+/// or of the refused state, which no flight enters) is 0.
+#[derive(Debug, Clone)]
+pub struct Features {
+    /// Features per state.
+    pub dim: usize,
+    pub names: Vec<&'static str>,
+    pub low: Vec<f32>,
+    pub high: Vec<f32>,
+    /// `num_states x dim`, row-major (empty when not built).
+    pub table: Vec<f32>,
+}
+
+impl Features {
+    /// The features of `world`, with the table when `table`.
+    pub fn of(world: &World, table: bool) -> Features {
+        let mut names = FEATURE_NAMES.to_vec();
+        let mut low = FEATURE_LOW.to_vec();
+        let mut high = FEATURE_HIGH.to_vec();
+        if let World::Mission(_) = world {
+            names.push(MOVES_LEFT);
+            low.push(0.0);
+            high.push(1.0);
+        }
+        let mut f = Features {
+            dim: names.len(),
+            names,
+            low,
+            high,
+            table: Vec::new(),
+        };
+        if table {
+            f.table = f.build(world);
+        }
+        f
+    }
+
+    /// The table of every state of `world`.
+    pub fn build(&self, world: &World) -> Vec<f32> {
+        let base = feature_table(world);
+        let World::Mission(m) = world else {
+            return base;
+        };
+        let budget = m.budget();
+        let mut out = Vec::with_capacity(world.num_states() * self.dim);
+        for (s, row) in base.chunks_exact(N_FEATURES).enumerate() {
+            out.extend(row.iter().map(|&v| if v.is_nan() { 0.0 } else { v }));
+            let (_, _, t) = m.cell_of(s);
+            let left = budget.saturating_sub(t) as f64 / budget as f64;
+            out.push(left as f32);
+        }
+        out
+    }
+
+    /// The features of state `s` (built table only).
+    #[inline]
+    pub fn row(&self, s: usize) -> &[f32] {
+        &self.table[s * self.dim..(s + 1) * self.dim]
     }
 }
 

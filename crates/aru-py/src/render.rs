@@ -1,12 +1,13 @@
-//! `render()`: the map as an RGB array (aru-report's heat map of the scenario's metric at the
-//! UAV's altitude with the scene drawn over it by `aru_study::figures::scene_overlays`, the
-//! overlays of the figure `aru train` draws for its trajectory, and the path so far), and the
-//! grid as text.
+//! `render()`: the map as an RGB array (aru-report's heat map of the scenario's map at the
+//! UAV's altitude, [`scenario_map`]: the scene metric, or the mission's per-cell user metric,
+//! with the scene drawn over it by `aru_study::figures::scene_overlays`, the overlays of the
+//! figure `aru train` draws for its trajectory, and the path so far), and the grid as text.
 
 use aru_experiment::World;
 use aru_experiment::map::{Sampled, scenario_map};
 use aru_report::{Heatmap, Marker, Rgb};
 use aru_study::figures::scene_overlays;
+use aru_uav::mission::Mission;
 use aru_uav::scenario::Scenario;
 use pyo3::PyResult;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -51,14 +52,25 @@ impl Cache {
         overlays.path_m = points_m.iter().map(|p| [p[0], p[1]]).collect();
         let a = world.centre_m(world.start_state());
         let b = world.goal_centre_m();
-        overlays.markers.push(Marker {
-            xy_m: [a[0], a[1]],
-            label: "A".into(),
-        });
-        overlays.markers.push(Marker {
-            xy_m: [b[0], b[1]],
-            label: "B".into(),
-        });
+        let mission = matches!(world, World::Mission(_));
+        // As `aru_study::figures::trajectory_figure` draws the mission: its map is its cells
+        // (the cell edges as the grid), no tower serves its users, start and landing marked
+        // (once when they are the same cell).
+        let labels: &[(&str, [f64; 3])] = match (mission, a == b) {
+            (false, _) => &[("A", a), ("B", b)],
+            (true, false) => &[("start", a), ("landing", b)],
+            (true, true) => &[("start/landing", a)],
+        };
+        for (label, p) in labels {
+            overlays.markers.push(Marker {
+                xy_m: [p[0], p[1]],
+                label: (*label).into(),
+            });
+        }
+        if mission {
+            (overlays.grid_x_m, overlays.grid_y_m) = world.cell_edges_m();
+            overlays.towers_m.clear();
+        }
         let label = metric_label(world);
         aru_report::heatmap_rgb(
             &Heatmap {
@@ -89,6 +101,9 @@ pub fn ansi(
     return_: f64,
     metric: f64,
 ) -> String {
+    if let World::Mission(m) = world {
+        return mission_ansi(m, path, state, return_, metric);
+    }
     // The scenario's plan: columns, rows, and each state's (column, row, layer).
     let (cols, rows) = world.plan_shape();
     let cell = |s: usize| world.plan_cell(s);
@@ -123,6 +138,56 @@ pub fn ansi(
             "-".into()
         },
         world.metric_unit()
+    );
+    out.push('\n');
+    out
+}
+
+/// The mission's grid as text, north up: `U` the UAV, `S` the start cell, `L` the landing cell
+/// (`L` where they are the same), `*` visited this flight, `#` blocked, `u` a cell with a user,
+/// `.` the rest; then a line with the move, the moves left, the return and the last metric.
+fn mission_ansi(m: &Mission, path: &[usize], state: usize, return_: f64, metric: f64) -> String {
+    let (nx, ny) = m.shape();
+    let n = nx * ny;
+    let cell = |s: usize| {
+        let (ix, iy, _) = m.cell_of(s);
+        iy * nx + ix
+    };
+    let mut grid: Vec<u8> = (0..n)
+        .map(|c| if m.is_blocked_cell(c) { b'#' } else { b'.' })
+        .collect();
+    let l = &m.scene().layout;
+    for u in &l.clusters_m {
+        let ix = ((u[0] / l.x_m * nx as f64).floor().max(0.0) as usize).min(nx - 1);
+        let iy = ((u[1] / l.y_m * ny as f64).floor().max(0.0) as usize).min(ny - 1);
+        grid[iy * nx + ix] = b'u';
+    }
+    for &s in path {
+        grid[cell(s)] = b'*';
+    }
+    let start = m.start_state();
+    grid[start] = b'S';
+    let (lx, ly) = (m.spec().landing[0], m.spec().landing[1]);
+    grid[ly * nx + lx] = b'L';
+    grid[cell(state)] = b'U';
+    let mut out = String::with_capacity((nx + 1) * ny + 100);
+    for r in (0..ny).rev() {
+        out.push_str(std::str::from_utf8(&grid[r * nx..(r + 1) * nx]).unwrap_or(""));
+        out.push('\n');
+    }
+    let budget = m.budget();
+    let t = m.cell_of(state).2.min(budget);
+    let _ = write!(
+        out,
+        "move {t} of {budget}  moves left {}  return {return_:.4}  state {state}  {} {} {}",
+        budget - t,
+        m.metric_name(),
+        if metric.is_finite() {
+            format!("{metric:.3}")
+        } else {
+            "-".into()
+        },
+        m.metric_unit()
     );
     out.push('\n');
     out

@@ -25,7 +25,6 @@ use aru_experiment::World;
 use aru_experiment::rng::{ExpRng, stream_rng};
 use aru_rl::Env as _;
 use aru_uav::energy::FlightMeter;
-use aru_uav::features::N_FEATURES;
 use aru_uav::scenario::Scenario;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
@@ -72,6 +71,8 @@ struct Buffers {
     length_m: Vec<f64>,
     time_s: Vec<f64>,
     energy_j: Vec<f64>,
+    /// The legal actions of `state`, `n x num_actions` `0`/`1`.
+    mask: Vec<i8>,
     /// Same-step mode: the copy's episode ended in this step.
     done: Vec<bool>,
     final_index: Vec<i64>,
@@ -79,9 +80,9 @@ struct Buffers {
 }
 
 impl Buffers {
-    fn new(n: usize, observation: Observation) -> Self {
-        let f = if observation == Observation::Features {
-            n * N_FEATURES
+    fn new(n: usize, model: &Model) -> Self {
+        let f = if model.observation == Observation::Features {
+            n * model.features.dim
         } else {
             0
         };
@@ -97,6 +98,7 @@ impl Buffers {
             length_m: vec![0.0; n],
             time_s: vec![0.0; n],
             energy_j: vec![0.0; n],
+            mask: vec![0; n * model.num_actions()],
             done: vec![false; n],
             final_index: vec![0; n],
             final_features: vec![0.0; f],
@@ -119,9 +121,21 @@ pub struct VecEnv {
 fn write_obs(model: &Model, index: &mut [i64], features: &mut [f32], i: usize, s: usize) {
     match model.observation {
         Observation::Index => index[i] = s as i64,
-        Observation::Features => features[i * N_FEATURES..(i + 1) * N_FEATURES]
-            .copy_from_slice(&model.features[s * N_FEATURES..(s + 1) * N_FEATURES]),
+        Observation::Features => {
+            let d = model.features.dim;
+            features[i * d..(i + 1) * d].copy_from_slice(model.features.row(s))
+        }
     }
+}
+
+/// Writes the legal actions of `c`'s state `s` into slot `i`.
+#[inline]
+fn write_mask(model: &Model, c: &Copy, mask: &mut [i8], i: usize, s: usize) {
+    let na = model.num_actions();
+    Model::write_mask(
+        model.legal_mask(&c.world, s),
+        &mut mask[i * na..(i + 1) * na],
+    );
 }
 
 impl VecEnv {
@@ -147,6 +161,7 @@ impl VecEnv {
         out.length_m[i] = 0.0;
         out.time_s[i] = 0.0;
         out.energy_j[i] = 0.0;
+        write_mask(model, c, &mut out.mask, i, c.state);
     }
 
     /// The step loop over every copy: no allocation, no Python.
@@ -195,6 +210,8 @@ impl VecEnv {
             out.length_m[i] = f.length_m;
             out.time_s[i] = f.time_s;
             out.energy_j[i] = f.energy_j;
+            // The mask of the info's state (the last one in same-step mode, as the info is).
+            write_mask(model, c, &mut out.mask, i, st.next_state);
             let ended = st.terminated || st.truncated;
             match *mode {
                 Autoreset::NextStep => c.pending_reset = ended,
@@ -229,7 +246,7 @@ impl VecEnv {
         Ok(match self.model.observation {
             Observation::Index => PyArray1::from_slice(py, index).into_any(),
             Observation::Features => {
-                let a = PyArray2::<f32>::zeros(py, [n, N_FEATURES], false);
+                let a = PyArray2::<f32>::zeros(py, [n, self.model.features.dim], false);
                 // SAFETY: `a` was just created here, is C-contiguous and no other reference to
                 // its data exists yet.
                 unsafe { a.as_slice_mut() }
@@ -238,6 +255,11 @@ impl VecEnv {
                 a.into_any()
             }
         })
+    }
+
+    /// `n x num_actions` int8 masks as an array.
+    fn mask_array<'py>(&self, py: Python<'py>, mask: &[i8]) -> PyResult<Bound<'py, PyArray2<i8>>> {
+        PyArray1::from_slice(py, mask).reshape([self.copies.len(), self.model.num_actions()])
     }
 
     /// `(obs, rewards, terminations, truncations, info)` of the buffers.
@@ -255,6 +277,7 @@ impl VecEnv {
         info.set_item("flight_length_m", PyArray1::from_slice(py, &o.length_m))?;
         info.set_item("flight_time_s", PyArray1::from_slice(py, &o.time_s))?;
         info.set_item("energy_j", PyArray1::from_slice(py, &o.energy_j))?;
+        info.set_item("action_mask", self.mask_array(py, &o.mask)?)?;
         if self.mode == Autoreset::SameStep {
             info.set_item("done", PyArray1::from_slice(py, &o.done))?;
             info.set_item(
@@ -317,7 +340,7 @@ impl VecEnv {
                 started: false,
             })
             .collect();
-        let out = Buffers::new(n, model.observation);
+        let out = Buffers::new(n, &model);
         Ok(VecEnv {
             model: Arc::new(model),
             copies,
@@ -399,8 +422,10 @@ impl VecEnv {
 
     /// Steps every copy with `actions` (int64, one per copy): `(obs, rewards, terminations,
     /// truncations, info)`, info holding arrays `state`, `link_metric`, `position_m`,
-    /// `flight_length_m`, `flight_time_s`, `energy_j` (and in same-step mode `done` and
-    /// `final_obs`).
+    /// `flight_length_m`, `flight_time_s`, `energy_j`, `action_mask` (`num_envs x
+    /// num_actions` int8: the legal actions of `state`) (and in same-step mode `done` and
+    /// `final_obs`). An action that is not legal in its copy's state is refused with a
+    /// `ValueError` before any copy moves.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -430,10 +455,30 @@ impl VecEnv {
                     "copy {i} was never reset: call reset() first"
                 )));
             }
+            if !ignored && !self.model.is_legal(&c.world, c.state, x as usize) {
+                return Err(self.model.illegal_action(
+                    &c.world,
+                    c.state,
+                    x as usize,
+                    &format!("actions[{i}] = {x}"),
+                    &format!(" of copy {i}"),
+                ));
+            }
         }
         self.actions.copy_from_slice(a);
         py.detach(|| self.step_loop());
         self.outputs(py)
+    }
+
+    /// The legal actions of every copy's current state, `(num_envs, num_actions)` int8, 1 for
+    /// a legal action (all ones unless the scenario masks actions).
+    fn action_masks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i8>>> {
+        let na = self.model.num_actions();
+        let mut m = vec![0i8; self.copies.len() * na];
+        for (i, c) in self.copies.iter().enumerate() {
+            write_mask(&self.model, c, &mut m, i, c.state);
+        }
+        PyArray1::from_vec(py, m).reshape([self.copies.len(), na])
     }
 
     /// The scenario (read-only, the same for every copy).

@@ -170,7 +170,7 @@ pub struct LearnerOut {
     /// Per run, the first greedy evaluation whose policy is exactly optimal (null: none).
     pub episodes_to_optimum: Vec<Option<usize>>,
     /// Median wall time of a run, s.
-    pub median_wall_s: f64,
+    pub median_wall_time_s: f64,
 }
 
 /// A row of the comparison table.
@@ -184,6 +184,8 @@ pub struct Row {
     pub fraction_of_optimum: f64,
     /// How it was obtained.
     pub note: String,
+    /// Median wall time of a run, s (aru's learners; not reproducible).
+    pub wall_time_s: Option<f64>,
 }
 
 /// The results of one published scenario.
@@ -273,7 +275,7 @@ fn learner(
                     .map(|e| e.episode)
             })
             .collect(),
-        median_wall_s: median(summaries.iter().map(|s| s.wall_time_s).collect()),
+        median_wall_time_s: median(summaries.iter().map(|s| s.wall_time_s).collect()),
         runs: summaries,
     };
     // The figures need the flights and evaluations only (a record per episode is 112 B).
@@ -351,6 +353,7 @@ pub fn run(
         return_: published,
         fraction_of_optimum: published / opt,
         note: format!("{published_by} ({} episodes)", p.published_episodes),
+        wall_time_s: None,
     }];
     if let Some((v, by)) = p.saved_table {
         rows.push(Row {
@@ -358,6 +361,7 @@ pub fn run(
             return_: v,
             fraction_of_optimum: v / opt,
             note: by.into(),
+            wall_time_s: None,
         });
     }
     if let Some((name, text)) = &opts.saved_table_text {
@@ -383,6 +387,7 @@ pub fn run(
                     "does not land"
                 }
             ),
+            wall_time_s: None,
         });
     }
     for l in [&protocol_out, &sarsa_out, &tuned_out] {
@@ -392,7 +397,7 @@ pub fn run(
             return_: l.median_return,
             fraction_of_optimum: l.median_return / opt,
             note: format!(
-                "median of {} seeds ({} episodes each); {} of {} at the optimum, {} land on time; range {:.2} to {:.2}{}; {:.2} s per run",
+                "median of {} seeds ({} episodes each); {} of {} at the optimum, {} land on time; range {:.2} to {:.2}{}",
                 l.runs.len(),
                 l.episodes,
                 l.at_optimum,
@@ -408,8 +413,8 @@ pub fn run(
                         median(reached.iter().map(|&e| e as f64).collect())
                     )
                 },
-                l.median_wall_s
             ),
+            wall_time_s: Some(l.median_wall_time_s),
         });
     }
     rows.push(Row {
@@ -417,6 +422,7 @@ pub fn run(
         return_: opt,
         fraction_of_optimum: 1.0,
         note: setup.optimum.method.clone(),
+        wall_time_s: None,
     });
     learners.push(protocol_out);
     learners.push(sarsa_out);

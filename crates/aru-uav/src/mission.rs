@@ -447,7 +447,7 @@ impl Mission {
         let rates_at = |pos: [f64; 3]| user_rates(scene, p, pos);
         let mut user_rates_all = Vec::with_capacity(n * users);
         let mut metric = Vec::with_capacity(n);
-        for c in 0..n {
+        for (c, &is_blocked) in blocked.iter().enumerate() {
             let pos = centre(c);
             let rates = rates_at(pos);
             let fronthaul = if p.metric == UserMetric::MinE2eRate {
@@ -459,7 +459,7 @@ impl Mission {
                 Some(sm) => scene.metric(sm, pos),
                 None => combine(p.metric, &rates, fronthaul),
             };
-            if !m.is_finite() && !blocked[c] {
+            if !m.is_finite() && !is_blocked {
                 return Err(ScenarioError::NotFinite {
                     metric: p.metric.name(),
                     state: c,

@@ -76,7 +76,7 @@ fn landing_rules_are_the_configured_multipliers() {
     let (g, _, landed) = m.fly_actions(&[NORTH, SOUTH]);
     let b = metric(0, 0);
     assert!(landed);
-    let want = metric(0, 1) + (b + b * (-1.0 * 2.0) + 2.0);
+    let want = metric(0, 1) + (b + b * -2.0 + 2.0);
     assert!((g - want).abs() < 1e-12, "{g} vs {want}");
     // On time: out two, back two.
     let (g, cells, landed) = m.fly_actions(&[NORTH, EAST, WEST, SOUTH]);

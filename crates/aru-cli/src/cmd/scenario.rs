@@ -148,8 +148,11 @@ pub fn run(
     println!();
     println!("{:<48} {:>14} {:>10}  how", "policy", "return", "fraction");
     for r in &o.rows {
+        let time = r
+            .wall_time_s
+            .map_or(String::new(), |t| format!("; {t:.2} s per run"));
         println!(
-            "{:<48} {:>14.6} {:>10.6}  {}",
+            "{:<48} {:>14.6} {:>10.6}  {}{time}",
             r.what, r.return_, r.fraction_of_optimum, r.note
         );
     }
