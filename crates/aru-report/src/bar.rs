@@ -9,8 +9,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::colormap::series_color;
 use crate::font::FAMILY;
 use crate::render::{
-    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, fmt_tick_in,
-    nice_ticks, pad_range, render,
+    Plot, Sizes, Target, bad, check_magnitudes, check_size, draw_err, finite_range, fmt_tick,
+    fmt_tick_in, nice_ticks, pad_range, render,
 };
 use crate::{Figure, ReportError};
 
@@ -76,7 +76,14 @@ impl<'c, 'a> Prepared<'c, 'a> {
                     ),
                 ));
             }
+            let name = format!("series[{i}] ({})", s.name);
+            check_magnitudes(WHAT, &name, s.values.iter().copied())?;
             if let Some(e) = &s.errors {
+                check_magnitudes(
+                    WHAT,
+                    &format!("{name} errors"),
+                    e.iter().flat_map(|v| [v.0, v.1]),
+                )?;
                 if e.len() != n {
                     return Err(bad(
                         WHAT,

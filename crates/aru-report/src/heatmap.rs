@@ -232,6 +232,31 @@ impl<'m, 'a> Prepared<'m, 'a> {
                 ),
             ));
         }
+        use crate::render::check_magnitudes;
+        check_magnitudes(WHAT, "values", map.values.iter().copied())?;
+        check_magnitudes(WHAT, "xs", map.xs.iter().copied())?;
+        check_magnitudes(WHAT, "ys", map.ys.iter().copied())?;
+        let o = &map.overlays;
+        for (field, pts) in [
+            ("path_m", &o.path_m),
+            ("clusters_m", &o.clusters_m),
+            ("towers_m", &o.towers_m),
+        ] {
+            check_magnitudes(WHAT, field, pts.iter().flat_map(|p| [p[0], p[1]]))?;
+        }
+        check_magnitudes(
+            WHAT,
+            "grid lines",
+            o.grid_x_m.iter().chain(&o.grid_y_m).copied(),
+        )?;
+        check_magnitudes(WHAT, "markers", o.markers.iter().flat_map(|m| m.xy_m))?;
+        check_magnitudes(
+            WHAT,
+            "zones",
+            o.zones
+                .iter()
+                .flat_map(|z| z.ring_m.iter().flat_map(|p| [p[0], p[1]])),
+        )?;
         let (lo, hi) = crate::render::finite_range(map.values.iter().copied())
             .ok_or_else(|| bad(WHAT, "values has no finite entry"))?;
         let (vmin, vmax) = match opts.value_range {

@@ -13,8 +13,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use crate::colormap::series_color;
 use crate::font::FAMILY;
 use crate::render::{
-    Plot, Sizes, Target, bad, check_size, draw_err, finite_range, fmt_tick, fmt_tick_in,
-    nice_ticks, pad_range, render,
+    Plot, Sizes, Target, bad, check_magnitudes, check_size, draw_err, finite_range, fmt_tick,
+    fmt_tick_in, nice_ticks, pad_range, render,
 };
 use crate::{Figure, LineChart, ReportError};
 
@@ -113,6 +113,11 @@ impl<'c, 'a> Prepared<'c, 'a> {
                     ),
                 ));
             }
+            let name = format!("series[{i}] ({})", s.name);
+            check_magnitudes(WHAT, &name, s.xs.iter().chain(&s.ys).copied())?;
+            if let Some((lo, hi)) = &s.band {
+                check_magnitudes(WHAT, &format!("{name} band"), lo.iter().chain(hi).copied())?;
+            }
             if let Some((lo, hi)) = &s.band
                 && (lo.len() != s.xs.len() || hi.len() != s.xs.len())
             {
@@ -128,6 +133,8 @@ impl<'c, 'a> Prepared<'c, 'a> {
                 ));
             }
         }
+        check_magnitudes(WHAT, "hlines", chart.hlines.iter().map(|h| h.0))?;
+        check_magnitudes(WHAT, "vlines", opts.vlines.iter().map(|v| v.0))?;
         let log = chart.log_y;
         let ok = |y: f64| y.is_finite() && (!log || y > 0.0);
         let mut xs = Vec::new();
@@ -573,7 +580,12 @@ fn pieces(
     for w in run.windows(2) {
         let (a, b) = (to_px(&w[0]), to_px(&w[1]));
         let len = (b.0 - a.0).hypot(b.1 - a.1);
-        if len <= 0.0 {
+        if !(len > 0.0 && len.is_finite()) {
+            continue;
+        }
+        if len / period > 1e5 {
+            // Longer than any canvas: solid (a dash pattern there would never be seen).
+            out.push(vec![w[0], w[1]]);
             continue;
         }
         let at = |t: f64| {

@@ -201,6 +201,32 @@ pub(crate) fn titled<DB: DrawingBackend>(
 }
 
 /// Range `[lo, hi]` of the finite values, or None.
+/// The largest magnitude a figure draws: beyond it, spans, paddings and pixel positions can
+/// overflow to infinity (and a dash pattern along an infinite line never ends), so a value
+/// that large is refused by name rather than drawn wrong.
+pub const MAX_DRAWN_MAGNITUDE: f64 = 1e100;
+
+/// Refuses a finite value beyond [`MAX_DRAWN_MAGNITUDE`] (non-finite values are skipped by
+/// the renderers, as missing data).
+pub(crate) fn check_magnitudes<I: IntoIterator<Item = f64>>(
+    what: &str,
+    field: &str,
+    values: I,
+) -> Result<(), ReportError> {
+    match values
+        .into_iter()
+        .find(|v| v.is_finite() && v.abs() > MAX_DRAWN_MAGNITUDE)
+    {
+        Some(v) => Err(bad(
+            what,
+            format!(
+                "{field} holds {v:e}, beyond the largest magnitude a figure draws ({MAX_DRAWN_MAGNITUDE:e})"
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 pub(crate) fn finite_range<I: IntoIterator<Item = f64>>(values: I) -> Option<(f64, f64)> {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;

@@ -629,3 +629,105 @@ fn the_smallest_and_an_elongated_size_still_draw() {
             .unwrap_or_else(|e| panic!("line chart {w}x{h}: {e}"));
     }
 }
+
+/// Values a hostile table can hold: ordinary, tiny, huge (whose spans overflow), infinite, NaN.
+fn hostile() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -1e3..1e3f64,
+        Just(0.0),
+        Just(1e-300),
+        Just(1.7e308),
+        Just(-1.7e308),
+        Just(1e150),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(f64::NAN),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Every renderer returns (a figure or a named refusal) on any values: none panics, none
+    /// loops (a dashed series over an overflowing range used to draw dashes forever).
+    #[test]
+    fn renderers_survive_hostile_values(
+        ys in proptest::collection::vec(hostile(), 1..6),
+        xs in proptest::collection::vec(hostile(), 1..6),
+        dashed in any::<bool>(),
+        log_y in any::<bool>(),
+        h in hostile(),
+    ) {
+        let n = ys.len().min(xs.len());
+        let series = vec![Series {
+            name: "s".into(),
+            xs: xs[..n].to_vec(),
+            ys: ys[..n].to_vec(),
+            band: Some((ys[..n].iter().map(|y| y - 1.0).collect(), ys[..n].to_vec())),
+            dashed,
+        }];
+        let chart = LineChart {
+            title: "t",
+            x_label: "x",
+            y_label: "y",
+            series,
+            hlines: vec![(h, "h".into())],
+            log_y,
+        };
+        if let Err(e) = line_chart(&chart, 400, 300) {
+            prop_assert!(matches!(e, ReportError::BadInput { .. }), "{e}");
+        }
+        let bars = BarChart {
+            title: "t",
+            x_label: "x",
+            y_label: "y",
+            categories: (0..n).map(|i| i.to_string()).collect(),
+            series: vec![BarSeries {
+                name: "s".into(),
+                values: ys[..n].to_vec(),
+                errors: Some(xs[..n].iter().map(|e| (e.abs(), e.abs())).collect()),
+            }],
+        };
+        if let Err(e) = bar_chart(&bars, 400, 300) {
+            prop_assert!(matches!(e, ReportError::BadInput { .. }), "{e}");
+        }
+        let grid_x: Vec<f64> = vec![0.0, 1.0];
+        let values: Vec<f64> = ys.iter().cycle().take(4).copied().collect();
+        let map = Heatmap {
+            title: "t",
+            x_label: "x",
+            y_label: "y",
+            colorbar_label: "c",
+            xs: &grid_x,
+            ys: &grid_x,
+            values: &values,
+            overlays: Overlays {
+                path_m: vec![[xs[0], ys[0]], [0.5, 0.5]],
+                ..Overlays::default()
+            },
+        };
+        if let Err(e) = heatmap(&map, 300, 300) {
+            prop_assert!(matches!(e, ReportError::BadInput { .. }), "{e}");
+        }
+    }
+}
+
+#[test]
+fn a_dashed_series_over_an_overflowing_range_is_refused_by_name() {
+    let chart = LineChart {
+        title: "t",
+        x_label: "x",
+        y_label: "flight time (s)",
+        series: vec![Series {
+            name: "q-learning".into(),
+            xs: vec![0.0, 1.0],
+            ys: vec![1.7e308, -1.7e308],
+            band: None,
+            dashed: true,
+        }],
+        hlines: vec![],
+        log_y: false,
+    };
+    let e = line_chart(&chart, 400, 300).unwrap_err().to_string();
+    assert!(e.contains("series[0] (q-learning) holds 1.7e308"), "{e}");
+}
