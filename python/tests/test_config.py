@@ -116,3 +116,22 @@ def test_a_scene_file_is_read_relative_to_its_toml_and_blocks_cells(tmp_path):
     assert env.num_states == 25
     with pytest.raises(ValueError, match="scene.file"):
         aru.UavEnv(config={"scene.file": str(tmp_path / "missing.geojson")})
+
+
+def test_cyclic_and_deep_dicts_and_lists_raise_config_error():
+    """Issue 23 row 15: these used to recurse until CPython crashed (SIGSEGV)."""
+    cyclic: dict = {}
+    cyclic["grid"] = cyclic
+    with pytest.raises(aru.ConfigError, match="nests deeper than 8 levels"):
+        aru.UavEnv(config=cyclic)
+    deep: dict = {}
+    cur = deep
+    for _ in range(100_000):
+        cur["a"] = {}
+        cur = cur["a"]
+    with pytest.raises(aru.ConfigError, match="nests deeper"):
+        aru.UavEnv(config=deep)
+    lst: list = []
+    lst.append(lst)
+    with pytest.raises(aru.ConfigError, match="lists nest deeper"):
+        aru.UavEnv(config={"grid.altitude_levels_m": lst})

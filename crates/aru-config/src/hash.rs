@@ -58,13 +58,14 @@ impl Valid {
 
     /// A fingerprint of the configuration: FNV-1a 64 of its `key=value` lines, 16 hex digits.
     pub fn hash(&self) -> String {
-        let text: String = self
-            .flat()
-            .iter()
-            .map(|(k, v)| format!("{k}={v}\n"))
-            .collect();
-        fnv1a_hex(text.as_bytes())
+        hash_of_flat(&self.flat())
     }
+}
+
+/// The fingerprint of a flattened configuration ([`Valid::flat`]), as [`Valid::hash`] gives it.
+pub fn hash_of_flat(flat: &BTreeMap<String, String>) -> String {
+    let text: String = flat.iter().map(|(k, v)| format!("{k}={v}\n")).collect();
+    fnv1a_hex(text.as_bytes())
 }
 
 /// The keys whose values differ between two flattened configurations, in key order.

@@ -185,6 +185,13 @@ impl Builder {
         self
     }
 
+    /// FNV-1a 64 of the scene file's contents, 16 hex digits, when they were passed.
+    pub fn scene_content_hash(&self) -> Option<String> {
+        self.scene_bytes
+            .as_ref()
+            .map(|(_, b)| crate::hash::fnv1a_hex(b))
+    }
+
     /// Whether the scene file's contents were passed ([`Builder::scene_file_bytes`]).
     pub fn has_scene_bytes(&self) -> bool {
         self.scene_bytes.is_some()

@@ -120,6 +120,31 @@ impl PolicyFile {
             .map(|trained| aru_config::hash::differences(trained, &now.flat()))
     }
 
+    /// A version-2 file must record its training configuration and that configuration's
+    /// hash, and the hash must be the configuration's: a file edited by hand is refused.
+    pub fn check_recorded(&self) -> Result<(), ExperimentError> {
+        if self.format_version < 2 {
+            return Ok(());
+        }
+        let Some(config) = &self.config else {
+            return Err(ExperimentError::Policy(format!(
+                "is a format-{} table but records no training configuration (its \"config\" was removed)",
+                self.format_version
+            )));
+        };
+        let want = aru_config::hash::hash_of_flat(config);
+        match &self.config_hash {
+            Some(h) if *h == want => Ok(()),
+            Some(h) => Err(ExperimentError::Policy(format!(
+                "config_hash {h} is not the hash {want} of the configuration it records: the file was edited"
+            ))),
+            None => Err(ExperimentError::Policy(format!(
+                "is a format-{} table without config_hash",
+                self.format_version
+            ))),
+        }
+    }
+
     /// Reads a policy file's JSON text, refusing other versions and malformed tables.
     pub fn from_json(text: &str) -> Result<PolicyFile, ExperimentError> {
         #[derive(Deserialize)]

@@ -99,7 +99,7 @@ fn add_mapping(b: &mut Builder, keys: &Bound<'_, PyAny>) -> PyResult<()> {
         )));
     };
     let mut leaves = Vec::new();
-    flatten(mapping, "", &mut leaves)?;
+    flatten(mapping, "", &mut leaves, 0)?;
     for (key, value) in leaves {
         let label = format!("config[{key:?}]");
         match to_toml(&value) {
@@ -117,13 +117,32 @@ fn add_mapping(b: &mut Builder, keys: &Bound<'_, PyAny>) -> PyResult<()> {
     Ok(())
 }
 
+/// How deep a configuration dict or a value's lists may nest: aru's keys have at most three
+/// parts (`radio.custom.a`) and its values at most two list levels, so anything deeper is a
+/// mistake or a cycle (which would otherwise recurse until the interpreter's stack overflows).
+const MAX_DEPTH: usize = 8;
+
+/// The most leaves of one configuration dict (aru has a few hundred keys).
+const MAX_LEAVES: usize = 100_000;
+
 /// The `(dotted key, value)` leaves of a mapping; nested mappings extend the key.
 fn flatten<'py>(
     mapping: &Bound<'py, PyMapping>,
     prefix: &str,
     out: &mut Vec<(String, Bound<'py, PyAny>)>,
+    depth: usize,
 ) -> PyResult<()> {
+    if depth >= MAX_DEPTH {
+        return Err(ConfigError::new_err(format!(
+            "config: the dict nests deeper than {MAX_DEPTH} levels at `{prefix}` (a dict that contains itself?)\nhint: give dotted keys such as {{\"grid.cells_x\": 20}}"
+        )));
+    }
     for item in mapping.items()?.iter() {
+        if out.len() >= MAX_LEAVES {
+            return Err(ConfigError::new_err(format!(
+                "config: more than {MAX_LEAVES} keys; aru has a few hundred"
+            )));
+        }
         let (k, v): (Bound<'py, PyAny>, Bound<'py, PyAny>) = item.extract()?;
         let Ok(k) = k.extract::<String>() else {
             return Err(PyTypeError::new_err(format!(
@@ -137,7 +156,7 @@ fn flatten<'py>(
             format!("{prefix}.{k}")
         };
         match v.cast::<PyMapping>() {
-            Ok(sub) if v.cast::<PyString>().is_err() => flatten(sub, &key, out)?,
+            Ok(sub) if v.cast::<PyString>().is_err() => flatten(sub, &key, out, depth + 1)?,
             _ => out.push((key, v)),
         }
     }
@@ -147,6 +166,15 @@ fn flatten<'py>(
 /// A Python value as a TOML value: bool, int (also numpy integers), float, str, or a list or
 /// tuple of those.
 fn to_toml(v: &Bound<'_, PyAny>) -> Result<Value, String> {
+    to_toml_at(v, 0)
+}
+
+fn to_toml_at(v: &Bound<'_, PyAny>, depth: usize) -> Result<Value, String> {
+    if depth >= MAX_DEPTH {
+        return Err(format!(
+            "lists nest deeper than {MAX_DEPTH} levels (a list that contains itself?)"
+        ));
+    }
     if v.is_none() {
         return Err("None is not a configuration value".into());
     }
@@ -177,7 +205,7 @@ fn to_toml(v: &Bound<'_, PyAny>) -> Result<Value, String> {
         let mut out = Vec::new();
         for item in v.try_iter().map_err(|e| e.to_string())? {
             let item = item.map_err(|e| e.to_string())?;
-            out.push(to_toml(&item)?);
+            out.push(to_toml_at(&item, depth + 1)?);
         }
         return Ok(Value::Array(out));
     }

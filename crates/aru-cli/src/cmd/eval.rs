@@ -65,6 +65,12 @@ pub fn run(
     let text = aru_front::files::policy_text(&args.q, &format!("--q {shown}"))?;
     let saved =
         PolicyFile::from_json(&text).map_err(|e| user_error(format!("--q {shown}: {e}"), None))?;
+    saved.check_recorded().map_err(|e| {
+        user_error(
+            format!("--q {shown}: {e}"),
+            Some("train again (aru train --out DIR writes q_table.json and config.toml)".into()),
+        )
+    })?;
     let cfg_path = args
         .q
         .parent()

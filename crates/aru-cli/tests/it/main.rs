@@ -11,4 +11,5 @@ mod pathloss;
 mod readme;
 mod scene;
 mod sweep;
+mod tamper;
 mod train;

@@ -99,8 +99,15 @@ pub fn expand(spec: &SweepSpec, base: Builder) -> Result<Expanded, SpecError> {
     }
     doc.insert("base".into(), Value::Table(base_table));
     let body = doc.to_string();
+    // The scene file's bytes are part of the sweep's identity (a comment, so the resolved text
+    // parses as before; hashed with the rest): another file under the same name is another
+    // sweep.
+    let scene = match base.scene_content_hash() {
+        Some(h) => format!("# scene.file content (FNV-1a 64): {h}\n"),
+        None => String::new(),
+    };
     let resolved = format!(
-        "# aru sweep {FORMAT}: the sweep as resolved (every key of the base configuration).\n{body}"
+        "# aru sweep {FORMAT}: the sweep as resolved (every key of the base configuration).\n{scene}{body}"
     );
     let hash = format!("{:016x}", fnv1a(resolved.as_bytes()));
     let points = points(&spec.axes);

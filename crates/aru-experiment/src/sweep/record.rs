@@ -157,7 +157,8 @@ pub fn merge_csv(columns: &[String], records: &[RunRecord], times: bool) -> Stri
     String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// Checks records against the expansion: the same spec hash, known ids, no id twice. Returns
+/// Checks records against the expansion: the same spec hash and record format, known ids, no
+/// id twice, and each record's values, seed and method those its run id stands for. Returns
 /// the ids of the runs that have no record (in id order).
 pub fn missing_runs(ex: &Expanded, records: &[RunRecord]) -> Result<Vec<String>, String> {
     let mut have: BTreeSet<&str> = BTreeSet::new();
@@ -167,6 +168,41 @@ pub fn missing_runs(ex: &Expanded, records: &[RunRecord]) -> Result<Vec<String>,
             return Err(format!(
                 "record {} belongs to sweep {}, not to this sweep ({})",
                 r.run_id, r.spec_hash, ex.hash
+            ));
+        }
+        if r.format != crate::sweep::expand::FORMAT {
+            return Err(format!(
+                "record {} has format {}; this aru reads format {}",
+                r.run_id,
+                r.format,
+                crate::sweep::expand::FORMAT
+            ));
+        }
+        let Some(run) = ex.runs.iter().find(|x| x.id == r.run_id) else {
+            return Err(format!("record {} is not a run of this sweep", r.run_id));
+        };
+        // The record must say what its run id says: its point's values, seed and method.
+        let point = &ex.points[run.point];
+        if r.values != point.values() {
+            return Err(format!(
+                "record {} holds the values {:?}, but its run is the point {:?}",
+                r.run_id,
+                r.values.iter().map(value_text).collect::<Vec<_>>(),
+                point.values().iter().map(value_text).collect::<Vec<_>>()
+            ));
+        }
+        if r.seed_index != run.seed_index || r.summary.seed != run.seed {
+            return Err(format!(
+                "record {} holds seed index {} and seed {}, but its run has seed index {} and seed {}",
+                r.run_id, r.seed_index, r.summary.seed, run.seed_index, run.seed
+            ));
+        }
+        if let Some((_, Value::String(algo))) = point.overrides.iter().find(|(k, _)| k == "rl.algo")
+            && *algo != r.method
+        {
+            return Err(format!(
+                "record {} is a run of {}, but its point sets rl.algo = {algo:?}",
+                r.run_id, r.method
             ));
         }
         if !known.contains(r.run_id.as_str()) {

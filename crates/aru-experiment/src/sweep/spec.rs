@@ -11,8 +11,25 @@ use toml::{Table, Value};
 /// Most seeds per point.
 pub const MAX_SEEDS: usize = 100_000;
 
-/// Most runs in one sweep.
-pub const MAX_RUNS: usize = 10_000_000;
+/// Most runs in one sweep: the expansion holds an id and a record slot per run (about 100
+/// bytes each, before any run), so 10^6 runs stay within a few hundred MB; a larger study is
+/// several sweeps, which merge into one table.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// Most points in one sweep: every point's configuration is checked and kept (a few kB each)
+/// before the first run, so 10^5 points stay within about a GB.
+pub const MAX_POINTS: usize = 100_000;
+
+/// Keys an axis may not move: the sweep itself sets them for every run (the seed of run `k` is
+/// the sweep's `seed + k`), or they name a file whose bytes the sweep does not read per point.
+pub const FIXED_KEYS: [(&str, &str); 3] = [
+    ("rl.seed", "the sweep sets every run's seed (its `seed` plus the seed index)"),
+    ("rl.seeds", "the sweep's `seeds` sets the seeds per point"),
+    (
+        "scene.file",
+        "a sweep flies one scene file (the base's); write one spec per scene file and merge their tables",
+    ),
+];
 
 /// A sweep specification refused: one line naming the spec (and axis), with a hint.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -195,6 +212,13 @@ pub fn parse_spec(name: &str, text: &str) -> Result<SweepSpec, SpecError> {
     for (i, raw) in raw_axes.iter().enumerate() {
         let axis = parse_axis(name, i, raw)?;
         for k in &axis.keys {
+            if let Some((_, why)) = FIXED_KEYS.iter().find(|(f, _)| f == k) {
+                return Err(err(
+                    name,
+                    format!("axis {i}: key `{k}` cannot be an axis: {why}"),
+                    Some("remove the axis; set the key in [base] or `set` instead"),
+                ));
+            }
             if let Some(j) = seen.insert(k.clone(), i) {
                 return Err(err(
                     name,
@@ -204,6 +228,19 @@ pub fn parse_spec(name: &str, text: &str) -> Result<SweepSpec, SpecError> {
             }
         }
         axes.push(axis);
+    }
+    let points = axes
+        .iter()
+        .try_fold(1usize, |n: usize, a| n.checked_mul(a.values.len()))
+        .filter(|&n| n <= MAX_POINTS);
+    if points.is_none() {
+        return Err(err(
+            name,
+            format!(
+                "more than {MAX_POINTS} points (the product of the axes' lengths): each point's configuration is checked and kept before the first run"
+            ),
+            Some("split the study into several sweeps (their tables merge)"),
+        ));
     }
     let runs = axes
         .iter()
