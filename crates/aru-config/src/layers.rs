@@ -145,6 +145,7 @@ pub struct Builder {
     problems: Vec<Problem>,
     /// The bytes of the file `scene.file` names, with the name to show (its resolved path).
     scene_bytes: Option<(String, std::sync::Arc<[u8]>)>,
+    recorded_scene_hash: Option<String>,
 }
 
 impl Default for Builder {
@@ -174,6 +175,7 @@ impl Builder {
             origins: BTreeMap::new(),
             problems,
             scene_bytes: None,
+            recorded_scene_hash: None,
         }
     }
 
@@ -185,11 +187,20 @@ impl Builder {
         self
     }
 
-    /// FNV-1a 64 of the scene file's contents, 16 hex digits, when they were passed.
+    /// FNV-1a 64 of the scene file's contents, 16 hex digits, when they were passed (or, for a
+    /// sweep's stored specification read where its scene file is not, the hash it recorded).
     pub fn scene_content_hash(&self) -> Option<String> {
         self.scene_bytes
             .as_ref()
             .map(|(_, b)| crate::hash::fnv1a_hex(b))
+            .or_else(|| self.recorded_scene_hash.clone())
+    }
+
+    /// The scene file's content hash as a stored sweep specification recorded it, for reading
+    /// that specification where the file is not (merging its records needs no scene).
+    pub fn set_recorded_scene_hash(&mut self, hash: String) -> &mut Self {
+        self.recorded_scene_hash = Some(hash);
+        self
     }
 
     /// Whether the scene file's contents were passed ([`Builder::scene_file_bytes`]).

@@ -291,8 +291,27 @@ pub fn sweep_spec(path: &Path) -> Result<(SweepSpec, Expanded), FrontError> {
                 }
                 None => None,
             };
-            let base =
+            let mut base =
                 spec.base_builder(config_text.as_ref().map(|(n, t)| (n.as_str(), t.as_str())));
+            // Read before expanding: the scene file's bytes are part of the sweep's identity. A
+            // directory's stored specification records their hash, so its records merge where
+            // the file is not.
+            const RECORDED: &str = "# scene.file content (FNV-1a 64): ";
+            let recorded = text
+                .lines()
+                .find_map(|l| l.strip_prefix(RECORDED))
+                .map(|h| h.trim().to_string());
+            if let Err(e) = read_scene_file(
+                &mut base,
+                "in a sweep spec a relative path is relative to the spec's directory",
+            ) {
+                match recorded {
+                    Some(h) => {
+                        base.set_recorded_scene_hash(h);
+                    }
+                    None => return Err(e),
+                }
+            }
             let ex = expand(&spec, base).map_err(spec_error)?;
             (spec, ex)
         }

@@ -39,7 +39,7 @@ fn records_that_contradict_their_run_id_are_refused_by_merge() {
         ),
         (
             Box::new(|v: &mut serde_json::Value| v["format"] = 1.into()),
-            "has format 1",
+            "a record of format 1",
         ),
     ] {
         let d2 = tmp();
@@ -94,7 +94,10 @@ fn sweep_identity_covers_the_scene_and_axes_cannot_move_what_the_sweep_sets() {
     let e = fails(p, &["sweep", "spec", "huge.toml"]);
     assert!(e.contains("more than 100000 points"), "{e}");
     assert!(t0.elapsed().as_secs_f64() < 5.0);
-    for (key, values) in [("rl.seed", "[1, 2]"), ("scene.file", "[\"a.geojson\", \"b.geojson\"]")] {
+    for (key, values) in [
+        ("rl.seed", "[1, 2]"),
+        ("scene.file", "[\"a.geojson\", \"b.geojson\"]"),
+    ] {
         std::fs::write(
             p.join("ax.toml"),
             format!("seeds = 1\n[[axis]]\nkey = \"{key}\"\nvalues = {values}\n"),
@@ -104,7 +107,10 @@ fn sweep_identity_covers_the_scene_and_axes_cannot_move_what_the_sweep_sets() {
         assert!(e.contains(&format!("key `{key}` cannot be an axis")), "{e}");
     }
     // The same spec over a scene file whose bytes changed is another sweep.
-    let city = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/scenes/city.geojson");
+    let city = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenes/city.geojson"
+    );
     let text = std::fs::read_to_string(city).unwrap();
     std::fs::write(p.join("city.geojson"), &text).unwrap();
     std::fs::write(

@@ -23,7 +23,10 @@ pub const MAX_POINTS: usize = 100_000;
 /// Keys an axis may not move: the sweep itself sets them for every run (the seed of run `k` is
 /// the sweep's `seed + k`), or they name a file whose bytes the sweep does not read per point.
 pub const FIXED_KEYS: [(&str, &str); 3] = [
-    ("rl.seed", "the sweep sets every run's seed (its `seed` plus the seed index)"),
+    (
+        "rl.seed",
+        "the sweep sets every run's seed (its `seed` plus the seed index)",
+    ),
     ("rl.seeds", "the sweep's `seeds` sets the seeds per point"),
     (
         "scene.file",
