@@ -37,14 +37,20 @@ pub struct Limits {
     pub scene_bytes: u64,
     /// A saved policy (`q_table.json`: a 4-million-state table is about 1 GB).
     pub policy_bytes: u64,
+    /// One sweep record (`runs/ID.json`: about 2 kB).
+    pub record_bytes: u64,
+    /// A saved MLP receiver (`--load-mlp`: a 4-32-32-4 network is a few kB).
+    pub model_bytes: u64,
 }
 
 impl Limits {
-    /// 16 MB of TOML, 256 MB of scene, 2 GB of policy.
+    /// 16 MB of TOML, 256 MB of scene, 2 GB of policy, 1 MB per sweep record, 64 MB of model.
     pub const DEFAULT: Limits = Limits {
         text_bytes: 16_000_000,
         scene_bytes: 256_000_000,
         policy_bytes: 2_000_000_000,
+        record_bytes: 1_000_000,
+        model_bytes: 64_000_000,
     };
 }
 

@@ -284,12 +284,11 @@ fn run_ber(a: &BerArgs, mut b: Builder) -> Result<()> {
     let set = OutputSet::begin(&a.out, "--out", "link ber", a.force)?;
     params.mlp = match &a.load_mlp {
         Some(p) => {
-            let bytes = std::fs::read(p).map_err(|e| {
-                user_error(
-                    format!("--load-mlp {}: cannot read: {e}", p.display()),
-                    None,
-                )
-            })?;
+            let bytes = aru_front::files::read_bounded(
+                p,
+                aru_front::files::Limits::DEFAULT.model_bytes,
+                "--load-mlp",
+            )?;
             Some(Mlp::from_bytes(&bytes).map_err(|e| {
                 user_error(
                     format!("--load-mlp {}: {e}", p.display()),

@@ -255,7 +255,11 @@ fn read_records(dir: &Path, hash: &str) -> Result<Vec<RunRecord>> {
         .build()
         .context("cannot start the reading threads")?;
     let read_one = |p: &PathBuf| -> Result<RunRecord> {
-        let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+        let bytes = aru_front::files::read_bounded(
+            p,
+            aru_front::files::Limits::DEFAULT.record_bytes,
+            "sweep record",
+        )?;
         #[derive(serde::Deserialize)]
         struct Format {
             format: Option<u32>,
