@@ -174,6 +174,20 @@ impl Spec {
                 ),
             );
         }
+        if en.check().is_ok() && u.speed_mps.is_finite() && u.speed_mps > 0.0 {
+            let p = en.power_w(u.speed_mps);
+            if !(p.is_finite() && p > 0.0) {
+                c.hint(
+                    "energy.p0_w",
+                    format!(
+                        "the propulsion power at uav.speed_mps = {} m/s is {} W: energy costs are relative to one move's energy, so it must be positive",
+                        num(u.speed_mps),
+                        num(p)
+                    ),
+                    "give energy.p0_w, energy.pi_w or energy.d0 a positive value",
+                );
+            }
+        }
         let m = &s.mimo;
         c.section("mimo", m.check());
         c.each_in(

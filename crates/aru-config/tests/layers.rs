@@ -222,3 +222,17 @@ fn flags_are_named_as_origins() {
         "{e}"
     );
 }
+
+#[test]
+fn a_uav_without_propulsion_power_is_refused_naming_the_key() {
+    // Issue 23 row 14: it used to fail late, "reward NaN", naming no key.
+    let p = problems(
+        &[],
+        &["energy.p0_w=0.0", "energy.pi_w=0.0", "energy.d0=0.0"],
+    )
+    .join("\n");
+    assert!(
+        p.contains("energy.p0_w") && p.contains("must be positive"),
+        "{p}"
+    );
+}
