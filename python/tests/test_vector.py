@@ -132,3 +132,15 @@ def test_returned_arrays_are_fresh():
     envs.step(np.array([2, 0]))
     np.testing.assert_array_equal(o1, keep[0])
     np.testing.assert_array_equal(r1, keep[1])
+
+
+def test_copies_beyond_the_memory_limit_are_refused_before_they_are_built(monkeypatch):
+    """Issue 23 row 15: VecEnv(1000) on 1000 x 1000 used to abort the interpreter at 6 GB."""
+    monkeypatch.setenv("ARU_MAX_MEMORY_MB", "50")
+    cfg = {"grid.cells_x": 1000, "grid.cells_y": 1000}
+    with pytest.raises(ValueError, match=r"num_envs = 1000: would need about .* the limit is 50 MB"):
+        aru.UavVectorEnv(1000, config=cfg)
+    # Within the limit the same configuration builds.
+    monkeypatch.setenv("ARU_MAX_MEMORY_MB", "4000")
+    env = aru.UavVectorEnv(2, config={"grid.cells_x": 20, "grid.cells_y": 20})
+    assert env.num_envs == 2

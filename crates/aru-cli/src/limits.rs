@@ -26,10 +26,7 @@ pub fn limit_bytes() -> u64 {
 }
 
 fn physical_bytes() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb.saturating_mul(1024))
+    aru_front::memory::physical_bytes()
 }
 
 /// Refuses `what` (e.g. "aru train") when `estimate` exceeds the limit; `hint` names the

@@ -63,6 +63,23 @@ pub fn bytes_readable(b: u64) -> String {
     }
 }
 
+/// Bytes of one copy of a scenario with `states` states in a vector environment: its per-state
+/// tables (expected metric and reward, visit stamps, distances, blocked cells, the metric's
+/// tables), at most 48 bytes a state, plus 16 kB of fixed parts.
+pub fn world_copy_bytes(states: u64) -> u64 {
+    states.saturating_mul(48).saturating_add(16_384)
+}
+
+/// The memory of a vector environment of `copies` copies of a scenario with `states` states.
+pub fn vector_env(states: u64, copies: u64) -> MemoryEstimate {
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!("{copies} copies of a {states}-state scenario"),
+        copies.saturating_mul(world_copy_bytes(states)),
+    );
+    e
+}
+
 /// Bytes of one per-episode record.
 pub const EPISODE_RECORD_BYTES: u64 = std::mem::size_of::<EpisodeRecord>() as u64;
 

@@ -4,6 +4,7 @@
 //! [`tables`]. The libraries never touch a file.
 
 pub mod files;
+pub mod memory;
 pub mod tables;
 
 pub use files::{FrontError, Limits};

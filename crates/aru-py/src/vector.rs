@@ -329,6 +329,18 @@ impl VecEnv {
             .unwrap_or_else(|| format!("scenario={scenario:?}"));
         let model = Model::new(config, scenario, &origin, observation)?;
         let n = num_envs as usize;
+        // Every copy holds its own per-state tables: estimated and refused before they are
+        // built, with the command line's limit (ARU_MAX_MEMORY_MB, or half of the memory).
+        let states = aru_rl::Env::num_states(&model.world) as u64;
+        let limit = aru_front::memory::default_limit_bytes();
+        if let Err(m) = aru_experiment::limits::vector_env(states, n as u64).check(limit) {
+            return Err(arg_error(
+                "num_envs",
+                format!(
+                    "= {num_envs}: {m} (ARU_MAX_MEMORY_MB)\nhint: use fewer copies or a smaller grid, or set ARU_MAX_MEMORY_MB if the machine has the memory"
+                ),
+            ));
+        }
         let start = model.world.start_state();
         let copies = (0..n)
             .map(|_| Copy {
