@@ -309,7 +309,7 @@ pub fn sweep_spec(path: &Path) -> Result<(SweepSpec, Expanded), FrontError> {
                 .map(|h| h.trim().to_string());
             if let Err(e) = read_scene_file(
                 &mut base,
-                "in a sweep spec a relative path is relative to the spec's directory",
+                "in a sweep spec a relative scene.file is relative to the spec's directory when [base] or its config file sets it, to the current directory when set = [...] does",
             ) {
                 match recorded {
                     Some(h) => {
@@ -331,7 +331,7 @@ pub fn sweep_spec(path: &Path) -> Result<(SweepSpec, Expanded), FrontError> {
 pub fn sweep_scene(ex: &mut Expanded) -> Result<(), FrontError> {
     read_scene_file(
         &mut ex.base,
-        "in a sweep spec a relative path is relative to the spec's directory",
+        "in a sweep spec a relative scene.file is relative to the spec's directory when [base] or its config file sets it, to the current directory when set = [...] does",
     )?;
     Ok(())
 }
