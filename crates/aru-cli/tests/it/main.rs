@@ -8,6 +8,7 @@ mod link;
 mod map;
 mod mdp;
 mod pathloss;
+mod published;
 mod readme;
 mod scene;
 mod sweep;
