@@ -1,7 +1,8 @@
 //! Every file aru writes goes through here.
 //!
 //! * A single file is written to a temporary file in its directory, then renamed
-//!   ([`write_atomic`]), so a crash or an error never leaves a half-written file.
+//!   ([`write_atomic`]), so a crash or an error never leaves a half-written file;
+//!   [`write_new`] does the same but never replaces an existing file (the rename fails instead).
 //! * A command's output directory is written as a *set* ([`OutputSet`]): every file goes into
 //!   a private staging directory beside `--out` (`.NAME.aru-stage-PID`), and only when the
 //!   command has finished is the staging directory swapped in for `--out` in one rename (an
@@ -10,11 +11,20 @@
 //!   leftovers are removed by the next run on the same `--out`.
 //! * A lock file beside `--out` (`.NAME.aru-lock`, held with `flock` for the whole run) keeps
 //!   two runs from writing one `--out`: the second is refused at once, naming the first's pid.
+//!   The holder removes the file while it still holds it, when the run ends (committed or
+//!   not), so nothing is left beside a finished set; a run that takes the lock of a file that
+//!   has since been removed opens the path again.
 //! * `--out` must be absent, empty, or an earlier aru output (it holds the marker file
-//!   `.aru-output`); anything else is refused unless `--force`. The filesystem root and any
-//!   directory that contains the current directory are refused even with `--force`.
+//!   `.aru-output`, which lists every file of the set, e.g. `sweeps/main/runs.csv`); anything
+//!   else, and an earlier output holding entries its marker does not list (a user's
+//!   `notes.md`), is refused unless `--force`. This is checked before any work and again just
+//!   before the swap, and the previous set is then removed file by file, as its marker lists
+//!   them. An output set nested inside `--out` (a directory with its own marker) is refused even
+//!   with `--force`: aru never deletes another set. The filesystem root and any directory that
+//!   contains the current directory are refused even with `--force`.
 
 use anyhow::{Context, Result, bail};
+use std::collections::BTreeSet;
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -31,14 +41,14 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot create output directory {}", dir.display()))
 }
 
-/// Writes `bytes` to `path` atomically (temp file in the same directory, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+/// A temporary file in `path`'s directory holding `bytes`, readable by all (as results are).
+fn temp_with(path: &Path, bytes: &[u8]) -> Result<tempfile::NamedTempFile> {
     let parent = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
     let mut tmp = tempfile::Builder::new()
-        .prefix(".aru-tmp-")
+        .prefix(TMP_PREFIX)
         .tempfile_in(&parent)
         .with_context(|| format!("cannot create a temporary file in {}", parent.display()))?;
     tmp.write_all(bytes)
@@ -52,10 +62,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             .set_permissions(std::fs::Permissions::from_mode(0o644))
             .with_context(|| format!("cannot set the permissions of {}", path.display()))?;
     }
-    tmp.persist(path)
+    Ok(tmp)
+}
+
+/// The name prefix of [`write_atomic`]'s temporary files.
+pub const TMP_PREFIX: &str = ".aru-tmp-";
+
+/// Writes `bytes` to `path` atomically (temp file in the same directory, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    temp_with(path, bytes)?
+        .persist(path)
         .map_err(|e| e.error)
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
+}
+
+/// Creates `path` holding `bytes`, whole or not at all, unless it exists: `Ok(false)` then,
+/// and the existing file is left as it was (a rename that refuses to replace, so of two
+/// processes creating one path exactly one succeeds, and no reader ever sees it half written).
+pub fn write_new(path: &Path, bytes: &[u8]) -> Result<bool> {
+    match temp_with(path, bytes)?.persist_noclobber(path) {
+        Ok(_) => Ok(true),
+        Err(e) if e.error.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+        Err(e) => Err(e.error).with_context(|| format!("cannot create {}", path.display())),
+    }
 }
 
 /// Serialises `value` as pretty JSON (with a trailing newline) and writes it atomically.
@@ -79,13 +109,20 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<()> {
 pub struct OutputSet {
     target: PathBuf,
     stage: PathBuf,
+    out: PathBuf,
+    flag: String,
     command: String,
+    force: bool,
     committed: bool,
-    _lock: File,
+    // Dropped after the staging directory is removed (fields drop after `Drop::drop`).
+    _lock: Lock,
 }
 
-/// `dir`'s name and its parent, after making it absolute and resolving what exists of it.
-fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
+/// `out` made absolute, with what exists of it resolved (`.`, `..`, symbolic links): its
+/// parent and its name. Refuses an empty path, the filesystem root and any directory that
+/// contains the current directory; `why` says why in the message (e.g. "an output set replaces
+/// its whole directory").
+pub fn resolve_out(out: &Path, flag: &str, why: &str) -> Result<(PathBuf, String)> {
     if out.as_os_str().is_empty() {
         return Err(user_error(
             format!("{flag} is empty"),
@@ -99,7 +136,7 @@ fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
         cwd.join(out)
     };
     // Resolve `.`, `..` and symbolic links where the path exists, so `--out .` is seen as the
-    // current directory and `--out sub/..` as its parent.
+    // current directory, `--out sub/..` as its parent and a link to `/` as the root.
     let resolved = match abs.canonicalize() {
         Ok(p) => p,
         Err(_) => {
@@ -113,10 +150,7 @@ fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
     };
     let (Some(parent), Some(name)) = (resolved.parent(), resolved.file_name()) else {
         return Err(user_error(
-            format!(
-                "{flag} {} is the filesystem root; an output set replaces its whole directory",
-                out.display()
-            ),
+            format!("{flag} {} is the filesystem root; {why}", out.display()),
             Some("give a new directory, e.g. --out out/run".into()),
         ));
     };
@@ -124,7 +158,7 @@ fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
     if cwd_real.starts_with(&resolved) {
         return Err(user_error(
             format!(
-                "{flag} {} contains the current directory; an output set replaces its whole directory",
+                "{flag} {} contains the current directory; {why}",
                 out.display()
             ),
             Some("give a new directory below this one, e.g. --out out/run".into()),
@@ -136,13 +170,104 @@ fn split_target(out: &Path, flag: &str) -> Result<(PathBuf, String)> {
     Ok((parent.join(&name), name))
 }
 
+/// The lock beside `--out`, held with `flock` for the whole run. Dropped, it removes its file
+/// while still holding it; so a run that opened the file before and locks it afterwards holds
+/// a file no longer at the path, sees so, and opens the path again ([`Lock::take`]).
+#[derive(Debug)]
+struct Lock {
+    path: PathBuf,
+    _file: File,
+}
+
+impl Lock {
+    fn take(path: &Path, out: &Path, flag: &str) -> Result<Self> {
+        for _ in 0..100 {
+            let mut file = OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(path)
+                .map_err(|e| {
+                    user_error(
+                        format!(
+                            "{flag} {}: cannot create the lock file {}: {e}",
+                            out.display(),
+                            path.display()
+                        ),
+                        Some("choose a directory you can write to".into()),
+                    )
+                })?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(TryLockError::WouldBlock) => {
+                    let mut holder = String::new();
+                    let _ = file.read_to_string(&mut holder);
+                    let holder = holder.trim();
+                    let who = if holder.is_empty() {
+                        "another aru run".to_string()
+                    } else {
+                        format!("another aru run (pid {holder})")
+                    };
+                    return Err(user_error(
+                        format!("{flag} {} is in use by {who}", out.display()),
+                        Some("wait for it to finish, or give another --out".into()),
+                    ));
+                }
+                Err(TryLockError::Error(e)) => {
+                    return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+                }
+            }
+            if !is_at(&file, path) {
+                // Its holder removed it as it finished: that lock locks nothing.
+                continue;
+            }
+            let _ = file.set_len(0);
+            let _ = file.seek(SeekFrom::Start(0));
+            let _ = write!(file, "{}", std::process::id());
+            let _ = file.flush();
+            return Ok(Self {
+                path: path.to_path_buf(),
+                _file: file,
+            });
+        }
+        bail!(
+            "cannot lock {}: the file keeps being replaced",
+            path.display()
+        )
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        // Still held here (the file closes after this), so no other run holds this path.
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Whether the open `file` is the file at `path` (not one removed since it was opened).
+#[cfg(unix)]
+fn is_at(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::symlink_metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn is_at(_file: &File, path: &Path) -> bool {
+    path.exists()
+}
+
 impl OutputSet {
     /// Prepares `out` for a new set written by `command` (e.g. `"train"`), before any work:
     /// takes the lock, removes a killed run's leftovers, refuses a directory that is not an aru
-    /// output unless `force`, and creates the staging directory (which proves the parent
+    /// output (or holds files its marker does not list) unless `force`, refuses one holding
+    /// another output set, and creates the staging directory (which proves the parent
     /// writable). `flag` names the option in messages (`--out`).
     pub fn begin(out: &Path, flag: &str, command: &str, force: bool) -> Result<Self> {
-        let (target, name) = split_target(out, flag)?;
+        let (target, name) = resolve_out(out, flag, "an output set replaces its whole directory")?;
         let parent = target.parent().map(Path::to_path_buf).unwrap_or_default();
         std::fs::create_dir_all(&parent).map_err(|e| {
             user_error(
@@ -154,47 +279,7 @@ impl OutputSet {
                 Some("choose a directory you can write to".into()),
             )
         })?;
-        let lock_path = parent.join(format!(".{name}.aru-lock"));
-        let mut lock = OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&lock_path)
-            .map_err(|e| {
-                user_error(
-                    format!(
-                        "{flag} {}: cannot create the lock file {}: {e}",
-                        out.display(),
-                        lock_path.display()
-                    ),
-                    Some("choose a directory you can write to".into()),
-                )
-            })?;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = lock.read_to_string(&mut holder);
-                let holder = holder.trim();
-                let who = if holder.is_empty() {
-                    "another aru run".to_string()
-                } else {
-                    format!("another aru run (pid {holder})")
-                };
-                return Err(user_error(
-                    format!("{flag} {} is in use by {who}", out.display()),
-                    Some("wait for it to finish, or give another --out".into()),
-                ));
-            }
-            Err(TryLockError::Error(e)) => {
-                return Err(e).with_context(|| format!("cannot lock {}", lock_path.display()));
-            }
-        }
-        let _ = lock.set_len(0);
-        let _ = lock.seek(SeekFrom::Start(0));
-        let _ = write!(lock, "{}", std::process::id());
-        let _ = lock.flush();
+        let lock = Lock::take(&parent.join(format!(".{name}.aru-lock")), out, flag)?;
 
         recover_leftovers(&parent, &name, &target)?;
         check_target(&target, out, flag, force)?;
@@ -213,7 +298,10 @@ impl OutputSet {
         Ok(Self {
             target,
             stage,
+            out: out.to_path_buf(),
+            flag: flag.to_string(),
             command: command.to_string(),
+            force,
             committed: false,
             _lock: lock,
         })
@@ -234,13 +322,12 @@ impl OutputSet {
         &self.target
     }
 
-    /// Writes the marker and swaps the staged set in for `--out` in one rename.
+    /// Writes the marker (every file of the set), checks `--out` again (nothing foreign may
+    /// have appeared in it during the run), swaps the staged set in for `--out` in one rename
+    /// and removes the previous set's files.
     pub fn commit(mut self) -> Result<()> {
-        let mut files: Vec<String> = std::fs::read_dir(&self.stage)
-            .with_context(|| format!("cannot list {}", self.stage.display()))?
-            .filter_map(|e| e.ok())
-            .filter_map(|e| e.file_name().to_str().map(str::to_string))
-            .collect();
+        let mut files = Vec::new();
+        list_files(&self.stage, "", &mut files)?;
         files.sort();
         let marker = serde_json::json!({
             "aru_version": env!("CARGO_PKG_VERSION"),
@@ -248,7 +335,9 @@ impl OutputSet {
             "files": files,
         });
         write_json(&self.path(MARKER), &marker)?;
-        swap_in(&self.stage, &self.target)?;
+        check_target(&self.target, &self.out, &self.flag, self.force)
+            .context("--out changed during the run; the new set was not written")?;
+        swap_in(&self.stage, &self.target, self.force)?;
         self.committed = true;
         Ok(())
     }
@@ -260,6 +349,115 @@ impl Drop for OutputSet {
             let _ = std::fs::remove_dir_all(&self.stage);
         }
     }
+}
+
+/// The files (and symbolic links) below `root/rel`, as paths relative to `root` joined by `/`,
+/// the marker itself left out.
+fn list_files(root: &Path, rel: &str, out: &mut Vec<String>) -> Result<()> {
+    let dir = root.join(rel);
+    for e in std::fs::read_dir(&dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        let e = e.with_context(|| format!("cannot list {}", dir.display()))?;
+        let Some(name) = e.file_name().to_str().map(str::to_string) else {
+            bail!("{}: a file name that is not UTF-8", e.path().display());
+        };
+        let p = join_rel(rel, &name);
+        if e.file_type().is_ok_and(|t| t.is_dir()) {
+            list_files(root, &p, out)?;
+        } else if p != MARKER {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+fn join_rel(rel: &str, name: &str) -> String {
+    if rel.is_empty() {
+        name.to_string()
+    } else {
+        format!("{rel}/{name}")
+    }
+}
+
+/// The files the marker of `dir` lists, if it has a readable marker. Markers of earlier aru
+/// versions list the top-level entries only: a listed directory covers what is inside it.
+fn marker_files(dir: &Path) -> Option<BTreeSet<String>> {
+    let p = dir.join(MARKER);
+    if !std::fs::symlink_metadata(&p).ok()?.is_file() {
+        return None;
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&p).ok()?).ok()?;
+    Some(
+        v.get("files")?
+            .as_array()?
+            .iter()
+            .filter_map(|f| f.as_str().map(str::to_string))
+            .collect(),
+    )
+}
+
+/// What a directory holds besides the set its marker lists.
+#[derive(Debug, Default)]
+struct Scan {
+    /// Entries the marker does not list (a directory is named once, not its contents).
+    foreign: Vec<String>,
+    /// Directories with their own marker: other output sets.
+    nested: Vec<String>,
+}
+
+/// Walks `root/rel` (never following symbolic links, never into a nested set): `covered`
+/// when a listed directory holds it, `report` when it is not inside a foreign directory.
+fn scan(
+    root: &Path,
+    rel: &str,
+    listed: &BTreeSet<String>,
+    covered: bool,
+    report: bool,
+    out: &mut Scan,
+) -> Result<()> {
+    let dir = root.join(rel);
+    let mut entries: Vec<(String, std::fs::FileType)> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| Some((e.file_name().to_str()?.to_string(), e.file_type().ok()?)))
+        .collect();
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    for (name, ty) in entries {
+        let p = join_rel(rel, &name);
+        if p == MARKER {
+            continue;
+        }
+        let owned = covered || listed.contains(&p);
+        if ty.is_dir() {
+            if std::fs::symlink_metadata(root.join(&p).join(MARKER)).is_ok() {
+                out.nested.push(p);
+                continue;
+            }
+            let prefix = format!("{p}/");
+            let holds_listed = listed
+                .range(prefix.clone()..)
+                .next()
+                .is_some_and(|f| f.starts_with(&prefix));
+            let inside = owned || holds_listed;
+            if report && !inside {
+                out.foreign.push(p.clone());
+            }
+            scan(root, &p, listed, owned, report && inside, out)?;
+        } else if report && !owned {
+            out.foreign.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// `n` entries, the first few named.
+fn some_of(names: &[String]) -> String {
+    let shown: Vec<String> = names.iter().take(3).map(|n| format!("{n:?}")).collect();
+    format!(
+        "{} entr{}, e.g. {}",
+        names.len(),
+        if names.len() == 1 { "y" } else { "ies" },
+        shown.join(", ")
+    )
 }
 
 /// Under the lock: removes staging directories of killed runs; if a killed run had moved the
@@ -293,43 +491,73 @@ fn recover_leftovers(parent: &Path, name: &str, target: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Refuses a `--out` that is neither absent, nor empty, nor an earlier aru output.
+/// Refuses a `--out` that is neither absent, nor empty, nor an earlier aru output holding only
+/// what its marker lists (`force` allows these), or that holds another output set (always).
 fn check_target(target: &Path, out: &Path, flag: &str, force: bool) -> Result<()> {
     let Ok(meta) = std::fs::symlink_metadata(target) else {
         return Ok(());
     };
-    if force {
-        return Ok(());
-    }
     let hint = Some(format!(
         "give a new or empty directory, or add --force to replace {} and everything in it",
         out.display()
     ));
     if !meta.is_dir() {
+        if force {
+            return Ok(());
+        }
         return Err(user_error(
             format!("{flag} {} exists and is not a directory", out.display()),
             hint,
         ));
     }
-    if target.join(MARKER).is_file() {
+    let listed = marker_files(target);
+    let mut found = Scan::default();
+    scan(
+        target,
+        "",
+        listed.as_ref().unwrap_or(&BTreeSet::new()),
+        false,
+        true,
+        &mut found,
+    )?;
+    if let Some(first) = found.nested.first() {
+        let inner = out.join(first);
+        return Err(user_error(
+            format!(
+                "{flag} {} holds another aru output set, {} (it has its own {MARKER}); replacing {} would delete it",
+                out.display(),
+                inner.display(),
+                out.display()
+            ),
+            Some(format!(
+                "give another --out, or move {} out of {} (aru never deletes an output set nested in another, even with --force)",
+                inner.display(),
+                out.display()
+            )),
+        ));
+    }
+    if force || found.foreign.is_empty() {
         return Ok(());
     }
-    let mut entries: Vec<String> = std::fs::read_dir(target)
-        .with_context(|| format!("cannot list {}", target.display()))?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().to_str().map(str::to_string))
-        .collect();
-    if entries.is_empty() {
-        return Ok(());
+    if listed.is_some() {
+        return Err(user_error(
+            format!(
+                "{flag} {} is an earlier aru output but also holds {} not listed in its {MARKER} marker; replacing it would delete them",
+                out.display(),
+                some_of(&found.foreign)
+            ),
+            Some(format!(
+                "move them out of {}, give another --out, or add --force to replace {} and everything in it",
+                out.display(),
+                out.display()
+            )),
+        ));
     }
-    entries.sort();
     Err(user_error(
         format!(
-            "{flag} {} is not empty and not an aru output (no {MARKER} marker; it holds {} entr{}, e.g. {:?})",
+            "{flag} {} is not empty and not an aru output (no {MARKER} marker; it holds {})",
             out.display(),
-            entries.len(),
-            if entries.len() == 1 { "y" } else { "ies" },
-            entries[0]
+            some_of(&found.foreign)
         ),
         hint,
     ))
@@ -337,7 +565,7 @@ fn check_target(target: &Path, out: &Path, flag: &str, force: bool) -> Result<()
 
 /// Moves `stage` to `target`: an atomic exchange where `target` exists (then the previous set,
 /// now at `stage`, is removed), a plain rename where it does not.
-fn swap_in(stage: &Path, target: &Path) -> Result<()> {
+fn swap_in(stage: &Path, target: &Path, force: bool) -> Result<()> {
     if std::fs::symlink_metadata(target).is_err() {
         return std::fs::rename(stage, target)
             .with_context(|| format!("cannot move the new output set to {}", target.display()));
@@ -359,13 +587,60 @@ fn swap_in(stage: &Path, target: &Path) -> Result<()> {
             std::fs::rename(stage, target).with_context(|| {
                 format!("cannot move the new output set to {}", target.display())
             })?;
-            let _ = remove_any(&old);
+            dispose(&old, target, force);
             return Ok(());
         }
     }
     // `stage` now holds the previous set.
-    let _ = remove_any(stage);
+    dispose(stage, target, force);
     Ok(())
+}
+
+/// Removes the previous set, now at `old`: the files its marker lists (everything with `force`)
+/// and the directories they leave empty, never a nested set. Anything else (it can only have
+/// appeared between the last check and the swap) is kept, beside `target`, and named on stderr.
+fn dispose(old: &Path, target: &Path, force: bool) {
+    if !std::fs::symlink_metadata(old).is_ok_and(|m| m.is_dir()) {
+        let _ = remove_any(old);
+        return;
+    }
+    let listed = marker_files(old).unwrap_or_default();
+    remove_owned(old, "", &listed, force);
+    if std::fs::remove_dir(old).is_ok() {
+        return;
+    }
+    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let kept = target.with_file_name(format!("{name}.aru-kept-{}", std::process::id()));
+    if std::fs::rename(old, &kept).is_ok() {
+        eprintln!(
+            "warning: {} gained files its marker does not list while the run wrote its new set; they are kept in {}",
+            target.display(),
+            kept.display()
+        );
+    }
+}
+
+fn remove_owned(root: &Path, rel: &str, listed: &BTreeSet<String>, covered: bool) {
+    let Ok(entries) = std::fs::read_dir(root.join(rel)) else {
+        return;
+    };
+    for e in entries.filter_map(|e| e.ok()) {
+        let (Some(name), Ok(ty)) = (e.file_name().to_str().map(str::to_string), e.file_type())
+        else {
+            continue;
+        };
+        let p = join_rel(rel, &name);
+        let owned = covered || listed.contains(&p);
+        if ty.is_dir() {
+            if std::fs::symlink_metadata(e.path().join(MARKER)).is_ok() {
+                continue;
+            }
+            remove_owned(root, &p, listed, owned);
+            let _ = std::fs::remove_dir(e.path());
+        } else if owned || p == MARKER {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 fn remove_any(p: &Path) -> std::io::Result<()> {

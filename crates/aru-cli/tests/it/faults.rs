@@ -27,13 +27,13 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
-/// The hidden leftovers of killed runs beside `out`.
+/// The hidden files of runs beside `out`: staging directories, a set moved aside, the lock.
 fn leftovers(out: &Path) -> Vec<String> {
     let name = out.file_name().unwrap().to_str().unwrap().to_string();
     std::fs::read_dir(out.parent().unwrap())
         .unwrap()
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.starts_with(&format!(".{name}.aru-")) && !n.ends_with("aru-lock"))
+        .filter(|n| n.starts_with(&format!(".{name}.aru-")))
         .collect()
 }
 
@@ -49,13 +49,12 @@ fn is_complete(set: &BTreeMap<String, Vec<u8>>) -> bool {
         .iter()
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
-    // The marker lists the top-level entries.
-    let mut present: Vec<String> = set
+    // The marker lists every file, by its path in the set.
+    let present: Vec<String> = set
         .keys()
         .filter(|k| *k != ".aru-output")
-        .map(|k| k.split('/').next().unwrap().to_string())
+        .cloned()
         .collect();
-    present.dedup();
     listed == present
 }
 
@@ -242,7 +241,10 @@ fn two_writers_on_one_out_cannot_mix() {
         .unwrap();
     // Wait until the first holds the lock (its staging directory exists).
     let t0 = Instant::now();
-    while leftovers(&dir.path().join("out")).is_empty() {
+    while !leftovers(&dir.path().join("out"))
+        .iter()
+        .any(|n| n.contains("aru-stage"))
+    {
         assert!(
             t0.elapsed() < Duration::from_secs(20),
             "the first run never started"
@@ -303,6 +305,159 @@ fn foreign_directories_root_and_the_current_directory_are_refused() {
         &["train", "--episodes", "10", "--force", "--out", "paper"],
     );
     assert!(!dir.path().join("paper/draft.tex").exists());
+}
+
+#[test]
+fn a_rerun_removes_only_what_its_marker_lists_and_never_a_nested_set() {
+    let dir = tmp();
+    let p = dir.path();
+    let train = |out: &str, force: bool| {
+        let mut a = vec!["train", "--episodes", "10", "--out", out];
+        if force {
+            a.push("--force");
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |args: Vec<String>| {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        ok(p, &a)
+    };
+    let refuse = |args: Vec<String>| {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails(p, &a)
+    };
+    run(train("r", false));
+    let first = snapshot(&p.join("r"));
+    assert!(is_complete(&first));
+    // A user's notes placed in an earlier output: the rerun refuses, naming them.
+    std::fs::write(p.join("r/notes.md"), "keep me").unwrap();
+    std::fs::create_dir(p.join("r/drafts")).unwrap();
+    std::fs::write(p.join("r/drafts/a.txt"), "mine").unwrap();
+    let e = refuse(train("r", false));
+    assert!(
+        e.contains("is an earlier aru output but also holds 2 entries")
+            && e.contains("\"drafts\"")
+            && e.contains("\"notes.md\"")
+            && e.contains("not listed in its .aru-output marker")
+            && e.contains("hint:")
+            && e.contains("--force"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(p.join("r/notes.md")).unwrap(),
+        "keep me"
+    );
+    std::fs::remove_file(p.join("r/notes.md")).unwrap();
+    std::fs::remove_dir_all(p.join("r/drafts")).unwrap();
+    assert_eq!(
+        snapshot(&p.join("r")),
+        first,
+        "the refused run changed nothing"
+    );
+
+    // An output set nested in another: refused even with --force, left whole.
+    run(train("r/sub", false));
+    let sub = snapshot(&p.join("r/sub"));
+    for force in [false, true] {
+        let e = refuse(train("r", force));
+        assert!(
+            e.contains("holds another aru output set")
+                && e.contains("r/sub")
+                && e.contains("even with --force"),
+            "{e}"
+        );
+        assert_eq!(snapshot(&p.join("r/sub")), sub);
+    }
+    // Deeper, inside a directory of a foreign tree replaced with --force: still refused.
+    std::fs::create_dir_all(p.join("tree/a/b")).unwrap();
+    std::fs::write(p.join("tree/x.txt"), "x").unwrap();
+    run(train("tree/a/b/set", false));
+    let e = refuse(train("tree", true));
+    assert!(e.contains("tree/a/b/set"), "{e}");
+    assert!(p.join("tree/x.txt").exists() && p.join("tree/a/b/set/summary.json").exists());
+
+    // Moved out, the rerun replaces the set, and --force still replaces foreign files.
+    std::fs::rename(p.join("r/sub"), p.join("sub")).unwrap();
+    run(train("r", false));
+    assert!(is_complete(&snapshot(&p.join("r"))));
+    std::fs::write(p.join("r/notes.md"), "x").unwrap();
+    run(train("r", true));
+    assert!(!p.join("r/notes.md").exists());
+    assert!(is_complete(&snapshot(&p.join("r"))));
+    assert!(
+        leftovers(&p.join("r")).is_empty(),
+        "{:?}",
+        leftovers(&p.join("r"))
+    );
+}
+
+#[test]
+fn no_lock_file_is_left_after_a_run_or_a_refusal() {
+    let dir = tmp();
+    let p = dir.path();
+    // Success, twice (a new set, then a replaced one).
+    for _ in 0..2 {
+        ok(p, &["train", "--episodes", "10", "--out", "q"]);
+        assert!(
+            leftovers(&p.join("q")).is_empty(),
+            "{:?}",
+            leftovers(&p.join("q"))
+        );
+    }
+    // Refused after the lock was taken (a foreign directory).
+    std::fs::create_dir(p.join("paper")).unwrap();
+    std::fs::write(p.join("paper/draft.tex"), "x").unwrap();
+    fails(p, &["train", "--episodes", "10", "--out", "paper"]);
+    assert!(
+        leftovers(&p.join("paper")).is_empty(),
+        "{:?}",
+        leftovers(&p.join("paper"))
+    );
+    // A run that fails at its end: a user's file appears in --out while it runs, so the new set
+    // is not swapped in (the file and the previous set are kept), and nothing is left beside.
+    let before = snapshot(&p.join("q"));
+    let long = Command::new(env!("CARGO_BIN_EXE_aru"))
+        .args(["train", "--episodes", "60000", "--seeds", "2", "--out", "q"])
+        .current_dir(p)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !leftovers(&p.join("q"))
+        .iter()
+        .any(|n| n.contains("aru-stage"))
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(20),
+            "the run never started"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::fs::write(p.join("q/notes.md"), "written during the run").unwrap();
+    let done = long.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--out changed during the run") && err.contains("notes.md"),
+        "{err}"
+    );
+    let mut now = snapshot(&p.join("q"));
+    assert_eq!(now.remove("notes.md").unwrap(), b"written during the run");
+    assert_eq!(now, before, "the previous set is kept");
+    assert!(
+        leftovers(&p.join("q")).is_empty(),
+        "{:?}",
+        leftovers(&p.join("q"))
+    );
+    std::fs::remove_file(p.join("q/notes.md")).unwrap();
+    // Every run in one directory: nothing hidden beside the results.
+    let hidden: Vec<String> = std::fs::read_dir(p)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(hidden.is_empty(), "{hidden:?}");
 }
 
 /// A small tmpfs mounted for a test (root only), unmounted on drop.
