@@ -10,7 +10,7 @@
 //! * `merge DIR... --out FILE`: the CSV table; `report DIR`: figures and the claims table.
 
 use crate::error::user_error;
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{ensure_dir, write_atomic, write_new};
 use anyhow::{Context, Result};
 use aru_config::Valid;
 use aru_experiment::sweep::plan::memory;
@@ -21,9 +21,8 @@ use aru_study::parts::{builtin_name, builtin_parts};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Arguments of `aru sweep`.
@@ -93,10 +92,13 @@ pub struct SlurmArgs {
     /// CPUs per array task (`--cpus-per-task`, the threads of each shard).
     #[arg(long, value_name = "J", default_value_t = 1)]
     pub jobs: usize,
-    /// Time limit of each task (`--time`), e.g. 02:00:00.
+    /// Time limit of each task (`--time`), e.g. 02:00:00: MINUTES, MINUTES:SECONDS,
+    /// HOURS:MINUTES:SECONDS, DAYS-HOURS, DAYS-HOURS:MINUTES, DAYS-HOURS:MINUTES:SECONDS (digits
+    /// only) or UNLIMITED; anything else is refused.
     #[arg(long, value_name = "LIMIT")]
     pub time: Option<String>,
-    /// Partition (`--partition`).
+    /// Partition (`--partition`): letters, digits, `_`, `.` and `-` (at most 64), several
+    /// separated by `,`; anything else is refused.
     #[arg(long, value_name = "NAME")]
     pub partition: Option<String>,
 }
@@ -204,12 +206,58 @@ fn load_dir(dir: &Path) -> Result<Expanded> {
     Ok(load(&p)?.1)
 }
 
-/// Claims `sweep.toml` of `dir` for `ex`: writes it if absent, refuses another sweep's.
-fn claim_dir(dir: &Path, ex: &Expanded) -> Result<()> {
-    ensure_dir(&dir.join("runs"))?;
-    ensure_dir(&dir.join("claims"))?;
+/// Why a sweep directory may not be the root or hold the current directory.
+const SWEEP_DIR: &str = "a sweep needs a directory of its own (sweep.toml, runs/, claims/)";
+
+/// Opens the sweep directory `out` for sweep `ex` and returns it resolved. The rules of every
+/// `--out` (not empty, not the root, not a directory holding the current one, symbolic links
+/// resolved first); an existing directory must be empty or a sweep directory (it holds its
+/// `sweep.toml`); `runs/` and `claims/` must be its own directories, not links out of it.
+/// `sweep.toml` is created once, whole, by a rename that never replaces it, so of two sweeps
+/// started on one new directory exactly one writes it and the other is refused.
+fn claim_dir(out: &Path, ex: &Expanded) -> Result<PathBuf> {
+    let (dir, _) = crate::output::resolve_out(out, "--out", SWEEP_DIR)?;
+    let hint = || {
+        Some(
+            "give a new or empty directory, or the --out DIR of an earlier `aru sweep run` of this spec"
+                .to_string(),
+        )
+    };
+    match std::fs::symlink_metadata(&dir) {
+        Ok(m) if !m.is_dir() => {
+            return Err(user_error(
+                format!("--out {} exists and is not a directory", out.display()),
+                hint(),
+            ));
+        }
+        Ok(_) => {}
+        Err(_) => ensure_dir(&dir)?,
+    }
     let p = dir.join("sweep.toml");
-    if p.is_file() {
+    match std::fs::symlink_metadata(&p) {
+        Ok(m) if !m.is_file() => {
+            return Err(user_error(
+                format!(
+                    "--out {}: its sweep.toml is not a regular file (a link or a directory)",
+                    out.display()
+                ),
+                hint(),
+            ));
+        }
+        Ok(_) => {}
+        Err(_) => {
+            if let Some(e) = foreign_entry(&dir)? {
+                return Err(user_error(
+                    format!(
+                        "--out {} is not empty and not a sweep directory (no sweep.toml; it holds {e:?})",
+                        out.display()
+                    ),
+                    hint(),
+                ));
+            }
+        }
+    }
+    if !write_new(&p, ex.resolved.as_bytes())? {
         let old =
             std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
         if old != ex.resolved {
@@ -217,16 +265,69 @@ fn claim_dir(dir: &Path, ex: &Expanded) -> Result<()> {
             return Err(user_error(
                 format!(
                     "{} holds sweep {other} (its sweep.toml), not this spec's sweep {}",
-                    dir.display(),
+                    out.display(),
                     ex.hash
                 ),
                 Some("give another --out, or remove the directory to start again".into()),
             ));
         }
-        return Ok(());
     }
-    write_atomic(&p, ex.resolved.as_bytes())?;
-    write_atomic(&dir.join("spec-hash"), format!("{}\n", ex.hash).as_bytes())
+    for sub in ["runs", "claims"] {
+        own_dir(&dir, sub, out)?;
+    }
+    let hash_file = dir.join("spec-hash");
+    let hash_line = format!("{}\n", ex.hash);
+    if std::fs::read_to_string(&hash_file).ok().as_deref() != Some(hash_line.as_str()) {
+        write_atomic(&hash_file, hash_line.as_bytes())?;
+    }
+    Ok(dir)
+}
+
+/// An entry of `dir` that makes it neither empty nor a sweep directory started by a run that
+/// was killed before its sweep.toml: anything but aru's temporary files and empty `runs/`,
+/// `claims/` and `logs/` directories.
+fn foreign_entry(dir: &Path) -> Result<Option<String>> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    if names.iter().any(|n| n == "sweep.toml") {
+        // Another process created it since we looked: a sweep directory (whose spec the
+        // caller compares).
+        return Ok(None);
+    }
+    Ok(names.into_iter().find(|n| {
+        let p = dir.join(n);
+        let empty_own_dir = ["runs", "claims", "logs"].contains(&n.as_str())
+            && std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir())
+            && std::fs::read_dir(&p).is_ok_and(|mut d| d.next().is_none());
+        !(n.starts_with(crate::output::TMP_PREFIX) || empty_own_dir)
+    }))
+}
+
+/// `dir/sub`, created if absent; refused if it is a link or not a directory (records written
+/// through it would land outside the sweep directory).
+fn own_dir(dir: &Path, sub: &str, out: &Path) -> Result<PathBuf> {
+    let p = dir.join(sub);
+    match std::fs::symlink_metadata(&p) {
+        Ok(m) if m.is_dir() => Ok(p),
+        Ok(_) => Err(user_error(
+            format!(
+                "--out {}: {sub} is a symbolic link or not a directory; a sweep writes only into its own directories",
+                out.display()
+            ),
+            Some(format!(
+                "remove {} (aru creates it), or give another --out",
+                out.join(sub).display()
+            )),
+        )),
+        Err(_) => {
+            ensure_dir(&p)?;
+            Ok(p)
+        }
+    }
 }
 
 /// Threads reading record files.
@@ -311,48 +412,170 @@ fn hostname() -> String {
         .unwrap_or_else(|_| "unknown-host".into())
 }
 
+/// A running process's start time, in clock ticks after boot (field 22 of `/proc/PID/stat`):
+/// with the boot id, what tells a process from a later one given the same pid. `None` if there
+/// is no such process, or it has ended and waits to be reaped (a zombie, state `Z` or `X`).
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let mut after = stat[stat.rfind(')')? + 1..].split_whitespace();
+    if matches!(after.next()?, "Z" | "X" | "x") {
+        return None;
+    }
+    after.nth(18)?.parse().ok()
+}
+
+fn boot_id() -> Option<String> {
+    std::fs::read_to_string("/proc/sys/kernel/random/boot_id")
+        .ok()
+        .map(|s| s.trim().to_string())
+}
+
+/// This process as its claims record it: `host pid start-time boot-id`.
+struct Me {
+    host: String,
+    pid: u32,
+    boot: Option<String>,
+    line: String,
+}
+
+impl Me {
+    fn new() -> Self {
+        let host = hostname();
+        let pid = std::process::id();
+        let boot = boot_id();
+        let start = start_time(pid);
+        let line = match (start, &boot) {
+            (Some(s), Some(b)) => format!("{host} {pid} {s} {b}\n"),
+            _ => format!("{host} {pid}\n"),
+        };
+        Self {
+            host,
+            pid,
+            boot,
+            line,
+        }
+    }
+
+    /// What the claim `text` says of its holder.
+    fn judge(&self, text: &str) -> Holder {
+        let mut it = text.split_whitespace();
+        let (Some(host), Some(pid)) = (it.next(), it.next().and_then(|p| p.parse::<u32>().ok()))
+        else {
+            // Empty or unreadable: claims are created whole (write_new), so no live process's
+            // claim looks like this (a full disk, a kill or an older aru left it).
+            return Holder::Dead;
+        };
+        if host != self.host {
+            return Holder::Unknown;
+        }
+        if pid == self.pid {
+            // Not this process's (it claims each run once, and only runs it has not claimed):
+            // an earlier process's, whose pid this one was given.
+            return Holder::Dead;
+        }
+        let (start, boot) = (it.next().and_then(|s| s.parse::<u64>().ok()), it.next());
+        if let (Some(b), Some(mine)) = (boot, &self.boot)
+            && b != mine
+        {
+            return Holder::Dead; // before a reboot
+        }
+        if start_time(self.pid).is_none() {
+            return Holder::Unknown; // no /proc to look in
+        }
+        match (start_time(pid), start) {
+            (None, _) => Holder::Dead,
+            (Some(now), Some(then)) if now != then => Holder::Dead, // the pid was reused
+            (Some(_), Some(_)) => Holder::Live,
+            // An older aru's claim (no start time) of a pid that exists: maybe reused.
+            (Some(_), None) => Holder::Unknown,
+        }
+    }
+}
+
+/// A claim's holder, as far as this process can tell.
+#[derive(Debug, PartialEq)]
+enum Holder {
+    /// Gone: the claim is stale and taken over.
+    Dead,
+    /// A process of this host that is running: wait for it.
+    Live,
+    /// On another host, or not checkable: left alone (`--steal-claims` takes it).
+    Unknown,
+}
+
 /// How a claim attempt ended.
 enum Claim {
     /// Ours now.
     Taken,
-    /// Another live process holds it: `host pid`.
-    Held(String),
+    /// Held by a live process on this host: `host pid ...`.
+    Live(String),
+    /// Held by a process this one cannot check: `host pid ...`.
+    Unknown(String),
 }
 
-/// Claims run `id`: an exclusive create of `claims/<id>`; a claim of a dead process on this
-/// host (or any claim with `steal`) is removed and taken.
-fn claim(dir: &Path, id: &str, host: &str, steal: bool) -> Result<Claim> {
+/// Claims run `id`: creates `claims/<id>` whole, only if absent (write_new); a claim whose
+/// holder is dead (or any claim with `steal`) is removed and the creation tried again.
+fn claim(dir: &Path, id: &str, me: &Me, steal: bool) -> Result<Claim> {
     let p = dir.join("claims").join(id);
-    for _ in 0..3 {
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&p)
-        {
-            Ok(mut f) => {
-                writeln!(f, "{host} {}", std::process::id())
-                    .with_context(|| format!("cannot write {}", p.display()))?;
-                return Ok(Claim::Taken);
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let holder = std::fs::read_to_string(&p).unwrap_or_default();
-                let mut it = holder.split_whitespace();
-                let (h, pid) = (it.next().unwrap_or(""), it.next().unwrap_or(""));
-                // An empty claim is one being written right now (or a crash between create
-                // and write): treat it as live unless stealing.
-                let dead = h == host && !pid.is_empty() && !Path::new("/proc").join(pid).exists();
-                if dead || steal {
-                    let _ = std::fs::remove_file(&p);
-                    continue;
+    for _ in 0..5 {
+        if write_new(&p, me.line.as_bytes())? {
+            return Ok(Claim::Taken);
+        }
+        let before = std::fs::symlink_metadata(&p).ok();
+        let text = match std::fs::read(&p) {
+            Ok(b) => String::from_utf8_lossy(&b).into_owned(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(_) => String::new(),
+        };
+        let holder = if steal { Holder::Dead } else { me.judge(&text) };
+        match holder {
+            Holder::Live => return Ok(Claim::Live(text.trim().to_string())),
+            Holder::Unknown => return Ok(Claim::Unknown(text.trim().to_string())),
+            Holder::Dead => {}
+        }
+        // Remove it only if it is still the claim judged (another process may have taken it
+        // over meanwhile).
+        if same_file(before.as_ref(), std::fs::symlink_metadata(&p).ok().as_ref()) {
+            match std::fs::remove_file(&p) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => {
+                    return Err(user_error(
+                        format!("cannot remove the stale claim {}: {e}", p.display()),
+                        Some("remove it by hand, then run again".into()),
+                    ));
                 }
-                return Ok(Claim::Held(holder.trim().to_string()));
-            }
-            Err(e) => {
-                return Err(e).with_context(|| format!("cannot create {}", p.display()));
             }
         }
     }
-    Ok(Claim::Held("(contended)".into()))
+    Ok(Claim::Live("(contended)".into()))
+}
+
+#[cfg(unix)]
+fn same_file(a: Option<&std::fs::Metadata>, b: Option<&std::fs::Metadata>) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (a, b) {
+        (Some(a), Some(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(a: Option<&std::fs::Metadata>, b: Option<&std::fs::Metadata>) -> bool {
+    a.is_some() && b.is_some()
+}
+
+/// What became of one pending run in one pass.
+enum Outcome {
+    /// This process ran it.
+    Ran,
+    /// Its record exists (another process wrote it).
+    Complete,
+    /// A live process of this host holds it.
+    Wait(String),
+    /// A process this one cannot check holds it.
+    Left(String),
 }
 
 fn progress(total: u64) -> ProgressBar {
@@ -398,8 +621,8 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         &memory(&valid, jobs),
         "use fewer --jobs, smaller grids or fewer episodes",
     )?;
-    claim_dir(&a.out, &ex)?;
-    let done: std::collections::BTreeSet<String> = read_records(&a.out, &ex.hash)?
+    let dir = claim_dir(&a.out, &ex)?;
+    let done: std::collections::BTreeSet<String> = read_records(&dir, &ex.hash)?
         .into_iter()
         .map(|r| r.run_id)
         .collect();
@@ -412,56 +635,93 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
     // The setups the pending runs need, built once each (in parallel).
     let plan = pool.install(|| Plan::new(ex, valid, &pending))?;
     let ex = &plan.expanded;
-    let host = hostname();
+    let me = Me::new();
     let pb = progress(pending.len() as u64);
-    let held = AtomicUsize::new(0);
-    let holder = std::sync::Mutex::new(String::new());
-    let ran = AtomicUsize::new(0);
     let t0 = Instant::now();
-    let results: Vec<Result<()>> = pool.install(|| {
-        pending
-            .par_iter()
-            .map(|&i| -> Result<()> {
-                let run = &ex.runs[i];
-                let rec_path = a.out.join("runs").join(format!("{}.json", run.id));
-                match claim(&a.out, &run.id, &host, a.steal_claims)? {
-                    Claim::Held(who) => {
-                        held.fetch_add(1, Ordering::Relaxed);
-                        if let Ok(mut h) = holder.lock() {
-                            *h = who;
-                        }
-                        pb.inc(1);
-                        return Ok(());
-                    }
-                    Claim::Taken => {}
+    let attempt = |i: usize| -> Result<Outcome> {
+        let run = &ex.runs[i];
+        let rec_path = dir.join("runs").join(format!("{}.json", run.id));
+        if rec_path.exists() {
+            pb.inc(1);
+            return Ok(Outcome::Complete);
+        }
+        match claim(&dir, &run.id, &me, a.steal_claims)? {
+            Claim::Live(who) => return Ok(Outcome::Wait(who)),
+            Claim::Unknown(who) => return Ok(Outcome::Left(who)),
+            Claim::Taken => {}
+        }
+        // Another process may have finished it since we looked.
+        let result = if rec_path.exists() {
+            Ok(Outcome::Complete)
+        } else {
+            (|| {
+                let out = plan
+                    .run(i, &|| {})
+                    .with_context(|| format!("run {} failed", run.id))?;
+                let rec = plan
+                    .record(i, &out)
+                    .with_context(|| format!("run {} has no setup", run.id))?;
+                let mut s =
+                    serde_json::to_string_pretty(&rec).context("cannot serialise a record")?;
+                s.push('\n');
+                write_atomic(&rec_path, s.as_bytes())?;
+                Ok(Outcome::Ran)
+            })()
+        };
+        // Released whatever happened: a failed run is free for another process to try.
+        let _ = std::fs::remove_file(dir.join("claims").join(&run.id));
+        if result.is_ok() {
+            pb.inc(1);
+        }
+        result
+    };
+    // Passes over the runs not yet done: the first over every pending run; then, while live
+    // processes of this host hold some, again over those (a holder that dies is taken over).
+    let mut todo = pending.clone();
+    let mut ran = 0usize;
+    let mut failed: Vec<anyhow::Error> = Vec::new();
+    let mut left: Vec<String> = Vec::new();
+    let mut noted = false;
+    loop {
+        let outcomes: Vec<(usize, Result<Outcome>)> =
+            pool.install(|| todo.par_iter().map(|&i| (i, attempt(i))).collect());
+        let mut waiting = Vec::new();
+        let mut holder = String::new();
+        for (i, o) in outcomes {
+            match o {
+                Ok(Outcome::Ran) => ran += 1,
+                Ok(Outcome::Complete) => {}
+                Ok(Outcome::Wait(who)) => {
+                    waiting.push(i);
+                    holder = who;
                 }
-                // Another process may have finished it since we listed the records.
-                if !rec_path.exists() {
-                    let out = plan
-                        .run(i, &|| {})
-                        .with_context(|| format!("run {} failed", run.id))?;
-                    let rec = plan
-                        .record(i, &out)
-                        .with_context(|| format!("run {} has no setup", run.id))?;
-                    let mut s =
-                        serde_json::to_string_pretty(&rec).context("cannot serialise a record")?;
-                    s.push('\n');
-                    write_atomic(&rec_path, s.as_bytes())?;
-                    ran.fetch_add(1, Ordering::Relaxed);
-                }
-                let _ = std::fs::remove_file(a.out.join("claims").join(&run.id));
-                pb.inc(1);
-                Ok(())
-            })
-            .collect()
-    });
+                Ok(Outcome::Left(who)) => left.push(who),
+                Err(e) => failed.push(e),
+            }
+        }
+        if waiting.is_empty() {
+            break;
+        }
+        if !failed.is_empty() {
+            left.extend(waiting.iter().map(|_| holder.clone()));
+            break;
+        }
+        if !noted {
+            pb.suspend(|| {
+                eprintln!(
+                    "note: waiting for {} runs claimed by other aru processes on this host (one by `{holder}`); they are taken over if those end without them",
+                    waiting.len()
+                )
+            });
+            noted = true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        todo = waiting;
+    }
     pb.finish_and_clear();
-    let failed: Vec<&anyhow::Error> = results.iter().filter_map(|r| r.as_ref().err()).collect();
     let wall = t0.elapsed().as_secs_f64();
-    let ran = ran.into_inner();
-    let held = held.into_inner();
     // Complete runs now (this process's and any other's): the record files, not parsed.
-    let complete = std::fs::read_dir(a.out.join("runs"))
+    let complete = std::fs::read_dir(dir.join("runs"))
         .map(|d| {
             d.filter(|e| {
                 e.as_ref()
@@ -471,11 +731,12 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
         })
         .unwrap_or(0);
     println!(
-        "sweep {}: {ran} runs done in {wall:.2} s ({jobs} threads, shard {}/{}), {} already complete, {held} left to other processes; {complete} of {} runs of the sweep complete in {}",
+        "sweep {}: {ran} runs done in {wall:.2} s ({jobs} threads, shard {}/{}), {} already complete, {} left to other processes; {complete} of {} runs of the sweep complete in {}",
         ex.hash,
         shard.index,
         shard.count,
         mine.len() - pending.len(),
+        left.len(),
         ex.runs.len(),
         a.out.display()
     );
@@ -486,13 +747,65 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
             pending.len()
         ));
     }
-    if held > 0 && complete < ex.runs.len() {
-        eprintln!(
-            "note: {held} runs were claimed by other live processes (DIR/claims; one by `{}`); run again once they end, or with --steal-claims if they are dead",
-            holder.into_inner().unwrap_or_default()
-        );
+    if let Some(who) = left.first() {
+        let again = match &a.shard {
+            Some(s) => format!(
+                "aru sweep run {} --out {} --shard {s}",
+                a.spec.display(),
+                a.out.display()
+            ),
+            None => format!(
+                "aru sweep run {} --out {}",
+                a.spec.display(),
+                a.out.display()
+            ),
+        };
+        return Err(user_error(
+            format!(
+                "sweep {} stopped with {} of its {} runs left: claimed by processes this one cannot check (on another host, or by an older aru; one by `{who}`)",
+                ex.hash,
+                left.len(),
+                mine.len()
+            ),
+            Some(format!(
+                "run `{again}` again once they have ended; if they are dead (e.g. their node is down), add --steal-claims (their claims are in {})",
+                a.out.join("claims").display()
+            )),
+        ));
     }
     Ok(())
+}
+
+/// Whether `s` is a Slurm time limit (`sbatch --time`): `MINUTES`, `MINUTES:SECONDS`,
+/// `HOURS:MINUTES:SECONDS`, `DAYS-HOURS`, `DAYS-HOURS:MINUTES`, `DAYS-HOURS:MINUTES:SECONDS`
+/// (digits only), or `UNLIMITED` / `INFINITE`. Nothing else reaches `array.sbatch`.
+fn slurm_time(s: &str) -> bool {
+    if s.eq_ignore_ascii_case("unlimited") || s.eq_ignore_ascii_case("infinite") {
+        return true;
+    }
+    let digits = |x: &str| (1..=9).contains(&x.len()) && x.bytes().all(|b| b.is_ascii_digit());
+    let (days, clock) = match s.split_once('-') {
+        Some((d, c)) => (Some(d), c),
+        None => (None, s),
+    };
+    let parts: Vec<&str> = clock.split(':').collect();
+    days.is_none_or(digits) && parts.len() <= 3 && parts.iter().all(|p| digits(p))
+}
+
+/// Whether `s` is one or more Slurm partition names (`sbatch --partition`), separated by
+/// commas: letters, digits, `_`, `.` and `-`, at most 64 each.
+fn slurm_partition(s: &str) -> bool {
+    s.split(',').all(|p| {
+        (1..=64).contains(&p.len())
+            && p.bytes()
+                .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'-'))
+    })
+}
+
+/// Whether `c` may stand in a path on an `#SBATCH` line, which sbatch splits at spaces, reads
+/// quotes and backslashes in, expands `%` in (`--output`), and ends at a newline.
+fn sbatch_safe(c: char) -> bool {
+    !(c.is_control() || c.is_whitespace() || matches!(c, '"' | '\'' | '\\' | '%'))
 }
 
 /// A shell word in single quotes.
@@ -510,11 +823,47 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
     if a.jobs == 0 {
         return Err(user_error("--jobs 0: at least 1 CPU per task", None));
     }
+    if let Some(t) = &a.time
+        && !slurm_time(t)
+    {
+        return Err(user_error(
+            format!(
+                "--time {t:?}: not a Slurm time limit; allowed: MINUTES, MINUTES:SECONDS, HOURS:MINUTES:SECONDS, DAYS-HOURS, DAYS-HOURS:MINUTES or DAYS-HOURS:MINUTES:SECONDS (digits), or UNLIMITED"
+            ),
+            Some("e.g. --time 02:00:00 or --time 1-12".into()),
+        ));
+    }
+    if let Some(p) = &a.partition
+        && !slurm_partition(p)
+    {
+        return Err(user_error(
+            format!(
+                "--partition {p:?}: not a Slurm partition name; allowed: letters, digits, '_', '.' and '-' (at most 64), several separated by ','"
+            ),
+            Some("e.g. --partition compute, or --partition short,long".into()),
+        ));
+    }
     let (spec, mut ex) = load(&a.spec)?;
     aru_front::files::sweep_scene(&mut ex)?;
     check_points(&spec.name, &ex)?;
-    claim_dir(&a.out, &ex)?;
-    ensure_dir(&a.out.join("logs"))?;
+    // The log directory goes on an #SBATCH line, which no quoting protects: checked before
+    // anything is created.
+    let (dir, _) = crate::output::resolve_out(&a.out, "--out", SWEEP_DIR)?;
+    if let Some(c) = dir
+        .to_str()
+        .and_then(|d| d.chars().find(|&c| !sbatch_safe(c)))
+        .or_else(|| dir.to_str().is_none().then_some('?'))
+    {
+        return Err(user_error(
+            format!(
+                "--out {}: its path {dir:?} holds {c:?}, which an #SBATCH line cannot carry (allowed: printable characters but spaces, quotes, '\\' and '%')",
+                a.out.display()
+            ),
+            Some("give a directory whose full path has none of these, e.g. --out out/study".into()),
+        ));
+    }
+    let dir = claim_dir(&a.out, &ex)?;
+    own_dir(&dir, "logs", &a.out)?;
     let aru = std::env::current_exe().context("cannot find the aru binary's path")?;
     // A built-in specification is passed on by name; a file by its absolute path.
     let builtin = a
@@ -527,8 +876,6 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
         std::fs::canonicalize(&a.spec)
             .with_context(|| format!("cannot resolve {}", a.spec.display()))?
     };
-    let dir = std::fs::canonicalize(&a.out)
-        .with_context(|| format!("cannot resolve {}", a.out.display()))?;
     let q = |p: &Path| sh_quote(&p.display().to_string());
     let short = &ex.hash[..8];
     let n = a.shards;
@@ -584,14 +931,14 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
          merge=${merge%%;*}\n\
          echo \"array job $array, merge job $merge (afterok:$array)\"\n"
         .to_string();
-    write_atomic(&a.out.join("array.sbatch"), array.as_bytes())?;
-    write_atomic(&a.out.join("merge.sbatch"), merge.as_bytes())?;
-    write_atomic(&a.out.join("submit.sh"), submit.as_bytes())?;
+    write_atomic(&dir.join("array.sbatch"), array.as_bytes())?;
+    write_atomic(&dir.join("merge.sbatch"), merge.as_bytes())?;
+    write_atomic(&dir.join("submit.sh"), submit.as_bytes())?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
         for f in ["array.sbatch", "merge.sbatch", "submit.sh"] {
-            std::fs::set_permissions(a.out.join(f), std::fs::Permissions::from_mode(0o755))
+            std::fs::set_permissions(dir.join(f), std::fs::Permissions::from_mode(0o755))
                 .with_context(|| format!("cannot make {f} executable"))?;
         }
     }

@@ -1,7 +1,10 @@
 //! `aru sweep`: shards merge into the unsharded table byte for byte, a sweep killed with
 //! SIGKILL resumes into the same table, the thread count does not change a record, malformed
 //! specs and foreign records are refused, missing runs are listed, claims of dead processes
-//! are taken over, the Slurm scripts and the report are written.
+//! are taken over (empty ones, reused pids, the resuming process's own pid), live ones waited
+//! for, a sweep that stops with runs left fails; sweep directories follow the rules of every
+//! `--out` and hold one spec; the Slurm scripts and the report are written, and the values of
+//! `--time` and `--partition` are checked before they reach them.
 
 use super::common::*;
 use std::path::Path;
@@ -289,9 +292,21 @@ fn claims_of_dead_processes_are_taken_over_and_live_ones_left() {
         format!("{} {}\n", host.trim(), std::process::id()),
     )
     .unwrap();
-    let out = ok(p, &["sweep", "run", &spec, "--out", "S"]);
+    // The live pid's claim (an older aru's format, without a start time) cannot be told from
+    // a reused pid: it is left, and the sweep stops with a run left, non-zero, saying how to
+    // go on.
+    let o = aru_in(p, &["sweep", "run", &spec, "--out", "S"]);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(1), "{out}{err}");
     assert!(out.contains("17 runs done"), "{out}");
     assert!(out.contains("1 left to other processes"), "{out}");
+    assert!(
+        err.contains("stopped with 1 of its 18 runs left") && err.contains("--steal-claims"),
+        "{err}"
+    );
     assert!(p.join("S/runs").join(format!("{}.json", ids[0])).exists());
     assert!(!p.join("S/runs").join(format!("{}.json", ids[1])).exists());
     let out = ok(p, &["sweep", "run", &spec, "--out", "S", "--steal-claims"]);
@@ -491,4 +506,340 @@ fn reproduce_parts_are_the_builtin_sweeps_byte_for_byte() {
     )
     .unwrap();
     assert_eq!(c["claims"][0]["id"], "mdp-small");
+}
+
+/// Every run id of the sweep in `S` (from the missing runs a merge lists).
+fn run_ids(p: &Path, s: &str) -> Vec<String> {
+    let e = fails(p, &["sweep", "merge", s, "--out", "ids.csv"]);
+    e.split(": ")
+        .nth(2)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .split(", ")
+        .map(|s| s.trim().to_string())
+        .collect()
+}
+
+fn host() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .to_string()
+}
+
+fn boot_id() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/random/boot_id")
+        .unwrap()
+        .trim()
+        .to_string()
+}
+
+/// Field 22 of /proc/PID/stat: the start time in clock ticks after boot.
+fn start_time(pid: u32) -> String {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let after = &stat[stat.rfind(')').unwrap() + 1..];
+    after.split_whitespace().nth(19).unwrap().to_string()
+}
+
+fn complete(p: &Path, s: &str) -> usize {
+    std::fs::read_dir(p.join(s).join("runs")).unwrap().count()
+}
+
+#[test]
+fn empty_reused_and_own_pid_claims_are_stale_and_live_ones_are_waited_for() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    ok(p, &["sweep", "slurm", &spec, "--shards", "1", "--out", "S"]);
+    let ids = run_ids(p, "S");
+    assert_eq!(ids.len(), 18);
+    let claim = |id: &str, text: &str| std::fs::write(p.join("S/claims").join(id), text).unwrap();
+    // A full disk or a kill between create and write: an empty claim.
+    claim(&ids[0], "");
+    // Unreadable as a claim.
+    claim(&ids[1], "\u{0}garbage");
+    // This test's pid, which is alive, but with another start time: a reused pid.
+    claim(
+        &ids[2],
+        &format!("{} {} 1 {}\n", host(), std::process::id(), boot_id()),
+    );
+    // The pid of the resuming process itself (the shell's, which `exec` passes on to aru).
+    let aru = env!("CARGO_BIN_EXE_aru");
+    let script = format!(
+        "printf '%s %s\\n' \"$(cat /proc/sys/kernel/hostname)\" $$ > S/claims/{}; exec '{aru}' sweep run {spec} --out S",
+        ids[3]
+    );
+    let o = Command::new("sh")
+        .args(["-c", &script])
+        .current_dir(p)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains("18 runs done"), "{out}");
+    assert!(out.contains("18 of 18 runs of the sweep complete"), "{out}");
+    assert_eq!(std::fs::read_dir(p.join("S/claims")).unwrap().count(), 0);
+
+    // A live process of this host holds a run: the sweep waits for it, and takes the run over
+    // when it ends without a record.
+    ok(p, &["sweep", "slurm", &spec, "--shards", "1", "--out", "L"]);
+    let mut holder = Command::new("sleep").arg("2").spawn().unwrap();
+    std::fs::write(
+        p.join("L/claims").join(&ids[5]),
+        format!(
+            "{} {} {} {}\n",
+            host(),
+            holder.id(),
+            start_time(holder.id()),
+            boot_id()
+        ),
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    let o = aru_in(p, &["sweep", "run", &spec, "--out", "L"]);
+    let _ = holder.kill();
+    let _ = holder.wait();
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{out}{err}");
+    assert!(err.contains("waiting for 1 runs"), "{err}");
+    assert!(out.contains("18 of 18 runs of the sweep complete"), "{out}");
+    assert!(t0.elapsed() >= Duration::from_millis(1500), "it waited");
+}
+
+#[test]
+fn a_sweep_stopped_with_runs_left_fails_and_says_how_to_go_on() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    ok(p, &["sweep", "slurm", &spec, "--shards", "2", "--out", "S"]);
+    let ids = run_ids(p, "S");
+    // A claim of a process on another host: this one cannot tell whether it lives.
+    let elsewhere = format!("node-17 4242 99 {}\n", boot_id());
+    for id in &ids {
+        std::fs::write(p.join("S/claims").join(id), &elsewhere).unwrap();
+    }
+    let o = aru_in(p, &["sweep", "run", &spec, "--out", "S", "--shard", "1/2"]);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(1), "{out}{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.contains("0 runs done"), "{out}");
+    assert!(
+        err.contains("stopped with 9 of its 9 runs left") && err.contains("node-17 4242"),
+        "{err}"
+    );
+    assert!(
+        err.contains("hint: run `aru sweep run s.toml --out S --shard 1/2` again")
+            && err.contains("--steal-claims"),
+        "{err}"
+    );
+    assert_eq!(complete(p, "S"), 0);
+    ok(
+        p,
+        &[
+            "sweep",
+            "run",
+            &spec,
+            "--out",
+            "S",
+            "--shard",
+            "1/2",
+            "--steal-claims",
+        ],
+    );
+    assert_eq!(complete(p, "S"), 9);
+}
+
+#[test]
+fn sweep_directories_follow_the_rules_of_every_out() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    std::os::unix::fs::symlink("/", p.join("to-root")).unwrap();
+    std::fs::create_dir(p.join("paper")).unwrap();
+    std::fs::write(p.join("paper/draft.tex"), "keep me").unwrap();
+    ok(p, &["train", "--episodes", "10", "--out", "trained"]);
+    let before_trained = std::fs::read_dir(p.join("trained")).unwrap().count();
+    for (out, what) in [
+        (".", "contains the current directory"),
+        ("..", "contains the current directory"),
+        ("to-root", "is the filesystem root"),
+        ("/", "is the filesystem root"),
+        ("paper", "not a sweep directory"),
+        ("trained", "not a sweep directory"),
+        ("s.toml", "not a directory"),
+    ] {
+        for cmd in [
+            vec!["sweep", "run", &spec, "--out", out],
+            vec!["sweep", "slurm", &spec, "--shards", "2", "--out", out],
+        ] {
+            let e = fails(p, &cmd);
+            assert!(e.contains(what) && e.contains("hint:"), "{cmd:?}: {e}");
+        }
+    }
+    assert_eq!(
+        std::fs::read_to_string(p.join("paper/draft.tex")).unwrap(),
+        "keep me"
+    );
+    assert_eq!(std::fs::read_dir(p.join("paper")).unwrap().count(), 1);
+    assert_eq!(
+        std::fs::read_dir(p.join("trained")).unwrap().count(),
+        before_trained
+    );
+    assert!(!p.join("sweep.toml").exists() && !p.join("runs").exists());
+    // A sweep directory's runs/ or claims/ may not lead out of it.
+    std::fs::create_dir_all(p.join("elsewhere")).unwrap();
+    ok(p, &["sweep", "slurm", &spec, "--shards", "2", "--out", "S"]);
+    std::fs::remove_dir(p.join("S/runs")).unwrap();
+    std::os::unix::fs::symlink(p.join("elsewhere"), p.join("S/runs")).unwrap();
+    let e = fails(p, &["sweep", "run", &spec, "--out", "S"]);
+    assert!(e.contains("runs is a symbolic link"), "{e}");
+    assert_eq!(std::fs::read_dir(p.join("elsewhere")).unwrap().count(), 0);
+    // An empty directory is fine, and so is a link to one (it is followed).
+    std::fs::create_dir(p.join("empty")).unwrap();
+    std::os::unix::fs::symlink(p.join("empty"), p.join("to-empty")).unwrap();
+    ok(p, &["sweep", "run", &spec, "--out", "to-empty"]);
+    assert_eq!(complete(p, "empty"), 18);
+}
+
+#[test]
+fn two_specs_started_on_one_new_directory_one_wins_whole() {
+    let d = tmp();
+    let p = d.path();
+    let a = write(
+        p,
+        "a.toml",
+        "seeds = 2\nset = [\"rl.episodes=20\", \"rl.eval_every=0\"]\n[[axis]]\nkey = \"rl.algo\"\nvalues = [\"q-learning\", \"sarsa\"]\n",
+    );
+    let b = write(
+        p,
+        "b.toml",
+        "seeds = 2\nset = [\"rl.episodes=30\", \"rl.eval_every=0\"]\n[[axis]]\nkey = \"rl.algo\"\nvalues = [\"q-learning\", \"sarsa\"]\n",
+    );
+    // Started together, many times (the race is a moment wide): exactly one spec takes each
+    // directory, and the other is refused naming the winner's sweep.
+    for i in 0..40 {
+        let out = format!("S{i}");
+        let spawn = |spec: &str| {
+            Command::new(env!("CARGO_BIN_EXE_aru"))
+                .args(["sweep", "run", spec, "--out", &out, "--jobs", "1"])
+                .current_dir(p)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (x, y) = (spawn(&a), spawn(&b));
+        let (x, y) = (x.wait_with_output().unwrap(), y.wait_with_output().unwrap());
+        assert!(
+            x.status.success() != y.status.success(),
+            "{out}: both or neither ran: {}{}",
+            String::from_utf8_lossy(&x.stderr),
+            String::from_utf8_lossy(&y.stderr)
+        );
+        let loser = if x.status.success() { &y } else { &x };
+        let e = String::from_utf8_lossy(&loser.stderr);
+        assert!(e.contains("(its sweep.toml), not this spec's sweep"), "{e}");
+        // The directory is the winner's, whole: its table merges.
+        ok(p, &["sweep", "merge", &out, "--out", &format!("{out}.csv")]);
+    }
+}
+
+#[test]
+fn slurm_time_and_partition_are_checked_before_they_reach_the_script() {
+    let d = tmp();
+    let p = d.path();
+    let spec = write(p, "s.toml", SPEC);
+    for bad in [
+        "1:00:00\ntouch pwned",
+        "1:00;id",
+        "$(id)",
+        "`id`",
+        "02:00:00 --mem=1",
+        "1-2-3",
+        "1:2:3:4",
+        "",
+    ] {
+        let e = fails(
+            p,
+            &[
+                "sweep", "slurm", &spec, "--shards", "2", "--out", "T", "--time", bad,
+            ],
+        );
+        assert!(
+            e.contains("--time") && e.contains("HOURS:MINUTES:SECONDS") && e.contains("hint:"),
+            "{bad:?}: {e}"
+        );
+        assert_eq!(e.lines().count(), 2, "one line and a hint: {e}");
+    }
+    for bad in ["a\nb", "x;id", "$(id)", "a b", "a,,b", "", "p'q", "x\"y"] {
+        let e = fails(
+            p,
+            &[
+                "sweep",
+                "slurm",
+                &spec,
+                "--shards",
+                "2",
+                "--out",
+                "T",
+                "--partition",
+                bad,
+            ],
+        );
+        assert!(
+            e.contains("--partition") && e.contains("letters, digits"),
+            "{bad:?}: {e}"
+        );
+    }
+    assert!(!p.join("T").exists(), "refused before any file is written");
+    assert!(!p.join("pwned").exists());
+    // A path #SBATCH --output cannot carry.
+    for out in ["a b", "a\nb", "50%"] {
+        let e = fails(p, &["sweep", "slurm", &spec, "--shards", "2", "--out", out]);
+        assert!(e.contains("#SBATCH line"), "{out:?}: {e}");
+        assert!(!p.join(out).exists(), "{out:?}");
+    }
+    for (time, part) in [
+        ("02:00:00", "short,long"),
+        ("30", "gpu_a100.x-1"),
+        ("1-12", "c"),
+        ("1-12:30:00", "c"),
+        ("UNLIMITED", "c"),
+    ] {
+        ok(
+            p,
+            &[
+                "sweep",
+                "slurm",
+                &spec,
+                "--shards",
+                "2",
+                "--out",
+                "T",
+                "--time",
+                time,
+                "--partition",
+                part,
+            ],
+        );
+        let array = std::fs::read_to_string(p.join("T/array.sbatch")).unwrap();
+        assert!(
+            array.contains(&format!(
+                "\n#SBATCH --time={time}\n#SBATCH --partition={part}\n"
+            )),
+            "{array}"
+        );
+    }
 }
