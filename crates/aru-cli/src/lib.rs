@@ -71,7 +71,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Sweep(a) = &cli.command {
         return cmd::sweep::run(a, cli.config.as_deref(), &cli.sets);
     }
-    let base = aru_front::files::command_line(cli.config.as_deref(), &cli.sets)?;
+    let mut base = aru_front::files::command_line(cli.config.as_deref(), &cli.sets)?;
+    base.scene_memory_limit(limits::limit_bytes());
     match &cli.command {
         Command::Config(a) => cmd::config::run(a, base),
         Command::Pathloss(a) => cmd::pathloss::run(a, base),

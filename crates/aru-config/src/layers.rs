@@ -145,6 +145,8 @@ pub struct Builder {
     problems: Vec<Problem>,
     /// The bytes of the file `scene.file` names, with the name to show (its resolved path).
     scene_bytes: Option<(String, std::sync::Arc<[u8]>)>,
+    /// The most memory the scene may need, bytes ([`Builder::scene_memory_limit`]).
+    scene_memory_bytes: u64,
 }
 
 impl Default for Builder {
@@ -174,7 +176,17 @@ impl Builder {
             origins: BTreeMap::new(),
             problems,
             scene_bytes: None,
+            scene_memory_bytes: aru_scene::MAX_SCENE_BYTES,
         }
+    }
+
+    /// Lowers the memory the scene file may need to `bytes` (a front end's own limit, e.g.
+    /// `--max-memory-mb`); it is never above [`aru_scene::MAX_SCENE_BYTES`]. The need is
+    /// estimated ([`aru_scene::estimate_bytes`]) before the scene is built, and a larger one
+    /// is refused.
+    pub fn scene_memory_limit(&mut self, bytes: u64) -> &mut Self {
+        self.scene_memory_bytes = bytes.min(aru_scene::MAX_SCENE_BYTES);
+        self
     }
 
     /// Gives the contents of the file `scene.file` names (this library reads no file: the
@@ -232,7 +244,38 @@ impl Builder {
             )];
         };
         let size = [s.area.x_m, s.area.y_m];
-        let parsed = if name.to_ascii_lowercase().ends_with(".png") {
+        let is_png = name.to_ascii_lowercase().ends_with(".png");
+        match aru_scene::estimate_bytes(bytes, is_png) {
+            Ok(need) if need > self.scene_memory_bytes => {
+                let mb = |b: u64| format!("{} MB", b.div_ceil(1_000_000));
+                return vec![problem(
+                    format!(
+                        "{name}: the scene would need about {} of memory ({} bytes of {}); allowed at most {}",
+                        mb(need),
+                        bytes.len(),
+                        if is_png {
+                            "PNG, decoded and counted in rectangles"
+                        } else {
+                            "GeoJSON"
+                        },
+                        mb(self.scene_memory_bytes)
+                    ),
+                    Some(if is_png {
+                        "simplify the mask (fewer, larger blocks of one colour), or raise --max-memory-mb".into()
+                    } else {
+                        "simplify the scene (fewer or coarser polygons), or raise --max-memory-mb"
+                            .into()
+                    }),
+                )];
+            }
+            Ok(_) => {}
+            Err(e) => {
+                let hint = e.hint.clone();
+                let what = aru_scene::SceneError { hint: None, ..e };
+                return vec![problem(format!("{name}: {what}"), hint)];
+            }
+        }
+        let parsed = if is_png {
             aru_scene::Scene::from_png(bytes, size, s.scene.building_height_m)
         } else {
             match std::str::from_utf8(bytes) {

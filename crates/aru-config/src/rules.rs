@@ -115,6 +115,10 @@ impl Spec {
             (u.min_altitude_m - 1.0).min(1000.0),
             " m (at least 1 m below uav.min_altitude_m: the air-to-ground model needs the UAV above the tower, and no link of zero length)",
         );
+        if s.scene.file.is_empty() {
+            // With a scene file the rule waits for the file: its towers may replace these.
+            towers_in_area(&mut c, s);
+        }
         c.section("radio", s.radio.check());
         if a.subregion_x_m >= 1.0 && a.subregion_y_m >= 1.0 {
             let cells = (a.x_m / a.subregion_x_m).round() * (a.y_m / a.subregion_y_m).round();
@@ -241,10 +245,115 @@ pub(crate) fn attach_city(valid: &mut Valid, city: City) -> Vec<Violation> {
     v
 }
 
+/// Every configured tower in the area's rectangle (`towers.positions_m`).
+fn towers_in_area(c: &mut Rules, s: &Spec) {
+    let a = &s.area;
+    if !(a.x_m.is_finite() && a.y_m.is_finite()) {
+        return;
+    }
+    for (i, p) in s.towers.positions_m.iter().enumerate() {
+        if !((0.0..=a.x_m).contains(&p[0]) && (0.0..=a.y_m).contains(&p[1])) {
+            c.hint(
+                "towers.positions_m",
+                format!(
+                    "entry {i}: [{}, {}] m lies outside the area; allowed [0, {}] x [0, {}] m (area.x_m x area.y_m)",
+                    num(p[0]),
+                    num(p[1]),
+                    num(a.x_m),
+                    num(a.y_m)
+                ),
+                "move the tower into the area, or enlarge area.x_m / area.y_m",
+            );
+        }
+    }
+}
+
+/// The ranges of the configuration keys a scene file's cluster and tower properties replace
+/// (`nodes.tx_power_dbm`, `nodes.antennas`, `nodes.height_m`, `towers.height_m`), and the
+/// configured towers where the file has none: in the area and not inside a building unless
+/// above its roof, as the file's own towers must be.
+fn scene_nodes(c: &mut Rules, s: &Spec, city: &City) {
+    let sc = &city.scene;
+    let u = &s.uav;
+    let key = "scene.file";
+    let name = &city.name;
+    let [plo, phi] = aru_uav::layout::TX_POWER_DBM;
+    let node_h = (u.min_altitude_m - 1.0).min(10_000.0);
+    let tower_h = (u.min_altitude_m - 1.0).min(1000.0);
+    for k in &sc.clusters {
+        let f = k.feature;
+        if let Some(m) = k
+            .tx_power_dbm
+            .and_then(|v| in_range(v, plo, phi, " dBm (as nodes.tx_power_dbm)"))
+        {
+            c.push(key, format!("{name}: feature {f}: tx_power_dbm = {m}"));
+        }
+        if let Some(n) = k.antennas
+            && !(1..=aru_uav::layout::MAX_NODE_ANTENNAS).contains(&n)
+        {
+            c.push(
+                key,
+                format!(
+                    "{name}: feature {f}: antennas = {n} is out of range; allowed 1 to {} (as nodes.antennas)",
+                    aru_uav::layout::MAX_NODE_ANTENNAS
+                ),
+            );
+        }
+        if let Some(m) = k.height_m.and_then(|v| {
+            in_range(
+                v,
+                0.0,
+                node_h,
+                " m (as nodes.height_m: at least 1 m below uav.min_altitude_m)",
+            )
+        }) {
+            c.push(key, format!("{name}: feature {f}: height_m = {m}"));
+        }
+    }
+    for t in &sc.towers {
+        if let Some(m) = t.height_m.and_then(|v| {
+            in_range(
+                v,
+                0.0,
+                tower_h,
+                " m (as towers.height_m: at least 1 m below uav.min_altitude_m)",
+            )
+        }) {
+            c.push(
+                key,
+                format!("{name}: feature {}: height_m = {m}", t.feature),
+            );
+        }
+    }
+    if !sc.towers.is_empty() {
+        return;
+    }
+    towers_in_area(c, s);
+    let h = s.towers.height_m;
+    for (i, p) in s.towers.positions_m.iter().enumerate() {
+        if let Some(b) = sc.building_at(p[0], p[1])
+            && h <= b.height_m
+        {
+            c.hint(
+                "towers.positions_m",
+                format!(
+                    "entry {i}: the tower at [{}, {}] m stands inside a building of {name} ({} m high) and towers.height_m = {} m is not above its roof",
+                    num(p[0]),
+                    num(p[1]),
+                    num(b.height_m),
+                    num(h)
+                ),
+                "move the tower to the street, or place it in the scene file as a \"tower\" with a height_m above the roof",
+            );
+        }
+    }
+}
+
 fn city_rules(valid: &Valid, city: &City) -> Vec<Violation> {
     let mut c = Rules::default();
     let s = valid.spec();
     let sc = &city.scene;
+    scene_nodes(&mut c, s, city);
     if s.radio.los_model == LosChoice::Geometric && sc.num_buildings() == 0 {
         c.hint(
             "radio.los_model",

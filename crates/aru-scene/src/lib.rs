@@ -183,6 +183,7 @@ pub struct Scene {
     /// PNG only: the blue start/landing cells `(column, row from the south)`.
     pub landing_cells: Vec<[usize; 2]>,
     index: RTree<Boxed>,
+    no_fly_index: RTree<Boxed>,
 }
 
 fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon<f64> {
@@ -217,6 +218,74 @@ pub fn inside(p: &Polygon<f64>, x: f64, y: f64) -> bool {
         }
     }
     odd
+}
+
+/// The first and one past the last index `i` in `0..n` whose centre `(i + 0.5) * step` can lie
+/// in `[lo, hi]` (one cell of margin each side; everything when the bounds are not finite).
+fn centre_span(lo: f64, hi: f64, step: f64, n: usize) -> (usize, usize) {
+    let (a, b) = (lo / step - 0.5, hi / step - 0.5);
+    if !(a.is_finite() && b.is_finite()) {
+        return (0, n);
+    }
+    let first = (a.floor() - 1.0).max(0.0).min(n as f64) as usize;
+    let last = (b.floor() + 2.0).max(0.0).min(n as f64) as usize;
+    (first, last.max(first))
+}
+
+/// Marks in `out` (row-major, `nx x ny` cells of `step` m) every cell whose centre lies inside
+/// `p`, exactly as [`inside`] decides it: along each row of centres, a centre is inside when
+/// an odd number of the row's edge crossings lie strictly to its right.
+fn fill(p: &Polygon<f64>, nx: usize, ny: usize, step: [f64; 2], out: &mut [bool]) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for c in std::iter::once(p.exterior())
+        .chain(p.interiors())
+        .flat_map(|r| r.coords())
+    {
+        lo = [lo[0].min(c.x), lo[1].min(c.y)];
+        hi = [hi[0].max(c.x), hi[1].max(c.y)];
+    }
+    let (row0, row1) = centre_span(lo[1], hi[1], step[1], ny);
+    let mut xs: Vec<f64> = Vec::new();
+    for iy in row0..row1 {
+        let y = (iy as f64 + 0.5) * step[1];
+        xs.clear();
+        for ring in std::iter::once(p.exterior()).chain(p.interiors()) {
+            for w in ring.0.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if (a.y > y) != (b.y > y) {
+                    let x = a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y);
+                    // A NaN crossing is never to the right of a point (`x < NaN` is false).
+                    if !x.is_nan() {
+                        xs.push(x);
+                    }
+                }
+            }
+        }
+        if xs.is_empty() {
+            continue;
+        }
+        xs.sort_unstable_by(f64::total_cmp);
+        let n = xs.len();
+        // Left of every crossing the count is n: only an odd n (never, for closed rings)
+        // makes those centres inside.
+        let (col0, col1) = if !n.is_multiple_of(2) {
+            (0, nx)
+        } else {
+            centre_span(xs[0], xs[n - 1], step[0], nx)
+        };
+        let row = &mut out[iy * nx..(iy + 1) * nx];
+        let mut j = 0; // crossings at or left of the centre
+        for (ix, cell) in row.iter_mut().enumerate().take(col1).skip(col0) {
+            let x = (ix as f64 + 0.5) * step[0];
+            while j < n && xs[j] <= x {
+                j += 1;
+            }
+            if !(n - j).is_multiple_of(2) {
+                *cell = true;
+            }
+        }
+    }
 }
 
 /// Whether the segment `a -> b` passes strictly below the roof of `b_` while over its
@@ -303,18 +372,56 @@ fn num(
     }
 }
 
-fn polygon_of(rings: &[Vec<geojson::Position>], i: usize) -> Result<Polygon<f64>, SceneError> {
+/// How far from the origin a scene file's coordinates may lie, in multiples of the area's
+/// longer side: 100 sides is room for zones drawn well past the area's edge, and keeps every
+/// product of coordinate differences in the geometry (at most about 4e4 sides squared, the
+/// area's side at most 1e6 m) finite and precise; 1e200 m would overflow to NaN in the
+/// inside test and silently drop a zone.
+pub const COORDINATE_SIDES: f64 = 100.0;
+
+/// The largest absolute coordinate of a scene over `size_m`, m ([`COORDINATE_SIDES`] times
+/// its longer side).
+pub fn coordinate_bound_m(size_m: [f64; 2]) -> f64 {
+    COORDINATE_SIDES * size_m[0].max(size_m[1])
+}
+
+/// A position `[x, y]` of feature `i`, both finite and within `bound` of the origin.
+fn position(p: &geojson::Position, i: usize, bound: f64) -> Result<Coord<f64>, SceneError> {
+    if p.len() < 2 {
+        return Err(err(
+            Location::Feature(i),
+            "a position has fewer than 2 coordinates",
+            None,
+        ));
+    }
+    let (x, y) = (p[0], p[1]);
+    if !(x.is_finite() && y.is_finite() && x.abs() <= bound && y.abs() <= bound) {
+        return Err(err(
+            Location::Feature(i),
+            format!(
+                "the position ({}, {}) m is out of range; allowed x and y in [-{b}, {b}] m ({} times the area's longer side)",
+                aru_params::num(x),
+                aru_params::num(y),
+                COORDINATE_SIDES,
+                b = aru_params::num(bound)
+            ),
+            Some(
+                "coordinates are local metres from the area's origin (x east, y north), not degrees or another projection",
+            ),
+        ));
+    }
+    Ok(Coord { x, y })
+}
+
+fn polygon_of(
+    rings: &[Vec<geojson::Position>],
+    i: usize,
+    bound: f64,
+) -> Result<Polygon<f64>, SceneError> {
     let ring = |r: &Vec<geojson::Position>| -> Result<LineString<f64>, SceneError> {
         let mut cs = Vec::with_capacity(r.len());
         for p in r {
-            if p.len() < 2 {
-                return Err(err(
-                    Location::Feature(i),
-                    "a position has fewer than 2 coordinates",
-                    None,
-                ));
-            }
-            cs.push(Coord { x: p[0], y: p[1] });
+            cs.push(position(p, i, bound)?);
         }
         Ok(LineString::new(cs))
     };
@@ -335,6 +442,178 @@ fn polygon_of(rings: &[Vec<geojson::Position>], i: usize) -> Result<Polygon<f64>
     Ok(p)
 }
 
+/// Largest side of a PNG mask, pixels: the gridworld's largest side
+/// (`aru_uav::cells::MAX_CELLS_PER_SIDE`, 1000 cells). A uavSim mask is one pixel per cell, so
+/// a wider mask has more columns than any grid aru can fly over it; its 79-byte header may
+/// still declare 100000 x 100000 pixels (30 GB of RGB), so the header is checked first.
+pub const MAX_PNG_SIDE: usize = 1000;
+/// Largest number of pixels of a PNG mask: a full 1000 x 1000 grid, the most cells of one
+/// level (`aru_uav::cells::MAX_STATES` counts 4 million over the levels of a 3-D grid, which
+/// share one mask). At most 4 MB of RGBA pixels are decoded.
+pub const MAX_PNG_PIXELS: usize = MAX_PNG_SIDE * MAX_PNG_SIDE;
+/// What the PNG decoder may allocate besides the pixels, bytes (its own limit).
+const PNG_DECODER_BYTES: usize = 16_000_000;
+
+/// Largest memory a scene may need, bytes ([`estimate_bytes`]): 1 GB. The largest PNG mask
+/// (a 1000 x 1000 checkerboard, half a million one-pixel runs) needs about a third of it; a
+/// GeoJSON file of up to about 60 MB fits. A front end may lower it to its own memory limit.
+pub const MAX_SCENE_BYTES: u64 = 1_000_000_000;
+/// Bytes a parsed scene holds per rectangle of a PNG mask, at most: the footprint (a polygon of
+/// five points, 176 bytes with its allocations), the building (16 more), a copy as a no-fly
+/// zone for a yellow run (176), their R-tree entries and the tree's nodes. Measured: about 520
+/// bytes per run of the worst mask (the checkerboard, 267 MB at its peak); stated with a
+/// margin.
+pub const PNG_BYTES_PER_RUN: u64 = 640;
+/// Peak bytes parsing a GeoJSON text takes per byte of text, at most: the JSON tree and the
+/// GeoJSON geometry held at once (a position `[1,2]` of 5 bytes becomes two JSON numbers of 32
+/// bytes in a vector, then a vector of two `f64`s, with their allocations), then the polygons
+/// and the R-trees. Measured: 10.4 for one-digit integer coordinates (the costliest per
+/// byte; 8.1 MB of 1 m squares peak at 84 MB above the process's own 15 MB), 4.5 for 15-digit
+/// ones; stated with a margin.
+pub const GEOJSON_BYTES_PER_TEXT_BYTE: u64 = 16;
+
+/// The memory parsing a scene file takes, bytes, without building it: for a PNG its header
+/// is checked against [`MAX_PNG_SIDE`] and [`MAX_PNG_PIXELS`] and its pixels decoded (at most
+/// 4 MB) and counted in runs; for GeoJSON it is a bound from the text's length
+/// ([`GEOJSON_BYTES_PER_TEXT_BYTE`]). Errors are those [`Scene::from_png`] would give.
+pub fn estimate_bytes(bytes: &[u8], png: bool) -> Result<u64, SceneError> {
+    if !png {
+        return Ok((bytes.len() as u64).saturating_mul(GEOJSON_BYTES_PER_TEXT_BYTE));
+    }
+    let raster = Raster::decode(bytes)?;
+    let runs = raster.runs()?.len() as u64;
+    Ok((raster.buf.len() as u64).saturating_add(runs.saturating_mul(PNG_BYTES_PER_RUN)))
+}
+
+/// What a pixel of a PNG mask is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Class {
+    NoFly,
+    Building { no_fly: bool },
+    Landing,
+}
+
+/// A horizontal run of pixels of one class in one row (row 0 at the top).
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    row: usize,
+    col: usize,
+    len: usize,
+    class: Class,
+}
+
+/// A decoded PNG mask: 8-bit pixels, `channels` per pixel.
+struct Raster {
+    width: usize,
+    height: usize,
+    channels: usize,
+    buf: Vec<u8>,
+}
+
+impl Raster {
+    /// Decodes a PNG of at most [`MAX_PNG_SIDE`] per side and [`MAX_PNG_PIXELS`] pixels,
+    /// checking its declared size before allocating anything for its pixels.
+    fn decode(bytes: &[u8]) -> Result<Self, SceneError> {
+        let bad =
+            |e: &dyn fmt::Display| err(Location::File, format!("not a readable PNG: {e}"), None);
+        let mut dec = png::Decoder::new_with_limits(
+            std::io::Cursor::new(bytes),
+            png::Limits {
+                bytes: PNG_DECODER_BYTES,
+            },
+        );
+        dec.set_transformations(png::Transformations::normalize_to_color8());
+        let (w, h) = {
+            let info = dec.read_header_info().map_err(|e| bad(&e))?;
+            (info.width as usize, info.height as usize)
+        };
+        if w > MAX_PNG_SIDE || h > MAX_PNG_SIDE || w.saturating_mul(h) > MAX_PNG_PIXELS {
+            return Err(err(
+                Location::File,
+                format!(
+                    "the PNG declares {w} x {h} pixels; allowed at most {MAX_PNG_SIDE} per side and {MAX_PNG_PIXELS} in all (one pixel per cell, and the gridworld has at most {MAX_PNG_SIDE} cells per side)"
+                ),
+                Some("downsample the mask to the grid's resolution (one pixel per cell)"),
+            ));
+        }
+        let mut reader = dec.read_info().map_err(|e| bad(&e))?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| err(Location::File, "the PNG is too large", None))?;
+        let mut buf = vec![0; size];
+        let info = reader.next_frame(&mut buf).map_err(|e| bad(&e))?;
+        let channels = match info.color_type {
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+            png::ColorType::Grayscale => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            png::ColorType::Indexed => {
+                return Err(err(
+                    Location::File,
+                    "an indexed PNG that did not expand",
+                    None,
+                ));
+            }
+        };
+        let (width, height) = (info.width as usize, info.height as usize);
+        buf.truncate(width * height * channels);
+        Ok(Self {
+            width,
+            height,
+            channels,
+            buf,
+        })
+    }
+
+    /// The runs of non-free pixels, row by row from the top, left to right; an unknown colour
+    /// is an error naming its pixel.
+    fn runs(&self) -> Result<Vec<Run>, SceneError> {
+        let (w, ch) = (self.width, self.channels);
+        let mut out: Vec<Run> = Vec::new();
+        for row in 0..self.height {
+            let mut open: Option<Run> = None;
+            for col in 0..w {
+                let o = (row * w + col) * ch;
+                let (r, g, b) = if ch >= 3 {
+                    (self.buf[o], self.buf[o + 1], self.buf[o + 2])
+                } else {
+                    (self.buf[o], self.buf[o], self.buf[o])
+                };
+                let class = match (r, g, b) {
+                    (255, 255, 255) | (0, 0, 0) => None,
+                    (255, 0, 0) => Some(Class::NoFly),
+                    (255, 255, 0) => Some(Class::Building { no_fly: true }),
+                    (0, 255, 0) => Some(Class::Building { no_fly: false }),
+                    (0, 0, 255) => Some(Class::Landing),
+                    _ => {
+                        return Err(err(
+                            Location::Pixel(col as u32, row as u32),
+                            format!("unknown colour #{r:02x}{g:02x}{b:02x}"),
+                            Some(
+                                "uavSim's colours: red #ff0000 no-fly, yellow #ffff00 building, green #00ff00 building flown over, blue #0000ff start/landing, white or black free",
+                            ),
+                        ));
+                    }
+                };
+                match (&mut open, class) {
+                    (Some(run), Some(c)) if run.class == c => run.len += 1,
+                    (_, class) => {
+                        out.extend(open.take());
+                        open = class.map(|class| Run {
+                            row,
+                            col,
+                            len: 1,
+                            class,
+                        });
+                    }
+                }
+            }
+            out.extend(open);
+        }
+        Ok(out)
+    }
+}
+
 /// The kinds a feature may have.
 pub const KINDS: [&str; 5] = ["area", "no-fly", "building", "cluster", "tower"];
 
@@ -351,6 +630,7 @@ impl Scene {
             towers: vec![],
             landing_cells: vec![],
             index: RTree::new(),
+            no_fly_index: RTree::new(),
         }
     }
 
@@ -365,6 +645,7 @@ impl Scene {
             )
         })?;
         let mut s = Self::empty(size_m);
+        let bound = coordinate_bound_m(size_m);
         let mut area_feature = None;
         for (i, f) in fc.features.iter().enumerate() {
             let empty = serde_json::Map::new();
@@ -399,10 +680,10 @@ impl Scene {
             match kind {
                 "area" | "no-fly" | "building" => {
                     let polys = match &g.value {
-                        G::Polygon { coordinates } => vec![polygon_of(coordinates, i)?],
+                        G::Polygon { coordinates } => vec![polygon_of(coordinates, i, bound)?],
                         G::MultiPolygon { coordinates } => coordinates
                             .iter()
-                            .map(|c| polygon_of(c, i))
+                            .map(|c| polygon_of(c, i, bound))
                             .collect::<Result<_, _>>()?,
                         _ => {
                             return Err(err(
@@ -475,16 +756,8 @@ impl Scene {
                             None,
                         ));
                     };
-                    if coordinates.len() < 2
-                        || !(coordinates[0].is_finite() && coordinates[1].is_finite())
-                    {
-                        return Err(err(
-                            Location::Feature(i),
-                            "a point needs finite x and y",
-                            None,
-                        ));
-                    }
-                    let xy_m = [coordinates[0], coordinates[1]];
+                    let c = position(coordinates, i, bound)?;
+                    let xy_m = [c.x, c.y];
                     let height_m = num(props, "height_m", i)?;
                     if kind == "cluster" {
                         let antennas = match num(props, "antennas", i)? {
@@ -524,80 +797,45 @@ impl Scene {
     }
 
     /// Parses a uavSim PNG mask (see the crate docs), one pixel per cell over the rectangle
-    /// `size_m`; buildings get `building_height_m`.
+    /// `size_m`; buildings get `building_height_m`. A mask larger than [`MAX_PNG_SIDE`] per
+    /// side or [`MAX_PNG_PIXELS`] in all is refused from its header, before any pixel buffer
+    /// is allocated. Each horizontal run of pixels of one colour in a row becomes one
+    /// rectangle (one no-fly zone, one building): the union of its pixels, so the blocked
+    /// cells and the line of sight are those of the pixels one by one.
     pub fn from_png(
         bytes: &[u8],
         size_m: [f64; 2],
         building_height_m: f64,
     ) -> Result<Self, SceneError> {
-        let bad =
-            |e: &dyn fmt::Display| err(Location::File, format!("not a readable PNG: {e}"), None);
-        let mut dec = png::Decoder::new(std::io::Cursor::new(bytes));
-        dec.set_transformations(png::Transformations::normalize_to_color8());
-        let mut reader = dec.read_info().map_err(|e| bad(&e))?;
-        let size = reader
-            .output_buffer_size()
-            .ok_or_else(|| err(Location::File, "the PNG is too large", None))?;
-        let mut buf = vec![0; size];
-        let info = reader.next_frame(&mut buf).map_err(|e| bad(&e))?;
-        let channels = match info.color_type {
-            png::ColorType::Rgb => 3,
-            png::ColorType::Rgba => 4,
-            png::ColorType::Grayscale => 1,
-            png::ColorType::GrayscaleAlpha => 2,
-            png::ColorType::Indexed => {
-                return Err(err(
-                    Location::File,
-                    "an indexed PNG that did not expand",
-                    None,
-                ));
-            }
-        };
-        let (w, h) = (info.width as usize, info.height as usize);
+        let raster = Raster::decode(bytes)?;
+        let runs = raster.runs()?;
+        let (w, h) = (raster.width, raster.height);
         let (px, py) = (size_m[0] / w as f64, size_m[1] / h as f64);
         let mut s = Self::empty(size_m);
-        for row in 0..h {
-            for col in 0..w {
-                let o = (row * w + col) * channels;
-                let (r, g, b) = if channels >= 3 {
-                    (buf[o], buf[o + 1], buf[o + 2])
-                } else {
-                    (buf[o], buf[o], buf[o])
-                };
-                let iy = h - 1 - row;
-                let cell = rect(
-                    col as f64 * px,
-                    iy as f64 * py,
-                    (col + 1) as f64 * px,
-                    (iy + 1) as f64 * py,
-                );
-                let feature = row * w + col;
-                match (r, g, b) {
-                    (255, 255, 255) | (0, 0, 0) => {}
-                    (255, 0, 0) => s.no_fly.push(cell),
-                    (255, 255, 0) => {
+        for r in runs {
+            let iy = h - 1 - r.row;
+            let cell = rect(
+                r.col as f64 * px,
+                iy as f64 * py,
+                (r.col + r.len) as f64 * px,
+                (iy + 1) as f64 * py,
+            );
+            let feature = r.row * w + r.col;
+            match r.class {
+                Class::NoFly => s.no_fly.push(cell),
+                Class::Building { no_fly } => {
+                    if no_fly {
                         s.no_fly.push(cell.clone());
-                        s.buildings.push(Building {
-                            footprint: cell,
-                            height_m: building_height_m,
-                            feature,
-                        });
                     }
-                    (0, 255, 0) => s.buildings.push(Building {
+                    s.buildings.push(Building {
                         footprint: cell,
                         height_m: building_height_m,
                         feature,
-                    }),
-                    (0, 0, 255) => s.landing_cells.push([col, iy]),
-                    _ => {
-                        return Err(err(
-                            Location::Pixel(col as u32, row as u32),
-                            format!("unknown colour #{r:02x}{g:02x}{b:02x}"),
-                            Some(
-                                "uavSim's colours: red #ff0000 no-fly, yellow #ffff00 building, green #00ff00 building flown over, blue #0000ff start/landing, white or black free",
-                            ),
-                        ));
-                    }
+                    });
+                }
+                Class::Landing => {
+                    s.landing_cells
+                        .extend((r.col..r.col + r.len).map(|col| [col, iy]));
                 }
             }
         }
@@ -607,16 +845,19 @@ impl Scene {
 
     /// Builds the R-tree and checks what involves several features.
     fn finish(&mut self) -> Result<(), SceneError> {
+        let boxed = |(index, p): (usize, &Polygon<f64>)| {
+            let (lo, hi) = bbox(p);
+            Boxed { lo, hi, index }
+        };
         self.index = RTree::bulk_load(
             self.buildings
                 .iter()
+                .map(|b| &b.footprint)
                 .enumerate()
-                .map(|(index, b)| {
-                    let (lo, hi) = bbox(&b.footprint);
-                    Boxed { lo, hi, index }
-                })
+                .map(boxed)
                 .collect(),
         );
+        self.no_fly_index = RTree::bulk_load(self.no_fly.iter().enumerate().map(boxed).collect());
         for c in &self.clusters {
             let [x, y] = c.xy_m;
             if !inside(&self.area, x, y) {
@@ -639,6 +880,20 @@ impl Scene {
         }
         for t in &self.towers {
             let [x, y] = t.xy_m;
+            let [sx, sy] = self.size_m;
+            if !((0.0..=sx).contains(&x) && (0.0..=sy).contains(&y)) {
+                return Err(err(
+                    Location::Feature(t.feature),
+                    format!(
+                        "the tower at ({}, {}) m lies outside the area [0, {}] x [0, {}] m",
+                        aru_params::num(x),
+                        aru_params::num(y),
+                        aru_params::num(sx),
+                        aru_params::num(sy)
+                    ),
+                    Some("move the tower into the area, or enlarge area.x_m / area.y_m"),
+                ));
+            }
             if let Some(b) = self.building_at(x, y)
                 && t.height_m.is_none_or(|h| h <= b.height_m)
             {
@@ -668,7 +923,10 @@ impl Scene {
     /// in a no-fly zone, or inside a building at least as high.
     pub fn is_blocked(&self, x: f64, y: f64, altitude_m: f64) -> bool {
         !inside(&self.area, x, y)
-            || self.no_fly.iter().any(|p| inside(p, x, y))
+            || self
+                .no_fly_index
+                .locate_in_envelope_intersecting(AABB::from_point([x, y]))
+                .any(|z| inside(&self.no_fly[z.index], x, y))
             || self
                 .building_at(x, y)
                 .is_some_and(|b| b.height_m >= altitude_m)
@@ -676,8 +934,27 @@ impl Scene {
 
     /// The blocked cells of an `nx x ny` grid over the rectangle at `altitude_m`, row-major
     /// from the origin (`iy * nx + ix`): a cell is blocked when its centre is (see
-    /// [`Scene::is_blocked`]).
+    /// [`Scene::is_blocked`]). Each polygon is filled row by row of cell centres (a scanline
+    /// fill over its bounding box, the crossings computed as [`inside`] computes them), so the
+    /// cost grows with the cells the polygons cover and their edges, not with cells times
+    /// zones; [`Scene::blocked_cells_direct`] is the same answer cell by cell.
     pub fn blocked_cells(&self, nx: usize, ny: usize, altitude_m: f64) -> Vec<bool> {
+        let (cx, cy) = (self.size_m[0] / nx as f64, self.size_m[1] / ny as f64);
+        let mut in_area = vec![false; nx * ny];
+        fill(&self.area, nx, ny, [cx, cy], &mut in_area);
+        let mut out: Vec<bool> = in_area.into_iter().map(|a| !a).collect();
+        for p in &self.no_fly {
+            fill(p, nx, ny, [cx, cy], &mut out);
+        }
+        for b in self.buildings.iter().filter(|b| b.height_m >= altitude_m) {
+            fill(&b.footprint, nx, ny, [cx, cy], &mut out);
+        }
+        out
+    }
+
+    /// [`Scene::blocked_cells`] by testing every cell's centre with [`Scene::is_blocked`]
+    /// (the reference the fast path is tested against).
+    pub fn blocked_cells_direct(&self, nx: usize, ny: usize, altitude_m: f64) -> Vec<bool> {
         let (cx, cy) = (self.size_m[0] / nx as f64, self.size_m[1] / ny as f64);
         let mut out = Vec::with_capacity(nx * ny);
         for iy in 0..ny {

@@ -298,3 +298,324 @@ fn line_of_sight_agrees_with_dense_sampling_on_random_cities() {
     }
     assert_eq!(disagree, 0);
 }
+
+/// A PNG of only a signature, an IHDR declaring `w x h` RGB pixels, an empty IDAT and an
+/// IEND: 57 bytes whatever the size declared.
+fn png_header_only(w: u32, h: u32) -> Vec<u8> {
+    fn crc(bytes: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in bytes {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 == 1 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+        out.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend(data);
+        out.extend(&body);
+        out.extend(crc(&body).to_be_bytes());
+    }
+    let mut out = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]); // 8 bits, RGB, deflate, adaptive, not interlaced
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(&mut out, b"IDAT", &[]);
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+#[test]
+fn a_png_declaring_more_pixels_than_a_grid_has_cells_is_refused_from_its_header() {
+    // 100000 x 100000 RGB would be 30 GB: refused before any buffer is allocated (the old
+    // code aborted with "memory allocation of 30000000000 bytes failed").
+    let huge = png_header_only(100_000, 100_000);
+    let e = Scene::from_png(&huge, [400.0, 400.0], 40.0).unwrap_err();
+    assert_eq!(e.location, Location::File);
+    let m = e.to_string();
+    assert!(
+        m.starts_with("the PNG declares 100000 x 100000 pixels; allowed at most 1000 per side and 1000000 in all"),
+        "{m}"
+    );
+    assert!(m.contains("hint: downsample"), "{m}");
+    assert_eq!(
+        aru_scene::estimate_bytes(&huge, true)
+            .unwrap_err()
+            .to_string(),
+        m
+    );
+    // Too wide alone, too tall alone.
+    for (w, h) in [(1001, 10), (10, 1001)] {
+        let e = Scene::from_png(&png_header_only(w, h), SIZE, 40.0).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains(&format!("declares {w} x {h} pixels")),
+            "{e}"
+        );
+    }
+    // A real 3000 x 3000 mask (31 kB compressed, 27 MB of pixels) is refused the same way.
+    let big = png(3000, 3000, &vec![[255, 255, 255]; 9_000_000]);
+    let e = Scene::from_png(&big, SIZE, 40.0).unwrap_err();
+    assert!(e.to_string().contains("declares 3000 x 3000 pixels"), "{e}");
+    // The largest allowed, 1000 x 1000, is read.
+    let ok = png(1000, 1000, &vec![[255, 0, 0]; 1_000_000]);
+    let s = Scene::from_png(&ok, [1000.0, 1000.0], 40.0).unwrap();
+    assert_eq!(s.no_fly.len(), 1000, "one rectangle per row");
+    assert!(s.blocked_cells(1000, 1000, 50.0).iter().all(|&b| b));
+}
+
+#[test]
+fn a_scene_estimate_counts_the_runs_of_a_mask_and_bounds_a_geojson_by_its_length() {
+    const R: [u8; 3] = [255, 0, 0];
+    const Y: [u8; 3] = [255, 255, 0];
+    const W: [u8; 3] = [255, 255, 255];
+    // Rows: R R W Y / W W W W: two runs, 3 x 8 bytes of pixels.
+    let bytes = png(4, 2, &[R, R, W, Y, W, W, W, W]);
+    assert_eq!(
+        aru_scene::estimate_bytes(&bytes, true).unwrap(),
+        24 + 2 * aru_scene::PNG_BYTES_PER_RUN
+    );
+    let text = fc(&poly("no-fly", "", &square(0.0, 0.0, 1.0, 1.0)));
+    assert_eq!(
+        aru_scene::estimate_bytes(text.as_bytes(), false).unwrap(),
+        text.len() as u64 * aru_scene::GEOJSON_BYTES_PER_TEXT_BYTE
+    );
+    // A checkerboard of 1000 x 1000 yellow and white pixels: the most runs a mask can have.
+    let board: Vec<[u8; 3]> = (0..1_000_000usize)
+        .map(|i| {
+            if (i / 1000 + i % 1000).is_multiple_of(2) {
+                Y
+            } else {
+                W
+            }
+        })
+        .collect();
+    let e = aru_scene::estimate_bytes(&png(1000, 1000, &board), true).unwrap();
+    assert_eq!(e, 3_000_000 + 500_000 * aru_scene::PNG_BYTES_PER_RUN);
+    assert!(
+        e < aru_scene::MAX_SCENE_BYTES,
+        "the largest mask fits the bound"
+    );
+}
+
+/// A deterministic xorshift in [0, 1).
+struct Rnd(u64);
+impl Rnd {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 % 1_000_000) as f64 / 1_000_000.0
+    }
+}
+
+/// A random simple polygon: a star-shaped ring around `(cx, cy)` (angles increasing, radii
+/// random), optionally with a small square hole at its centre.
+fn star(rnd: &mut Rnd, cx: f64, cy: f64, r: f64, hole: bool) -> String {
+    let k = 3 + (rnd.next() * 12.0) as usize;
+    let mut pts: Vec<String> = (0..k)
+        .map(|i| {
+            let a = std::f64::consts::TAU * (i as f64 + 0.8 * rnd.next()) / k as f64;
+            let rr = r * (0.5 + 0.5 * rnd.next());
+            format!("[{}, {}]", cx + rr * a.cos(), cy + rr * a.sin())
+        })
+        .collect();
+    pts.push(pts[0].clone());
+    let mut rings = format!("[{}]", pts.join(", "));
+    if hole && k >= 6 {
+        // Every edge stays at least 0.5 r cos(pi / 3) = 0.25 r from the centre.
+        let h = 0.1 * r;
+        rings.push_str(", ");
+        rings.push_str(&square(cx - h, cy - h, cx + h, cy + h));
+    }
+    rings
+}
+
+#[test]
+fn the_scanline_fill_gives_the_blocked_cells_of_the_per_cell_test_on_random_scenes() {
+    let mut rnd = Rnd(0x2545_f491_4f6c_dd1d);
+    for trial in 0..40 {
+        let size = [100.0 + rnd.next() * 900.0, 100.0 + rnd.next() * 900.0];
+        let mut feats = Vec::new();
+        if trial % 3 == 0 {
+            // A non-rectangular area (a star inside the rectangle).
+            let r = 0.5 * size[0].min(size[1]);
+            feats.push(poly(
+                "area",
+                "",
+                &star(&mut rnd, 0.5 * size[0], 0.5 * size[1], r, false),
+            ));
+        }
+        for z in 0..(1 + (rnd.next() * 40.0) as usize) {
+            let (cx, cy) = (rnd.next() * size[0], rnd.next() * size[1]);
+            // Some zones reach past the area's edge, one may cover most of it.
+            let r = if z == 0 {
+                size[0]
+            } else {
+                5.0 + rnd.next() * 80.0
+            };
+            let ring = star(&mut rnd, cx, cy, r, z % 4 == 1);
+            feats.push(if z.is_multiple_of(2) {
+                poly("no-fly", "", &ring)
+            } else {
+                poly(
+                    "building",
+                    &format!(r#", "height_m": {}"#, 5.0 + rnd.next() * 60.0),
+                    &ring,
+                )
+            });
+        }
+        let s = Scene::from_geojson(&fc(&feats.join(",")), size).unwrap();
+        for (nx, ny) in [(7, 5), (40, 33), (101, 64)] {
+            for h in [10.0, 35.0, 80.0] {
+                assert_eq!(
+                    s.blocked_cells(nx, ny, h),
+                    s.blocked_cells_direct(nx, ny, h),
+                    "trial {trial}, {nx} x {ny} at {h} m"
+                );
+            }
+        }
+    }
+    // Grids whose cell centres fall on pixel edges of a mask (ties go the per-cell test's way).
+    for trial in 0..20 {
+        let (w, h) = (
+            2 * (1 + (rnd.next() * 15.0) as u32),
+            2 * (1 + (rnd.next() * 15.0) as u32),
+        );
+        let colours = [
+            [255, 0, 0],
+            [255, 255, 0],
+            [0, 255, 0],
+            [255, 255, 255],
+            [0, 0, 255],
+        ];
+        let px: Vec<[u8; 3]> = (0..w * h)
+            .map(|_| colours[(rnd.next() * 5.0) as usize])
+            .collect();
+        let s = Scene::from_png(&png(w, h, &px), [w as f64 * 10.0, h as f64 * 10.0], 30.0).unwrap();
+        let (w2, h2) = (w as usize / 2, h as usize / 2);
+        // w / 2 x h / 2 cells: every centre lies on a pixel corner.
+        for (nx, ny) in [
+            (w as usize, h as usize),
+            (w2, h2),
+            (2 * w as usize, 3 * h as usize),
+            (17, 5),
+        ] {
+            for alt in [20.0, 40.0] {
+                assert_eq!(
+                    s.blocked_cells(nx, ny, alt),
+                    s.blocked_cells_direct(nx, ny, alt),
+                    "mask trial {trial}, {nx} x {ny}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_mask_read_in_runs_is_the_mask_read_pixel_by_pixel() {
+    // The same mask as one rectangle per pixel (GeoJSON) and as runs (PNG): the same blocked
+    // cells at every altitude and the same line of sight on random links.
+    let mut rnd = Rnd(0x5851_f42d_4c95_7f2d);
+    const R: [u8; 3] = [255, 0, 0];
+    const Y: [u8; 3] = [255, 255, 0];
+    const G: [u8; 3] = [0, 255, 0];
+    const W: [u8; 3] = [255, 255, 255];
+    let (w, h) = (24u32, 20u32);
+    let size = [240.0, 200.0];
+    let (pw, ph) = (size[0] / w as f64, size[1] / h as f64);
+    let px: Vec<[u8; 3]> = (0..w * h)
+        .map(|_| [R, Y, G, W, W, G, Y][(rnd.next() * 7.0) as usize])
+        .collect();
+    let mut feats = Vec::new();
+    for row in 0..h as usize {
+        for col in 0..w as usize {
+            let iy = h as usize - 1 - row;
+            let sq = square(
+                col as f64 * pw,
+                iy as f64 * ph,
+                (col + 1) as f64 * pw,
+                (iy + 1) as f64 * ph,
+            );
+            let c = px[row * w as usize + col];
+            if c == R || c == Y {
+                feats.push(poly("no-fly", "", &sq));
+            }
+            if c == Y || c == G {
+                feats.push(poly("building", r#", "height_m": 30"#, &sq));
+            }
+        }
+    }
+    let pixels = Scene::from_geojson(&fc(&feats.join(",")), size).unwrap();
+    let runs = Scene::from_png(&png(w, h, &px), size, 30.0).unwrap();
+    assert!(runs.buildings.len() < pixels.buildings.len());
+    for (nx, ny) in [(24, 20), (12, 10), (48, 40), (13, 7)] {
+        for alt in [20.0, 30.0, 40.0] {
+            assert_eq!(
+                runs.blocked_cells(nx, ny, alt),
+                pixels.blocked_cells_direct(nx, ny, alt)
+            );
+        }
+    }
+    for _ in 0..3000 {
+        let a = [rnd.next() * size[0], rnd.next() * size[1], 1.5];
+        let b = [
+            rnd.next() * size[0],
+            rnd.next() * size[1],
+            10.0 + rnd.next() * 60.0,
+        ];
+        assert_eq!(
+            runs.line_of_sight(a, b),
+            pixels.line_of_sight(a, b),
+            "{a:?} -> {b:?}"
+        );
+    }
+}
+
+#[test]
+fn coordinates_far_outside_the_area_are_refused_with_their_feature() {
+    // A no-fly triangle at 1e200 m covering the area used to overflow the inside test to NaN
+    // and be silently ignored.
+    let tri = |v: f64| {
+        fc(&format!(
+            "{}, {}",
+            point("cluster", "", 10.0, 10.0),
+            poly(
+                "no-fly",
+                "",
+                &format!("[[-{v}, -{v}], [{v}, -{v}], [0, {v}], [-{v}, -{v}]]")
+            )
+        ))
+    };
+    let m = error_of(&tri(1e200));
+    assert!(
+        m.starts_with("feature 1: the position (-1e200, -1e200) m is out of range; allowed x and y in [-40000, 40000] m (100 times the area's longer side)"),
+        "{m}"
+    );
+    assert!(m.contains("hint: coordinates are local metres"), "{m}");
+    // Within the bound the triangle is kept and covers the area.
+    let s = Scene::from_geojson(&tri(4e4), SIZE).unwrap();
+    assert!(s.blocked_cells(4, 4, 100.0).iter().all(|&b| b));
+    // Points too, and a tower must stand in the area.
+    let m = error_of(&fc(&point("tower", "", 1e308, 5.0)));
+    assert!(
+        m.starts_with("feature 0: the position (1e308, 5) m is out of range"),
+        "{m}"
+    );
+    let m = error_of(&fc(&point("tower", "", 500.0, 5.0)));
+    assert!(
+        m.starts_with(
+            "feature 0: the tower at (500, 5) m lies outside the area [0, 400] x [0, 400] m"
+        ),
+        "{m}"
+    );
+}

@@ -83,6 +83,12 @@ pub struct NodesParams {
     pub antennas: usize,
 }
 
+/// The range of a cluster's transmit power, dBm (`nodes.tx_power_dbm`, and a scene file's
+/// `"tx_power_dbm"`).
+pub const TX_POWER_DBM: [f64; 2] = [-50.0, 60.0];
+/// Most transmit antennas of a cluster (`nodes.antennas`, and a scene file's `"antennas"`).
+pub const MAX_NODE_ANTENNAS: usize = 64;
+
 impl Section for NodesParams {
     type Checked = ();
     fn check(&self) -> Result<(), Vec<FieldError>> {
@@ -94,8 +100,9 @@ impl Section for NodesParams {
             i64::MAX as f64,
             "",
         );
-        c.range("tx_power_dbm", self.tx_power_dbm, -50.0, 60.0, " dBm");
-        c.count("antennas", self.antennas, 1, 64);
+        let [lo, hi] = TX_POWER_DBM;
+        c.range("tx_power_dbm", self.tx_power_dbm, lo, hi, " dBm");
+        c.count("antennas", self.antennas, 1, MAX_NODE_ANTENNAS);
         c.finish(|| ())
     }
 }

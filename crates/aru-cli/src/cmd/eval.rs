@@ -80,7 +80,9 @@ pub fn run(
         ));
     }
     // The table records its training configuration: the file beside it must still be it.
-    let as_saved = saved_config(&cfg_path, &[])?.build()?;
+    let as_saved = saved_config(&cfg_path, &[])?
+        .scene_memory_limit(crate::limits::limit_bytes())
+        .build()?;
     match saved.differences(&as_saved) {
         Some(diff) if !diff.is_empty() => {
             let shown_keys: Vec<String> = diff
@@ -115,7 +117,9 @@ pub fn run(
             cfg_path.display()
         ),
     }
-    let valid = saved_config(&cfg_path, sets)?.build()?;
+    let valid = saved_config(&cfg_path, sets)?
+        .scene_memory_limit(crate::limits::limit_bytes())
+        .build()?;
     let setup = Setup::new(&valid, saved.scenario, 1)?;
     let seed = args.seed.unwrap_or(saved.seed);
     let out = fly_saved(&setup, &saved, args.episodes, seed)
@@ -136,7 +140,9 @@ fn run_cfoh(
             Some("e.g. aru --config examples/scenes/bayerlein2018.toml eval --format cfoh --q Q-Learning-load.json".into()),
         ));
     };
-    let valid = aru_front::files::command_line(Some(config), sets)?.build()?;
+    let valid = aru_front::files::command_line(Some(config), sets)?
+        .scene_memory_limit(crate::limits::limit_bytes())
+        .build()?;
     if valid.spec().rl.scenario != aru_uav::scenario::ScenarioKind::Mission {
         return Err(user_error(
             format!(

@@ -387,6 +387,7 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
     };
     let (spec, mut ex) = load(&a.spec)?;
     aru_front::files::sweep_scene(&mut ex)?;
+    ex.base.scene_memory_limit(crate::limits::limit_bytes());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -512,6 +513,7 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
     }
     let (spec, mut ex) = load(&a.spec)?;
     aru_front::files::sweep_scene(&mut ex)?;
+    ex.base.scene_memory_limit(crate::limits::limit_bytes());
     check_points(&spec.name, &ex)?;
     claim_dir(&a.out, &ex)?;
     ensure_dir(&a.out.join("logs"))?;

@@ -92,7 +92,7 @@ fn map_uses_config() {
     let d = tmp();
     std::fs::write(
         d.path().join("c.toml"),
-        "[area]\nx_m = 400.0\ny_m = 240.0\n[map]\nmetric = \"sinr\"\nresolution_m = 20.0\n",
+        "[area]\nx_m = 400.0\ny_m = 240.0\n[towers]\npositions_m = [[0.0, 240.0]]\n[map]\nmetric = \"sinr\"\nresolution_m = 20.0\n",
     )
     .unwrap();
     ok(d.path(), &["--config", "c.toml", "map", "--out", "s"]);
