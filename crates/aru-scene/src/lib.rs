@@ -21,7 +21,11 @@
 //!   pixel.
 //!
 //! Errors name the feature (its index in the collection, from 0) or the pixel, what is wrong
-//! and, where one is known, a `hint:`.
+//! and, where one is known, a `hint:`. Hostile files are bounded: every coordinate finite and
+//! within [`COORDINATE_SIDES`] area sides of the origin, a PNG at most [`MAX_PNG_SIDE`] per
+//! side and [`MAX_PNG_PIXELS`] in all (checked from its header), and [`estimate_bytes`] tells
+//! the memory a file will take before it is parsed. A mask is read in runs: each horizontal
+//! run of one colour in a row is one rectangle.
 //!
 //! Geometry used by the scenarios and the radio:
 //!
@@ -29,7 +33,9 @@
 //!   below a building's roof while above its footprint (the R-tree gives the buildings whose
 //!   bounding box meets the segment's, so the cost grows with the buildings near the segment).
 //! * [`Scene::blocked_cells`]: a grid cell is blocked when its **centre** lies outside the area,
-//!   inside a no-fly zone, or inside a building at least as high as the altitude flown.
+//!   inside a no-fly zone, or inside a building at least as high as the altitude flown (a
+//!   scanline fill of each polygon over the rows of centres; [`Scene::is_blocked`] for one
+//!   point goes through R-trees of the buildings and the no-fly zones).
 
 use aru_params::{Checks, FieldError, Section};
 use geo::{Coord, LineString, Polygon, Validation};
@@ -118,7 +124,7 @@ pub struct Building {
     pub footprint: Polygon<f64>,
     /// Roof height above the ground, m.
     pub height_m: f64,
-    /// The feature it came from (the pixel's row-major index for a PNG).
+    /// The feature it came from (for a PNG the row-major index of its run's first pixel).
     pub feature: usize,
 }
 
