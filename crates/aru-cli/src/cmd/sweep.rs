@@ -614,6 +614,7 @@ fn run_sweep(a: &RunArgs) -> Result<()> {
     };
     let (spec, mut ex) = load(&a.spec)?;
     aru_front::files::sweep_scene(&mut ex)?;
+    ex.base.scene_memory_limit(crate::limits::limit_bytes());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -849,6 +850,7 @@ fn slurm(a: &SlurmArgs) -> Result<()> {
     }
     let (spec, mut ex) = load(&a.spec)?;
     aru_front::files::sweep_scene(&mut ex)?;
+    ex.base.scene_memory_limit(crate::limits::limit_bytes());
     check_points(&spec.name, &ex)?;
     // The log directory goes on an #SBATCH line, which no quoting protects: checked before
     // anything is created.
