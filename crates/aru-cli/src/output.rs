@@ -769,4 +769,71 @@ mod tests {
         assert!(!tmp.path().join(".run.aru-stage-999999").exists());
         drop(s);
     }
+
+    #[test]
+    fn the_marker_lists_every_file_and_only_those_are_removed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::create_dir_all(s.path("sweeps/main")).unwrap();
+        std::fs::write(s.path("sweeps/main/runs.csv"), "1").unwrap();
+        std::fs::write(s.path("a.txt"), "1").unwrap();
+        s.commit().unwrap();
+        let listed = marker_files(&out).unwrap();
+        assert_eq!(
+            listed.into_iter().collect::<Vec<_>>(),
+            ["a.txt", "sweeps/main/runs.csv"]
+        );
+        // A file of the user's inside a listed directory is foreign; a set nested in one is
+        // refused even with --force.
+        std::fs::write(out.join("sweeps/notes.md"), "mine").unwrap();
+        let e = OutputSet::begin(&out, "--out", "test", false).unwrap_err();
+        assert!(format!("{e:#}").contains("sweeps/notes.md"), "{e:#}");
+        std::fs::remove_file(out.join("sweeps/notes.md")).unwrap();
+        OutputSet::begin(&out.join("sweeps/inner"), "--out", "test", false)
+            .unwrap()
+            .commit()
+            .unwrap();
+        let e = OutputSet::begin(&out, "--out", "test", true).unwrap_err();
+        assert!(format!("{e:#}").contains("another aru output set"), "{e:#}");
+        // An earlier aru's marker lists top-level names: a listed directory covers its files.
+        std::fs::remove_dir_all(out.join("sweeps/inner")).unwrap();
+        std::fs::write(
+            out.join(MARKER),
+            r#"{"command": "test", "files": ["a.txt", "sweeps"]}"#,
+        )
+        .unwrap();
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        std::fs::write(s.path("b.txt"), "2").unwrap();
+        s.commit().unwrap();
+        assert!(!out.join("a.txt").exists() && !out.join("sweeps").exists());
+    }
+
+    #[test]
+    fn the_lock_file_is_gone_after_a_commit_a_drop_and_a_refusal() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let lock = tmp.path().join(".run.aru-lock");
+        let s = OutputSet::begin(&out, "--out", "test", false).unwrap();
+        assert!(lock.exists());
+        s.commit().unwrap();
+        assert!(!lock.exists());
+        drop(OutputSet::begin(&out, "--out", "test", false).unwrap());
+        assert!(!lock.exists());
+        std::fs::write(out.join("x"), "foreign").unwrap();
+        assert!(OutputSet::begin(&out, "--out", "test", false).is_err());
+        assert!(!lock.exists());
+        // A stale lock file (a killed run's) is taken and removed too.
+        std::fs::write(&lock, "999999").unwrap();
+        OutputSet::begin(&out, "--out", "test", true)
+            .unwrap()
+            .commit()
+            .unwrap();
+        assert!(!lock.exists());
+        let names: Vec<_> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names, ["run"]);
+    }
 }

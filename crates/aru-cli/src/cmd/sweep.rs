@@ -3,10 +3,17 @@
 //! * `run SPEC --out DIR [--jobs J] [--shard K/N]`: every run (or shard K's) in parallel on J
 //!   threads; each finished run is one record `DIR/runs/<id>.json`, written atomically (temp
 //!   file + rename), so running again skips what is complete and a run killed at any moment is
-//!   simply run again. A process claims a run with an exclusive create of
-//!   `DIR/claims/<id>` (host and pid) so two processes on one DIR do not duplicate work; a
-//!   claim whose process is dead (same host) is taken over.
-//! * `slurm SPEC --shards N --out DIR`: `array.sbatch`, `merge.sbatch` and `submit.sh`.
+//!   simply run again. A process claims a run by creating `DIR/claims/<id>` whole and only if
+//!   absent (`host pid start-time boot-id`), so two processes on one DIR do not duplicate
+//!   work. A claim that is empty or unreadable, of a process of this host that has ended (or
+//!   whose pid now belongs to a later process, or to this one) is taken over; one of a live
+//!   process of this host is waited for; one this process cannot check (another host, an
+//!   older aru's) is left, and the sweep then ends non-zero, saying how to go on.
+//! * DIR follows the rules of every `--out` (not `/`, not a directory holding the current one,
+//!   links resolved first) and must be new, empty or a sweep directory; its `sweep.toml` is
+//!   created once, by a rename that never replaces, so one spec holds a directory.
+//! * `slurm SPEC --shards N --out DIR`: `array.sbatch`, `merge.sbatch` and `submit.sh`;
+//!   `--time` and `--partition` must match Slurm's forms, so nothing else reaches a script.
 //! * `merge DIR... --out FILE`: the CSV table; `report DIR`: figures and the claims table.
 
 use crate::error::user_error;
