@@ -281,5 +281,5 @@ fn the_gridworld_steps_see_the_same_geometric_loss_as_the_scene() {
 fn a_png_mask_is_at_most_as_large_as_the_largest_grid() {
     // One pixel per cell: the mask's limits are the gridworld's (aru-scene cannot name them).
     assert_eq!(aru_scene::MAX_PNG_SIDE, aru_uav::cells::MAX_CELLS_PER_SIDE);
-    assert!(aru_scene::MAX_PNG_PIXELS <= aru_uav::cells::MAX_STATES);
+    const { assert!(aru_scene::MAX_PNG_PIXELS <= aru_uav::cells::MAX_STATES) };
 }
