@@ -265,10 +265,23 @@ fn claim_dir(out: &Path, ex: &Expanded) -> Result<PathBuf> {
         }
     }
     if !write_new(&p, ex.resolved.as_bytes())? {
-        let old =
-            std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        let old = aru_front::files::read_text(
+            &p,
+            aru_front::files::Limits::DEFAULT.text_bytes,
+            "the sweep directory's sweep.toml",
+        )?;
         if old != ex.resolved {
             let other = load(&p).map(|(_, e)| e.hash).unwrap_or_else(|_| "?".into());
+            if other == ex.hash {
+                // The same sweep once resolved: the stored text was edited (a comment, spaces).
+                return Err(user_error(
+                    format!(
+                        "{} is this spec's sweep {other}, but its sweep.toml was edited by hand (it differs from the resolved text aru wrote)",
+                        out.display()
+                    ),
+                    Some(format!("restore it: aru sweep spec SPEC > {}", p.display())),
+                ));
+            }
             return Err(user_error(
                 format!(
                     "{} holds sweep {other} (its sweep.toml), not this spec's sweep {}",

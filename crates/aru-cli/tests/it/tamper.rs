@@ -125,3 +125,19 @@ fn sweep_identity_covers_the_scene_and_axes_cannot_move_what_the_sweep_sets() {
     let e = fails(p, &["sweep", "run", "s.toml", "--out", "S"]);
     assert!(e.contains("not this spec's sweep"), "{e}");
 }
+
+/// Row 14: a sweep.toml edited only in a comment is named as edited, not as another sweep
+/// with the same hash twice.
+#[test]
+fn a_hand_edited_sweep_toml_is_named_as_edited() {
+    let d = tmp();
+    let p = d.path();
+    std::fs::write(p.join("s.toml"), SPEC).unwrap();
+    ok(p, &["sweep", "run", "s.toml", "--out", "S"]);
+    let path = p.join("S/sweep.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, format!("# my note\n{text}")).unwrap();
+    let e = fails(p, &["sweep", "run", "s.toml", "--out", "S"]);
+    assert!(e.contains("was edited by hand"), "{e}");
+    assert!(e.contains("hint: restore it: aru sweep spec SPEC >"), "{e}");
+}
