@@ -63,16 +63,24 @@ pub fn bytes_readable(b: u64) -> String {
     }
 }
 
-/// Bytes of one copy of a scenario with `states` states in a vector environment: its per-state
-/// tables (expected metric and reward, visit stamps, distances, blocked cells, the metric's
-/// tables), at most 48 bytes a state, plus 16 kB of fixed parts.
+/// Bytes of one copy of a scenario with `states` states in a vector environment: its own
+/// per-state visit stamps (4 bytes a state, 8 allowed) and 16 kB of fixed parts; the read-only
+/// per-state tables are shared by the copies ([`SHARED_BYTES_PER_STATE`], counted once).
 pub fn world_copy_bytes(states: u64) -> u64 {
-    states.saturating_mul(48).saturating_add(16_384)
+    states.saturating_mul(8).saturating_add(16_384)
 }
+
+/// Bytes per state of the tables the copies of a scenario share (expected metric and reward,
+/// distances, blocked cells, the metric's tables), at most.
+pub const SHARED_BYTES_PER_STATE: u64 = 48;
 
 /// The memory of a vector environment of `copies` copies of a scenario with `states` states.
 pub fn vector_env(states: u64, copies: u64) -> MemoryEstimate {
     let mut e = MemoryEstimate::default();
+    e.push(
+        "the scenario's shared tables",
+        states.saturating_mul(SHARED_BYTES_PER_STATE),
+    );
     e.push(
         format!("{copies} copies of a {states}-state scenario"),
         copies.saturating_mul(world_copy_bytes(states)),

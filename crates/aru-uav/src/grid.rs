@@ -371,8 +371,10 @@ pub struct GridWorld {
     reward: Reward,
     max_steps: usize,
     start: usize,
-    expected_metric: Vec<f64>,
-    expected_reward: Vec<f64>,
+    // The per-state tables are read-only and shared by the clones (a vector environment's
+    // copies hold one set); only the visit stamps are a copy's own.
+    expected_metric: std::sync::Arc<[f64]>,
+    expected_reward: std::sync::Arc<[f64]>,
     energy: EnergyCost,
     costs: StepCosts,
     // Episode state.
@@ -387,10 +389,10 @@ pub struct GridWorld {
     metric_value: f64,
     /// Per state: the cell may not be entered (the scene file's no-fly zones, area, tall
     /// buildings); all false without a scene file.
-    blocked: Vec<bool>,
+    blocked: std::sync::Arc<[bool]>,
     /// Per state: the fewest horizontal moves over free cells to B's cell at the same level
     /// (`u32::MAX` where none); Manhattan without blocked cells.
-    dist: Vec<u32>,
+    dist: std::sync::Arc<[u32]>,
     /// The fewest steps from A to B.
     shortest: usize,
 }
@@ -498,8 +500,8 @@ impl GridWorld {
             .flat_map(|l| bfs_level(nx, ny, &blocked[l * nx * ny..(l + 1) * nx * ny], spec.goal))
             .collect();
         let mut w = Self {
-            blocked,
-            dist,
+            blocked: blocked.into(),
+            dist: dist.into(),
             shortest: 0,
             scene: scene.clone(),
             spec: spec.clone(),
@@ -510,8 +512,8 @@ impl GridWorld {
             reward,
             max_steps,
             start,
-            expected_metric,
-            expected_reward,
+            expected_metric: expected_metric.into(),
+            expected_reward: expected_reward.into(),
             energy,
             costs,
             state: start,

@@ -382,13 +382,13 @@ pub struct Mission {
     cell_m: [f64; 2],
     budget: usize,
     num_actions: usize,
-    blocked: Vec<bool>,
+    blocked: std::sync::Arc<[bool]>,
     /// Legal actions of every cell (every action with bumps).
-    legal: Vec<u64>,
+    legal: std::sync::Arc<[u64]>,
     /// User metric at every cell's centre.
-    metric: Vec<f64>,
+    metric: std::sync::Arc<[f64]>,
     /// The users' rates at every cell, `[cell * users + user]`.
-    user_rates: Vec<f64>,
+    user_rates: std::sync::Arc<[f64]>,
     users: usize,
     /// Energy cost of a move and of a hover (or bump).
     move_cost: f64,
@@ -399,8 +399,8 @@ pub struct Mission {
     start: usize,
     landing: usize,
     shortest: usize,
-    expected_metric: Vec<f64>,
-    expected_reward: Vec<f64>,
+    expected_metric: std::sync::Arc<[f64]>,
+    expected_reward: std::sync::Arc<[f64]>,
     // Episode cursor.
     cell: usize,
     t: usize,
@@ -497,10 +497,10 @@ impl Mission {
             cell_m,
             budget,
             num_actions,
-            blocked,
-            legal,
-            metric,
-            user_rates: user_rates_all,
+            blocked: blocked.into(),
+            legal: legal.into(),
+            metric: metric.into(),
+            user_rates: user_rates_all.into(),
             users,
             move_cost: per_j * move_energy_j,
             hover_cost: per_j * hover_energy_j,
@@ -510,8 +510,8 @@ impl Mission {
             start,
             landing,
             shortest: 0,
-            expected_metric: Vec::new(),
-            expected_reward: Vec::new(),
+            expected_metric: Vec::new().into(),
+            expected_reward: Vec::new().into(),
             cell: start,
             t: 0,
             refused: false,
@@ -526,10 +526,10 @@ impl Mission {
         }
         w.shortest = dist[start];
         let ns = w.num_states();
-        w.expected_metric = (0..ns)
+        let mut expected_metric: Vec<f64> = (0..ns)
             .map(|s| w.metric.get(s % n).copied().unwrap_or(f64::NAN))
             .collect();
-        w.expected_reward = (0..ns)
+        let mut expected_reward: Vec<f64> = (0..ns)
             .map(|s| {
                 w.metric
                     .get(s % n)
@@ -537,8 +537,10 @@ impl Mission {
                     .unwrap_or(f64::NAN)
             })
             .collect();
-        w.expected_metric[ns - 1] = f64::NAN;
-        w.expected_reward[ns - 1] = f64::NAN;
+        expected_metric[ns - 1] = f64::NAN;
+        expected_reward[ns - 1] = f64::NAN;
+        w.expected_metric = expected_metric.into();
+        w.expected_reward = expected_reward.into();
         Ok(w)
     }
 

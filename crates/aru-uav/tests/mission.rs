@@ -170,3 +170,22 @@ fn exact_optimum_equals_brute_force_and_refuses_unreachable_landings() {
         "{fields:?}"
     );
 }
+
+/// Issue 23 row 15: the clones of a scenario (a vector environment's copies) share its
+/// read-only per-state tables instead of copying them.
+#[test]
+fn clones_share_the_per_state_tables() {
+    use aru_uav::grid::GridWorld;
+    use aru_uav::scenario::Scenario;
+    let g = GridWorld::new(&scene(), &support::grid_spec(150.0)).unwrap();
+    let g2 = g.clone();
+    assert_eq!(g.expected_metric().as_ptr(), g2.expected_metric().as_ptr());
+    assert_eq!(g.expected_reward().as_ptr(), g2.expected_reward().as_ptr());
+    let m = mission(&params(|_| {}));
+    let m2 = m.clone();
+    assert_eq!(m.cell_metric().as_ptr(), m2.cell_metric().as_ptr());
+    assert_eq!(
+        Scenario::expected_reward(&m).as_ptr(),
+        Scenario::expected_reward(&m2).as_ptr()
+    );
+}
