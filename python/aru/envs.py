@@ -189,15 +189,17 @@ class UavEnv(gym.Env, ScenarioAttributes):
                 f"render_mode = {render_mode!r} is not one of: None, "
                 + ", ".join(repr(m) for m in self.metadata["render_modes"])
             )
+        # The core first: it refuses any config it cannot read (a dict nested too deep or
+        # containing itself, which deepcopy could not copy) with a ConfigError.
+        self._core = _aru.Env(
+            scenario, config, observation, origin=f"UavEnv(scenario={scenario!r})"
+        )
         self._init_kwargs = {
             "scenario": scenario,
             "config": copy.deepcopy(config),
             "observation": observation,
             "render_mode": render_mode,
         }
-        self._core = _aru.Env(
-            scenario, config, observation, origin=f"UavEnv(scenario={scenario!r})"
-        )
         self.render_mode = render_mode
         info = self._core.info
         self.observation_space = observation_space_of(info)
