@@ -78,6 +78,11 @@ fn record(i: usize) -> RunRecord {
             avg_reward_std: 0.02850584234359,
             greedy_std_over_evaluations: 0.01,
             episodes_recorded: 300,
+            objective_gamma: 1.0,
+            discounted_optimum: None,
+            policy_discounted_return: None,
+            objective_gap: Some(0.027681252276607005),
+            objective_relative_gap: Some(0.008726273953582142),
         },
     }
 }

@@ -72,6 +72,9 @@ pub struct RunOutput {
     pub policy_expected_return: f64,
     /// `optimum - policy_expected_return` (against a lower bound when the optimum is one).
     pub optimality_gap: f64,
+    /// The policy's expected discounted return from A on the known model at `rl.gamma`, where
+    /// the setup has a [`Setup::discounted_optimum`].
+    pub policy_discounted_return: Option<f64>,
 }
 
 /// Flies `policy` once from A, drawing from `rng`.
@@ -164,6 +167,7 @@ pub fn run_one(
         &mut stream_rng(seed, Stream::Evaluation),
     );
     let policy_expected_return = policy_expected_return(setup, trained.policy.as_ref());
+    let policy_discounted_return = policy_discounted_return(setup, trained.policy.as_ref());
     Ok(RunOutput {
         seed,
         episodes: trained.episodes,
@@ -175,7 +179,21 @@ pub fn run_one(
         trajectory,
         policy_expected_return,
         optimality_gap: setup.optimum.value - policy_expected_return,
+        policy_discounted_return,
     })
+}
+
+/// The expected discounted return of `policy` from A on the known model at `rl.gamma`, where
+/// the setup has a discounted optimum (gamma < 1, an exact known model).
+pub fn policy_discounted_return(setup: &Setup, policy: &dyn Policy) -> Option<f64> {
+    setup.discounted_optimum?;
+    let actions: Vec<usize> = (0..setup.known.num_states())
+        .map(|s| policy.action(s))
+        .collect();
+    let o = aru_rl::dp::DpOptions::new(setup.learn.gamma);
+    aru_rl::dp::evaluate_policy(&setup.known, &actions, &o)
+        .ok()
+        .map(|v| aru_rl::dp::start_value(&setup.known, &v))
 }
 
 /// Runs `method` for every seed in parallel; results in seed order.

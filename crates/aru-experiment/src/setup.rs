@@ -24,6 +24,11 @@ pub struct Setup {
     /// The best expected undiscounted return from A within the step limit, and whether it is
     /// exact or a lower bound (docs/model.md §6).
     pub optimum: Optimum,
+    /// The optimum of the objective the methods optimise at `rl.gamma` < 1: the best expected
+    /// discounted return from A on the known model (infinite horizon: the learners bootstrap
+    /// through the step limit); `None` at gamma = 1 (the objective is the undiscounted one,
+    /// [`Setup::optimum`]) or where the known model is not the environment (the paper rule).
+    pub discounted_optimum: Option<f64>,
     /// The learning parameters (each method sets its own algorithm).
     pub learn: LearnConfig,
     /// UAV speed, m/s.
@@ -64,9 +69,19 @@ impl Setup {
             .map_err(ExperimentError::Model)?;
         let max_steps = Scenario::max_steps(&world);
         let optimum = world.optimum(&known, aru_rl::horizon::DEFAULT_MAX_WORK);
+        let learn = valid.learn_config(Algorithm::QLearning, episodes, max_steps);
+        let discounted_optimum = if learn.gamma < 1.0 && world.known_model_is_exact() {
+            let o = aru_rl::dp::DpOptions::new(learn.gamma);
+            aru_rl::dp::value_iteration(&known, &o)
+                .ok()
+                .map(|sol| sol.start_value(&known))
+        } else {
+            None
+        };
         Ok(Setup {
             kind,
-            learn: valid.learn_config(Algorithm::QLearning, episodes, max_steps),
+            discounted_optimum,
+            learn,
             world,
             known,
             optimum,

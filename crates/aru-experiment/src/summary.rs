@@ -75,6 +75,27 @@ pub struct RunSummary {
     pub greedy_std_over_evaluations: f64,
     /// Per-episode records kept (every episode up to 10^6; thinned beyond).
     pub episodes_recorded: usize,
+    /// The discount factor of the objective the method optimised (`rl.gamma`).
+    #[serde(default = "one")]
+    pub objective_gamma: f64,
+    /// Where `rl.gamma` < 1: the optimum of that objective, the best expected discounted
+    /// return from A (null at gamma = 1, where the objective is the undiscounted `optimum`).
+    #[serde(default)]
+    pub discounted_optimum: Option<f64>,
+    /// The policy's expected discounted return at `rl.gamma` (with `discounted_optimum`).
+    #[serde(default)]
+    pub policy_discounted_return: Option<f64>,
+    /// The gap against the objective the method optimised: `discounted_optimum -
+    /// policy_discounted_return` where gamma < 1, else `optimality_gap`.
+    #[serde(default)]
+    pub objective_gap: Option<f64>,
+    /// `objective_gap` over the magnitude of that objective's optimum.
+    #[serde(default)]
+    pub objective_relative_gap: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The population standard deviation (0 for no value).
@@ -106,6 +127,13 @@ impl RunSummary {
         let h = out.eval_curve.len() / 2;
         let gap = o.value - out.policy_expected_return;
         let t = &out.trajectory;
+        let (objective_gap, objective_relative_gap) =
+            match (setup.discounted_optimum, out.policy_discounted_return) {
+                (Some(d), Some(p)) => (Some(d - p), Some((d - p) / d.abs().max(1e-12))),
+                (Some(_), None) | (None, Some(_)) => (None, None),
+                (None, None) if setup.learn.gamma < 1.0 => (None, None),
+                (None, None) => (Some(gap), Some(gap / o.value.abs().max(1e-12))),
+            };
         RunSummary {
             seed: out.seed,
             steps_total: out.steps_total,
@@ -139,6 +167,11 @@ impl RunSummary {
                 out.eval_curve[h..].iter().map(|p| p.expected_return),
             ),
             episodes_recorded: e.len(),
+            objective_gamma: setup.learn.gamma,
+            discounted_optimum: setup.discounted_optimum,
+            policy_discounted_return: out.policy_discounted_return,
+            objective_gap,
+            objective_relative_gap,
         }
     }
 
@@ -146,11 +179,22 @@ impl RunSummary {
     /// the gaps change, the convergence does not, since a lower bound is no target).
     pub fn against(&self, optimum: &Optimum) -> RunSummary {
         let gap = optimum.value - self.policy_expected_return;
+        let undiscounted = self.objective_gamma >= 1.0;
         RunSummary {
             optimum: optimum.value,
             optimum_kind: optimum.kind,
             optimality_gap: gap,
             relative_gap: gap / optimum.value.abs().max(1e-12),
+            objective_gap: if undiscounted {
+                Some(gap)
+            } else {
+                self.objective_gap
+            },
+            objective_relative_gap: if undiscounted {
+                Some(gap / optimum.value.abs().max(1e-12))
+            } else {
+                self.objective_relative_gap
+            },
             ..self.clone()
         }
     }

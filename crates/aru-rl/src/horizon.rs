@@ -7,6 +7,9 @@
 //! Unlike value iteration with gamma = 1 it needs no properness: a policy that loops simply
 //! collects its rewards until the limit. Once `V_{t+1} = V_t` exactly, every later iterate is
 //! the same (it is a fixed point of the Bellman operator), so the recursion stops early.
+//!
+//! An MDP's [`FiniteMdp::deadline_penalty`] `c` is charged to a trajectory still running at the
+//! horizon (a crash at the step limit): `V_0(s) = -c` for a non-terminal `s`.
 
 use crate::dp::{DpOptions, gamma_one_obstacle, start_value, value_iteration};
 use crate::mdp::FiniteMdp;
@@ -32,7 +35,10 @@ fn backup(mdp: &FiniteMdp, cur: &[f64], next: &mut [f64], policy: Option<&[usize
 
 fn values(mdp: &FiniteMdp, horizon: usize, policy: Option<&[usize]>) -> Vec<f64> {
     let n = mdp.num_states();
-    let mut cur = vec![0.0; n];
+    let c = mdp.deadline_penalty();
+    let mut cur: Vec<f64> = (0..n)
+        .map(|s| if mdp.is_terminal(s) { 0.0 } else { -c })
+        .collect();
     let mut next = vec![0.0; n];
     for _ in 0..horizon {
         backup(mdp, &cur, &mut next, policy);
@@ -131,8 +137,10 @@ pub fn best_return(mdp: &FiniteMdp, horizon: usize, max_work: u64) -> Option<Bes
                 .flat_map(|s| (0..mdp.num_actions()).map(move |a| (s, a)))
                 .map(|(s, a)| mdp.expected_reward(s, a))
                 .fold(f64::NEG_INFINITY, f64::max);
+            let c = mdp.deadline_penalty();
             let all_end = mdp.start().iter().all(|&(s0, _)| {
-                walk(mdp, &sol.policy, s0, horizon).1 && horizon as f64 * r_max <= sol.values[s0]
+                walk(mdp, &sol.policy, s0, horizon).1
+                    && horizon as f64 * r_max - c <= sol.values[s0]
             });
             if all_end {
                 return Some(BestReturn {
@@ -165,7 +173,11 @@ fn walk(mdp: &FiniteMdp, policy: &[usize], mut s: usize, horizon: usize) -> (f64
         g += mdp.expected_reward(s, a);
         s = mdp.outcomes(s, a).next().map_or(s, |o| o.0);
     }
-    (g, mdp.is_terminal(s))
+    let landed = mdp.is_terminal(s);
+    if !landed {
+        g -= mdp.deadline_penalty();
+    }
+    (g, landed)
 }
 
 /// The optimal undiscounted values of an MDP whose non-terminal states form a DAG, from a
@@ -305,6 +317,23 @@ mod tests {
         assert_eq!(policy_value(&m, &[0, 0, 0], 10), 2.0);
         assert_eq!(policy_value(&m, &[1, 1, 0], 10), 5.0);
         assert_eq!(policy_value(&m, &[0, 0, 0], 1), 1.0);
+    }
+
+    #[test]
+    fn a_deadline_penalty_charges_the_flights_still_running_at_the_horizon() {
+        let m = line().with_deadline_penalty(100.0);
+        // Horizon 1: moving once leaves the flight running (1 - 100), staying too (0.5 - 100).
+        assert_eq!(optimal_value(&m, 1), -99.0);
+        // Horizon 2 and more: landing avoids the crash; staying until the last two steps still
+        // pays (8 * 0.5 + 2 at horizon 10), as without the penalty.
+        assert_eq!(optimal_value(&m, 2), 2.0);
+        assert_eq!(optimal_value(&m, 10), 6.0);
+        // "Always stay" crashes: 0.5 H - 100, walked or by induction.
+        assert_eq!(policy_value(&m, &[1, 1, 0], 10), 5.0 - 100.0);
+        assert_eq!(policy_return(&m, &[1, 1, 0], 10), 5.0 - 100.0);
+        assert_eq!(policy_return(&m, &[0, 0, 0], 10), 2.0);
+        let b = best_return(&m, 10, u64::MAX).unwrap();
+        assert_eq!(b.value, 6.0);
     }
 
     #[test]

@@ -230,6 +230,9 @@ pub struct FiniteMdp {
     /// terminal state's pairs pointing to itself (with expected reward 0, so a backup keeps its
     /// value at 0). Lets a value-iteration sweep skip `offsets` and the terminal test.
     det_next: Vec<u32>,
+    /// What a trajectory still running at a horizon is charged (finite-horizon objectives
+    /// only, [`crate::horizon`]): a crash at the step limit. 0 by default.
+    deadline_penalty: f64,
     /// The `Env` cursor: the current state.
     current: usize,
 }
@@ -471,8 +474,25 @@ impl FiniteMdp {
             expected_reward,
             deterministic,
             det_next,
+            deadline_penalty: 0.0,
             current,
         })
+    }
+
+    /// The same MDP with a trajectory still running at a horizon charged `penalty` (finite
+    /// nonnegative; [`crate::horizon`]'s objectives subtract it, the discounted ones ignore it).
+    pub fn with_deadline_penalty(mut self, penalty: f64) -> Self {
+        self.deadline_penalty = if penalty.is_finite() {
+            penalty.max(0.0)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// What a trajectory still running at a horizon is charged.
+    pub fn deadline_penalty(&self) -> f64 {
+        self.deadline_penalty
     }
 
     /// Parses the JSON file format

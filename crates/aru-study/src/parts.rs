@@ -23,6 +23,13 @@ pub const ALL_METHODS: [MethodKind; 5] = [
 ];
 /// The reward forms of Fig. 5.
 pub const FORMS: [&str; 2] = ["sigmoid", "inverse-sigmoid"];
+/// The main part's rewards: the linear form of the end-to-end rate (the default) and the
+/// paper's two forms of the access path loss.
+pub const MAIN_FORMS: [(&str, &str); 3] = [
+    ("linear", "e2e-rate"),
+    ("sigmoid", "access-pl"),
+    ("inverse-sigmoid", "access-pl"),
+];
 
 /// Which settings a part runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -138,6 +145,17 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
     let (nseeds, sizes, t1_sizes) = (sc.seeds, sc.sizes.to_vec(), sc.table_i_sizes.to_vec());
     let mut table1 = base.clone();
     table1.set("rl.episodes", int(episodes), Origin::other(ep_key));
+    // Table I's learning settings, explicitly (the embedded defaults solve at gamma = 1): the
+    // parts that use them report their gaps against the discounted optimum at 0.8 too.
+    for (k, v) in [
+        ("rl.alpha", Value::Float(0.9)),
+        ("rl.gamma", Value::Float(0.8)),
+        ("rl.epsilon", Value::Float(0.3)),
+        ("rl.alpha_schedule", string("constant")),
+        ("rl.epsilon_schedule", string("constant")),
+    ] {
+        table1.set(k, v, Origin::other("aru reproduce (Table I)"));
+    }
     table1.set(
         "rl.scenario",
         string("grid"),
@@ -187,11 +205,24 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
     let defs = vec![
         Def {
             name: "main",
-            what: "Table I's settings on the default grid, both reward forms (Fig. 5-7). Under the inverse sigmoid R lies in [0.73, 1], close to a hover's cost of 0.945 of a move: hovering is cheap, and with Table I's gamma = 0.8 even the DP policy may not land while the exact undiscounted optimum does (see 'reached B').",
+            what: "Table I's settings (gamma = 0.8) on the default grid, the linear reward of the end-to-end rate (chosen here) and the paper's two forms of the access path loss (Fig. 5-7): the sigmoid rewards high loss, the inverse sigmoid low loss with a floor of 0.73 close to a hover's cost of 0.945 of a move. Gaps are given against the undiscounted optimum and against the discounted optimum at 0.8, the objective the methods optimise.",
             settings: Settings::TableI,
             methods: p3.clone(),
-            axis: one("grid.reward", FORMS.iter().map(|f| string(f)).collect()),
-            labels: FORMS.iter().map(|f| format!("{f} reward")).collect(),
+            axis: SweepAxis {
+                keys: vec!["grid.reward".into(), "grid.metric".into()],
+                values: MAIN_FORMS
+                    .iter()
+                    .map(|(f, m)| vec![string(f), string(m)])
+                    .collect(),
+            },
+            labels: MAIN_FORMS
+                .iter()
+                .map(|(f, m)| match *f {
+                    "linear" => format!("linear reward of {m} (chosen here)"),
+                    "sigmoid" => format!("paper sigmoid of {m}: rewards high loss"),
+                    _ => format!("paper inverse sigmoid of {m}: rewards low loss"),
+                })
+                .collect(),
         },
         Def {
             name: "gamma",
@@ -234,10 +265,14 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
             settings: Settings::TableI,
             methods: p3.clone(),
             axis: SweepAxis {
-                keys: vec!["grid.reward".into(), "grid.normalisation".into()],
+                keys: vec![
+                    "grid.reward".into(),
+                    "grid.normalisation".into(),
+                    "grid.metric".into(),
+                ],
                 values: FORMS
                     .iter()
-                    .map(|f| vec![string(f), string("none")])
+                    .map(|f| vec![string(f), string("none"), string("access-pl")])
                     .collect(),
             },
             labels: FORMS
@@ -247,12 +282,14 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
         },
         Def {
             name: "paper-rule",
-            what: "The paper's reward rule: exact optimum over (cell, visited set) on 4 x 4, a lower bound on 5 x 5.",
+            what: "The paper's reward rule with the paper's sigmoid of the access path loss: exact optimum over (cell, visited set) on 4 x 4 and 5 x 5.",
             settings: Settings::TableI,
             methods: p3.clone(),
             axis: SweepAxis {
                 keys: [
                     "grid.reward_rule",
+                    "grid.reward",
+                    "grid.metric",
                     "grid.cells_x",
                     "grid.cells_y",
                     "grid.start",
@@ -263,7 +300,17 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
                 .collect(),
                 values: [4usize, 5]
                     .iter()
-                    .map(|&n| vec![string("paper"), int(n), int(n), cell(0, 0), cell(-1, -1)])
+                    .map(|&n| {
+                        vec![
+                            string("paper"),
+                            string("sigmoid"),
+                            string("access-pl"),
+                            int(n),
+                            int(n),
+                            cell(0, 0),
+                            cell(-1, -1),
+                        ]
+                    })
                     .collect(),
             },
             labels: vec!["paper rule, 4 x 4".into(), "paper rule, 5 x 5".into()],
@@ -330,8 +377,9 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
 }
 
 /// The energy weights of the trade-off: from just above the weight below which hovering
-/// over the best cell pays more than landing, to 4.
-pub const PARETO_WEIGHTS: [f64; 9] = [0.8, 0.85, 0.9, 0.95, 1.0, 1.25, 1.5, 2.0, 4.0];
+/// over the best cell would pay (the link weight 0.5 over a hover's 0.945 of a move: 0.53),
+/// to 4.
+pub const PARETO_WEIGHTS: [f64; 9] = [0.55, 0.6, 0.7, 0.8, 1.0, 1.25, 1.5, 2.0, 4.0];
 
 /// The sub-region environment map of the radio scenes: the bottom row of sub-regions
 /// `highrise-urban`, the rest `suburban`.
@@ -374,7 +422,7 @@ pub fn dp_cases(base: &Builder) -> Result<(DpCaseDef, Vec<DpCaseDef>), Experimen
         ("grid.cells_x", int(10)),
         ("grid.cells_y", int(10)),
         ("grid.metric", string("e2e-rate")),
-        ("grid.reward", string("sigmoid")),
+        ("grid.reward", string("linear")),
         ("grid.normalisation", string("minmax")),
         ("grid.landing_bonus", Value::Float(0.0)),
         ("grid.altitude_levels_m", Value::Array(vec![])),

@@ -122,6 +122,7 @@ fn bench(c: &mut Criterion) {
                 cells_x: 10,
                 cells_y: 10,
                 goal: [-1, -1],
+                metric: Metric::AccessPl,
                 quadrature: 2,
                 path_loss_table,
                 ..support::grid_params()

@@ -80,6 +80,8 @@ pub struct KnownModel {
     pub terminal: Vec<usize>,
     /// `(s, a, s', probability, expected reward)`, ordered by `s` then `a`.
     pub transitions: Vec<(usize, usize, usize, f64, f64)>,
+    /// What a flight still running at the step limit is charged (a crash; 0: none).
+    pub deadline_penalty: f64,
 }
 
 impl KnownModel {
@@ -105,6 +107,7 @@ impl KnownModel {
             self.terminal.clone(),
             transitions,
         )
+        .map(|m| m.with_deadline_penalty(self.deadline_penalty))
     }
 }
 
@@ -119,6 +122,9 @@ pub(crate) struct CellGrid {
     pub half_y_m: f64,
     /// Offsets `[dx, dy]` of the `k x k` midpoint rule.
     pub points: Vec<[f64; 2]>,
+    /// Offsets of a `(k + 1) x (k + 1)` lattice over the closed offset box (edges included):
+    /// where the linear form's normalisation samples the metric beside `points`.
+    pub box_lattice: Vec<[f64; 2]>,
 }
 
 impl CellGrid {
@@ -135,6 +141,14 @@ impl CellGrid {
                 points.push([u * half_x_m, v * half_y_m]);
             }
         }
+        let mut box_lattice = Vec::with_capacity((k + 1) * (k + 1));
+        for j in 0..=k {
+            for i in 0..=k {
+                let u = 2.0 * i as f64 / k as f64 - 1.0;
+                let v = 2.0 * j as f64 / k as f64 - 1.0;
+                box_lattice.push([u * half_x_m, v * half_y_m]);
+            }
+        }
         Self {
             nx,
             ny,
@@ -143,6 +157,7 @@ impl CellGrid {
             half_x_m,
             half_y_m,
             points,
+            box_lattice,
         }
     }
 
@@ -480,14 +495,16 @@ impl CellMetric {
     }
 }
 
-/// Fits the normaliser to `expected_metric` and gives the reward function.
+/// Fits the normaliser to `values` (the expected metric of every cell for the paper's forms,
+/// the metric at every sampled position for the linear form) and gives the reward function.
 pub(crate) fn fit_reward(
     metric: Metric,
     form: RewardForm,
     normalisation: Normalisation,
-    expected_metric: &[f64],
+    link_weight: f64,
+    values: &[f64],
 ) -> Result<Reward, ScenarioError> {
-    let normaliser = Normaliser::new(normalisation, expected_metric).map_err(|e| match e {
+    let normaliser = Normaliser::new(normalisation, values).map_err(|e| match e {
         RewardError::NotFinite { cell, value } => ScenarioError::NotFinite {
             metric: metric.name(),
             state: cell,
@@ -499,24 +516,86 @@ pub(crate) fn fit_reward(
             value: f64::NAN,
         },
     })?;
-    Ok(Reward { form, normaliser })
+    Ok(match form {
+        RewardForm::Linear => Reward {
+            form,
+            normaliser: normaliser.without_floor(),
+            link_weight,
+            higher_is_better: metric.higher_is_better(),
+        },
+        _ => Reward::new(form, normaliser),
+    })
+}
+
+/// The reward's configuration shared by the scenarios: metric, form, normalisation, weight.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RewardConfig {
+    pub metric: Metric,
+    pub form: RewardForm,
+    pub normalisation: Normalisation,
+    pub link_weight: f64,
 }
 
 /// The per-state expected metric (midpoint quadrature over each state's cell), the reward
-/// function fitted to it, and the per-state expected reward: shared by both scenarios.
+/// function fitted to it (the linear form: to the metric at every quadrature point and on a
+/// `(k + 1) x (k + 1)` lattice of each cell's closed offset box, its edges and corners
+/// included, so a drawn position is clamped only where the metric peaks between lattice
+/// points), and the per-state expected reward: shared by both scenarios.
 pub(crate) fn expected_fields(
     scene: &Scene,
     grid: &CellGrid,
     states: usize,
     centre: impl Fn(usize) -> [f64; 3],
-    metric: Metric,
-    form: RewardForm,
-    normalisation: Normalisation,
+    rc: RewardConfig,
 ) -> Result<(Vec<f64>, Reward, Vec<f64>), ScenarioError> {
+    let metric = rc.metric;
     let expected_metric: Vec<f64> = (0..states)
         .map(|s| grid.mean(centre(s), |p| scene.metric(metric, p)))
         .collect();
-    let reward = fit_reward(metric, form, normalisation, &expected_metric)?;
+    let reward = if rc.form == RewardForm::Linear {
+        // Per state its smallest and largest sampled value: the fit needs only the extremes.
+        let mut extremes = Vec::with_capacity(2 * states);
+        for s in 0..states {
+            let c = centre(s);
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut see = |v: f64| {
+                // A NaN stays visible to the fit (it refuses it, naming the state).
+                if v.is_nan() {
+                    lo = f64::NAN;
+                } else if !lo.is_nan() {
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+            };
+            for d in grid.points.iter().chain(grid.box_lattice.iter()) {
+                see(scene.metric(metric, [c[0] + d[0], c[1] + d[1], c[2]]));
+            }
+            extremes.push(lo);
+            extremes.push(if lo.is_nan() { f64::NAN } else { hi });
+        }
+        fit_reward(metric, rc.form, rc.normalisation, rc.link_weight, &extremes).map_err(|e| {
+            match e {
+                ScenarioError::NotFinite {
+                    metric,
+                    state,
+                    value,
+                } => ScenarioError::NotFinite {
+                    metric,
+                    state: state / 2,
+                    value,
+                },
+                e => e,
+            }
+        })?
+    } else {
+        fit_reward(
+            metric,
+            rc.form,
+            rc.normalisation,
+            rc.link_weight,
+            &expected_metric,
+        )?
+    };
     let expected_reward: Vec<f64> = (0..states)
         .map(|s| grid.mean(centre(s), |p| reward.of(scene.metric(metric, p))))
         .collect();

@@ -44,7 +44,7 @@
 
 use crate::cells::{
     CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, MAX_LEVELS, MAX_QUADRATURE,
-    MAX_STATES, ScenarioError, expected_fields,
+    MAX_STATES, RewardConfig, ScenarioError, expected_fields,
 };
 use crate::energy::PowerModel;
 use crate::reward::{Normalisation, Reward, RewardForm, RewardRule};
@@ -95,6 +95,10 @@ pub struct GridParams {
     pub energy_weight: f64,
     /// `markov`: the reward for reaching B.
     pub landing_bonus: f64,
+    /// The linear form's link weight `rho`: the reward of the best link (0 for the worst).
+    pub link_weight: f64,
+    /// `markov`: what reaching the step limit without landing costs (a crash).
+    pub crash_penalty: CrashPenalty,
     /// Step limit; 0 means `4 N^2`.
     pub max_steps: usize,
     /// Altitude levels, m (empty: 2-D at `uav.altitude_m`; within the UAV's altitude range,
@@ -104,6 +108,32 @@ pub struct GridParams {
     pub quadrature: usize,
     /// Per-step `access-pl` through a path-loss table.
     pub path_loss_table: bool,
+}
+
+/// What a flight that reaches the step limit without landing is charged (the `markov` rule):
+/// `"auto"` (larger than any landing flight's cost, so no flight that does not land is ever
+/// optimal: the step limit times the largest step cost plus the largest link reward, plus the
+/// landing bonus's magnitude) or a number (0: no crash, the flight is simply cut).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum CrashPenalty {
+    /// `"auto"`.
+    Auto(AutoTag),
+    /// A fixed penalty.
+    Value(f64),
+}
+
+/// The word `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AutoTag {
+    /// `auto`.
+    Auto,
+}
+
+impl CrashPenalty {
+    /// The automatic penalty.
+    pub const AUTO: CrashPenalty = CrashPenalty::Auto(AutoTag::Auto);
 }
 
 /// A checked `[grid]`: every field in range, A and B resolved to cells of the grid.
@@ -239,6 +269,10 @@ impl Section for GridParams {
         c.count("quadrature", self.quadrature, 1, MAX_QUADRATURE);
         c.range("energy_weight", self.energy_weight, 0.0, 1.0e6, "");
         c.range("landing_bonus", self.landing_bonus, -1.0e6, 1.0e6, "");
+        c.range("link_weight", self.link_weight, 0.0, 1.0e6, "");
+        if let CrashPenalty::Value(v) = self.crash_penalty {
+            c.range("crash_penalty", v, 0.0, 1.0e12, " or \"auto\"");
+        }
         let params = self.clone();
         match (start, goal) {
             (Some(start), Some(goal)) => c.finish(|| GridChecked {
@@ -292,6 +326,10 @@ pub struct GridSpec {
     pub energy_weight: f64,
     /// `markov`: the reward for reaching B.
     pub landing_bonus: f64,
+    /// The linear form's link weight.
+    pub link_weight: f64,
+    /// `markov`: the crash penalty at the step limit without landing.
+    pub crash_penalty: CrashPenalty,
     /// The power model behind the energy costs and the flight energy.
     pub power: PowerModel,
     /// Cruise speed, m/s.
@@ -348,6 +386,8 @@ impl GridSpec {
             rule: g.reward_rule,
             energy_weight: g.energy_weight,
             landing_bonus: g.landing_bonus,
+            link_weight: g.link_weight,
+            crash_penalty: g.crash_penalty,
             power: uav.power,
             speed_mps: uav.speed_mps,
             max_steps: g.max_steps,
@@ -370,6 +410,8 @@ pub struct GridWorld {
     num_actions: usize,
     reward: Reward,
     max_steps: usize,
+    /// The crash penalty charged at the step limit without landing (`markov` rule; 0: none).
+    crash: f64,
     start: usize,
     // The per-state tables are read-only and shared by the clones (a vector environment's
     // copies hold one set); only the visit stamps are a copy's own.
@@ -457,9 +499,12 @@ impl GridWorld {
             &grid,
             n,
             centre,
-            spec.metric,
-            spec.reward,
-            spec.normalisation,
+            RewardConfig {
+                metric: spec.metric,
+                form: spec.reward,
+                normalisation: spec.normalisation,
+                link_weight: spec.link_weight,
+            },
         )?;
         let side = nx.max(ny);
         let max_steps = if spec.max_steps == 0 {
@@ -511,6 +556,7 @@ impl GridWorld {
             num_actions: if levels > 1 { 6 } else { 4 },
             reward,
             max_steps,
+            crash: 0.0,
             start,
             expected_metric: expected_metric.into(),
             expected_reward: expected_reward.into(),
@@ -530,6 +576,26 @@ impl GridWorld {
             start: spec.start,
             goal: spec.goal,
         })?;
+        w.crash = match (spec.rule, spec.crash_penalty) {
+            (RewardRule::Paper, _) => 0.0,
+            (RewardRule::Markov, CrashPenalty::Value(v)) => v,
+            (RewardRule::Markov, CrashPenalty::Auto(_)) => {
+                // A landing flight returns at least -(limit x dearest step) - |bonus|, one that
+                // does not at most limit x (largest link reward) - penalty: this penalty puts
+                // every flight that does not land below every flight that does.
+                let c = &w.costs;
+                let dearest = c
+                    .horizontal
+                    .iter()
+                    .chain(c.up.iter())
+                    .chain(c.down.iter())
+                    .copied()
+                    .fold(c.bump, f64::max);
+                w.max_steps as f64 * (dearest + w.reward.max_link_reward())
+                    + spec.landing_bonus.abs()
+                    + 1.0
+            }
+        };
         w.reset_at(start);
         Ok(w)
     }
@@ -733,10 +799,30 @@ impl GridWorld {
     /// module docs).
     pub fn known_model(&self) -> KnownModel {
         let n = self.visited.len();
-        let goals = self.goal_states();
+        // States no flight from A can reach (inside a building, walled in) are absorbing: no
+        // policy from A depends on them, and a shortest-path solver need not prove that they
+        // reach B.
+        let mut reachable = vec![false; n];
+        reachable[self.start] = true;
+        let mut stack = vec![self.start];
+        while let Some(s) = stack.pop() {
+            if self.is_goal(s) {
+                continue;
+            }
+            for a in 0..self.num_actions {
+                let s2 = self.next_state(s, a);
+                if !reachable[s2] {
+                    reachable[s2] = true;
+                    stack.push(s2);
+                }
+            }
+        }
+        let goals: Vec<usize> = (0..n)
+            .filter(|&s| self.is_goal(s) || !reachable[s])
+            .collect();
         let mut transitions = Vec::with_capacity(n * self.num_actions);
         for s in 0..n {
-            if self.is_goal(s) {
+            if self.is_goal(s) || !reachable[s] {
                 continue;
             }
             let d = self.distance_to_goal(s);
@@ -774,6 +860,7 @@ impl GridWorld {
             start: self.start,
             terminal: goals,
             transitions,
+            deadline_penalty: self.crash,
         }
     }
 }
@@ -1034,11 +1121,17 @@ impl Env for GridWorld {
         self.steps += 1;
         self.position_m = pos;
         self.metric_value = x;
+        let truncated = !terminated && self.steps >= self.max_steps;
         Step {
             next_state: s,
-            reward,
+            // A flight that has not landed at the step limit crashes.
+            reward: if truncated {
+                reward - self.crash
+            } else {
+                reward
+            },
             terminated,
-            truncated: !terminated && self.steps >= self.max_steps,
+            truncated,
         }
     }
 }

@@ -731,6 +731,7 @@ impl Mission {
             start: self.start,
             terminal,
             transitions,
+            deadline_penalty: 0.0,
         }
     }
 }

@@ -2,13 +2,20 @@
 //!
 //! A step's reward is `form(normalise(x))`, with `x` the link metric at the UAV's position:
 //!
-//! * [`RewardForm::Sigmoid`]: `R = 1 / (1 + e^{-x~})`;
-//! * [`RewardForm::InverseSigmoid`]: `R = 1 / (1 + e^{-1/x~})`.
+//! * [`RewardForm::Linear`] (the default): `R = rho x~` for a metric where higher is better (a
+//!   rate, an SINR) and `R = rho (1 - x~)` for a path loss, with `rho` the link weight: a useless
+//!   link earns 0, the best `rho`, linear in between, the right sign whatever the metric;
+//! * [`RewardForm::Sigmoid`] (paper eq. 14): `R = 1 / (1 + e^{-x~})`;
+//! * [`RewardForm::InverseSigmoid`] (paper eq. 14): `R = 1 / (1 + e^{-1/x~})`.
 //!
-//! The metric is used as it is, whatever its sense: for a path loss (lower is better) the
-//! sigmoid rewards *high* loss and the inverse sigmoid, decreasing in `x~ > 0`, rewards low loss.
+//! The paper's two forms use the metric as it is, whatever its sense: for a path loss (lower is
+//! better) the sigmoid rewards *high* loss and the inverse sigmoid, decreasing in `x~ > 0`,
+//! rewards low loss. Both put a floor of 1/2 (sigmoid) or 0.73 (inverse) under every step.
 //!
-//! `x~` comes from a [`Normaliser`] built once from the expected metric of every cell:
+//! `x~` comes from a [`Normaliser`] built once: for the paper's forms from the expected metric
+//! of every cell (so the min-max clamp cuts the positions beyond the cells' means), for the
+//! linear form from the metric at every position the quadrature samples, the edges of each
+//! cell's offset box included, so that a drawn position is almost never clamped:
 //!
 //! * [`Normalisation::MinMax`] (default): `(x - min) / (max - min)` clamped to `[1e-3, 1]`, so
 //!   `1/x~` stays finite. A constant field (`max == min`) maps every `x` to `1`.
@@ -30,6 +37,11 @@ use thiserror::Error;
 
 /// Lower clamp of the min-max normalisation, so that `1/x~ <= 1000`.
 pub const MINMAX_FLOOR: f64 = 1e-3;
+
+/// The link weight `rho` of the linear form by default: half the cost of one move, below the
+/// cost of a hover (0.945 of a move at the default energy model), so no step ever pays and
+/// hovering is never optimal.
+pub const DEFAULT_LINK_WEIGHT: f64 = 0.5;
 
 /// Errors building a [`Normaliser`].
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -70,10 +82,12 @@ impl RewardRule {
     }
 }
 
-/// The reward's functional form (paper eq. 14).
+/// The reward's functional form: linear (the default) or the paper's eq. 14.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RewardForm {
+    /// `rho x~` (higher is better) or `rho (1 - x~)` (a path loss): no floor, the right sign.
+    Linear,
     /// `1 / (1 + e^{-x~})`.
     Sigmoid,
     /// `1 / (1 + e^{-1/x~})`; `1` at `x~ = 0`.
@@ -84,15 +98,36 @@ impl RewardForm {
     /// The name.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Linear => "linear",
             Self::Sigmoid => "sigmoid",
             Self::InverseSigmoid => "inverse-sigmoid",
         }
     }
 
-    /// The reward of a normalised metric value `x~`. Never NaN for a non-NaN input.
+    /// Whether this is one of the paper's forms (eq. 14), which reward the metric as it is.
+    pub fn is_paper(self) -> bool {
+        !matches!(self, Self::Linear)
+    }
+
+    /// A label for outputs that use the form: what it rewards for `metric` (a path loss when
+    /// `higher_is_better` is false).
+    pub fn label(self, higher_is_better: bool) -> &'static str {
+        match (self, higher_is_better) {
+            (Self::Linear, _) => "linear: rewards better links",
+            (Self::Sigmoid, false) => "paper sigmoid: rewards high loss",
+            (Self::Sigmoid, true) => "paper sigmoid: rewards better links, floor 1/2",
+            (Self::InverseSigmoid, false) => "paper inverse sigmoid: rewards low loss, floor 0.73",
+            (Self::InverseSigmoid, true) => "paper inverse sigmoid: rewards worse links",
+        }
+    }
+
+    /// The reward of a normalised metric value `x~` (the linear form oriented for a metric
+    /// where higher is better, weight 1: [`Reward::of`] applies the weight and the sense).
+    /// Never NaN for a non-NaN input.
     #[inline]
     pub fn apply(self, x_norm: f64) -> f64 {
         match self {
+            Self::Linear => x_norm,
             Self::Sigmoid => 1.0 / (1.0 + (-x_norm).exp()),
             Self::InverseSigmoid => {
                 if x_norm == 0.0 {
@@ -138,8 +173,10 @@ pub struct Normaliser {
     pub offset: f64,
     /// Multiplies `x - offset` (1/(max-min), 1/std or 1; 0 for a constant field).
     pub scale: f64,
-    /// Clamp to `[MINMAX_FLOOR, 1]`.
+    /// Clamp to `[floor, 1]`.
     clamp: bool,
+    /// The lower clamp of min-max: [`MINMAX_FLOOR`], or 0 for the linear form.
+    floor: f64,
     /// A constant field under min-max: every value maps to 1.
     constant_one: bool,
 }
@@ -165,6 +202,7 @@ impl Normaliser {
                     offset: min,
                     scale: if constant { 0.0 } else { 1.0 / range },
                     clamp: true,
+                    floor: MINMAX_FLOOR,
                     constant_one: constant,
                 }
             }
@@ -177,6 +215,7 @@ impl Normaliser {
                     offset: mean,
                     scale: if std > 0.0 { 1.0 / std } else { 0.0 },
                     clamp: false,
+                    floor: MINMAX_FLOOR,
                     constant_one: false,
                 }
             }
@@ -185,9 +224,16 @@ impl Normaliser {
                 offset: 0.0,
                 scale: 1.0,
                 clamp: false,
+                floor: MINMAX_FLOOR,
                 constant_one: false,
             },
         })
+    }
+
+    /// The same normalisation with min-max clamped to `[0, 1]` (the linear form: no floor).
+    pub fn without_floor(mut self) -> Self {
+        self.floor = 0.0;
+        self
     }
 
     /// The normalised value `x~` of a metric value `x`.
@@ -198,7 +244,7 @@ impl Normaliser {
         }
         let t = (x - self.offset) * self.scale;
         if self.clamp {
-            t.clamp(MINMAX_FLOOR, 1.0)
+            t.clamp(self.floor, 1.0)
         } else {
             t
         }
@@ -212,13 +258,43 @@ pub struct Reward {
     pub form: RewardForm,
     /// The normalisation.
     pub normaliser: Normaliser,
+    /// The linear form's weight `rho` (unused by the paper's forms).
+    pub link_weight: f64,
+    /// Whether a larger metric is a better link (false for a path loss): the linear form
+    /// follows it, the paper's forms do not.
+    pub higher_is_better: bool,
 }
 
 impl Reward {
+    /// A paper form (or the linear one with weight 1 for a metric where higher is better).
+    pub fn new(form: RewardForm, normaliser: Normaliser) -> Self {
+        Self {
+            form,
+            normaliser,
+            link_weight: 1.0,
+            higher_is_better: true,
+        }
+    }
+
     /// The reward of metric value `x`.
     #[inline]
     pub fn of(&self, x: f64) -> f64 {
-        self.form.apply(self.normaliser.apply(x))
+        let t = self.normaliser.apply(x);
+        match self.form {
+            RewardForm::Linear => {
+                self.link_weight * if self.higher_is_better { t } else { 1.0 - t }
+            }
+            f => f.apply(t),
+        }
+    }
+
+    /// The largest reward a step can earn from the link (the weight of the linear form, 1
+    /// for the paper's forms).
+    pub fn max_link_reward(&self) -> f64 {
+        match self.form {
+            RewardForm::Linear => self.link_weight.max(0.0),
+            _ => 1.0,
+        }
     }
 }
 
@@ -260,7 +336,11 @@ mod tests {
     #[test]
     fn names_round_trip() {
         // name() is what the configuration reads (serde).
-        for f in [RewardForm::Sigmoid, RewardForm::InverseSigmoid] {
+        for f in [
+            RewardForm::Linear,
+            RewardForm::Sigmoid,
+            RewardForm::InverseSigmoid,
+        ] {
             assert_eq!(serde_json::to_value(f).unwrap(), f.name());
             assert_eq!(
                 serde_json::from_value::<RewardForm>(f.name().into()).unwrap(),
@@ -332,10 +412,7 @@ mod tests {
         assert_eq!(n.apply(90.0), MINMAX_FLOOR, "below the fitted range: floor");
         assert_eq!(n.apply(130.0), 1.0, "above: 1");
         // Inverse sigmoid at the floor: 1/(1 + e^-1000) = 1.
-        let r = Reward {
-            form: RewardForm::InverseSigmoid,
-            normaliser: n,
-        };
+        let r = Reward::new(RewardForm::InverseSigmoid, n);
         assert_eq!(r.of(100.0), 1.0);
         assert!(close(r.of(110.0), 0.880_797_077_977_882_3));
         let constant = Normaliser::new(Normalisation::MinMax, &[5.0, 5.0]).unwrap();
@@ -351,10 +428,7 @@ mod tests {
         assert!(close(n.apply(5.0), 0.0));
         assert!(close(n.apply(8.0), 3.0 / 5f64.sqrt()));
         assert!(close(n.apply(2.0), -3.0 / 5f64.sqrt()));
-        let r = Reward {
-            form: RewardForm::InverseSigmoid,
-            normaliser: n,
-        };
+        let r = Reward::new(RewardForm::InverseSigmoid, n);
         assert_eq!(r.of(5.0), 1.0, "x~ = 0: right limit");
         assert!(close(r.of(8.0), 1.0 / (1.0 + (-(5f64.sqrt()) / 3.0).exp())));
         let constant = Normaliser::new(Normalisation::ZScore, &[7.0; 3]).unwrap();
@@ -366,10 +440,7 @@ mod tests {
         // Path losses of 80 to 130 dB, as over the Table I area.
         let v: Vec<f64> = (0..50).map(|i| 80.0 + i as f64).collect();
         let n = Normaliser::new(Normalisation::None, &v).unwrap();
-        let r = Reward {
-            form: RewardForm::Sigmoid,
-            normaliser: n,
-        };
+        let r = Reward::new(RewardForm::Sigmoid, n);
         for &x in &v {
             assert_eq!(n.apply(x), x);
             assert_eq!(r.of(x), 1.0, "sigmoid({x} dB) is 1 to machine precision");
@@ -377,11 +448,33 @@ mod tests {
         // Even 40 dB: e^-40 = 4.2e-18 < 2^-53, so 1 + e^-40 == 1.
         assert_eq!(r.of(40.0), 1.0);
         // The inverse sigmoid of dB values is close to 1/2, nearly constant too.
-        let ri = Reward {
-            form: RewardForm::InverseSigmoid,
-            normaliser: n,
-        };
+        let ri = Reward::new(RewardForm::InverseSigmoid, n);
         assert!((ri.of(100.0) - 0.5).abs() < 0.003);
+    }
+
+    #[test]
+    fn linear_form_has_no_floor_and_follows_the_metric_sense() {
+        let v = [100.0, 110.0, 120.0];
+        let n = Normaliser::new(Normalisation::MinMax, &v)
+            .unwrap()
+            .without_floor();
+        let rate = Reward {
+            link_weight: 0.5,
+            ..Reward::new(RewardForm::Linear, n)
+        };
+        assert_eq!(rate.of(100.0), 0.0, "the worst link earns nothing");
+        assert!(close(rate.of(110.0), 0.25));
+        assert!(close(rate.of(120.0), 0.5));
+        assert_eq!(rate.of(130.0), 0.5, "above the fitted range: the weight");
+        let loss = Reward {
+            higher_is_better: false,
+            ..rate
+        };
+        assert!(close(loss.of(100.0), 0.5), "the lowest loss earns most");
+        assert_eq!(loss.of(120.0), 0.0);
+        assert!(close(loss.of(105.0), 0.375));
+        assert_eq!(rate.max_link_reward(), 0.5);
+        assert_eq!(Reward::new(RewardForm::Sigmoid, n).max_link_reward(), 1.0);
     }
 
     #[test]

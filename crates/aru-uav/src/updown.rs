@@ -17,7 +17,10 @@
 //! last column (after `cells_x - 1` steps, never truncated). A step's reward is the §6 reward
 //! of the metric at a uniform position in the new cell (same offset box, form, normalisation
 //! fitted to the expected metric of every state), plus `landing_bonus` when it enters the last
-//! column in B's lateral position. There is no penalty rule.
+//! column in B's lateral position; under the `markov` rule with `charge_remaining` (the
+//! default) an end anywhere else is charged the energy of the lateral flight still needed to
+//! reach B's position in the last column, so ending away from B is never cheaper than the
+//! diagonal moves that avoid it. There is no penalty rule.
 //!
 //! **State index**: `column * L + lateral`, `L` = `cells_y` (lateral) or the number of levels
 //! (altitude). The states of the last column are terminal.
@@ -27,7 +30,7 @@
 //! normaliser, plus the bonus; so DP solves the environment exactly (in expectation).
 
 use crate::cells::{
-    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, ScenarioError,
+    CellGrid, CellMetric, EnergyCost, KnownModel, MAX_CELLS_PER_SIDE, RewardConfig, ScenarioError,
     expected_fields,
 };
 use crate::energy::PowerModel;
@@ -87,6 +90,9 @@ pub struct UpDownParams {
     pub p_slip: f64,
     /// Reward for ending in B's row.
     pub landing_bonus: f64,
+    /// `markov`: an end outside B's row (level) is charged the lateral flight still needed to
+    /// reach B, so that not going to B is never free.
+    pub charge_remaining: bool,
     /// Altitude levels of the altitude axis, m (within the UAV's altitude range, a rule with
     /// `[uav]`).
     pub altitude_levels_m: Vec<f64>,
@@ -216,6 +222,10 @@ pub struct UpDownSpec {
     pub p_slip: f64,
     /// Reward for entering the last column in B's lateral position.
     pub landing_bonus: f64,
+    /// `markov`: an end outside B's lateral position pays the lateral flight still needed.
+    pub charge_remaining: bool,
+    /// The linear form's link weight.
+    pub link_weight: f64,
     /// How a step is rewarded (`markov`: minus the step's energy cost; `paper`: no cost).
     pub rule: RewardRule,
     /// `markov`: the weight of the step's energy cost.
@@ -254,6 +264,8 @@ impl UpDownSpec {
             levels_m: ud.altitude_levels_m.clone(),
             p_slip: ud.p_slip,
             landing_bonus: ud.landing_bonus,
+            charge_remaining: ud.charge_remaining,
+            link_weight: g.link_weight,
             rule: g.reward_rule,
             energy_weight: g.energy_weight,
             power: uav.power,
@@ -301,6 +313,9 @@ pub struct UpDown {
     energy: EnergyCost,
     /// `markov`: the cost of a step from lateral `l` that stays, goes up, goes down.
     step_cost: Vec<[f64; 3]>,
+    /// `markov` with `charge_remaining`: the lateral flight still needed from each position of
+    /// the last column to B's (0 in B's).
+    end_cost: Vec<f64>,
     // Episode state.
     col: usize,
     lat: usize,
@@ -346,10 +361,32 @@ impl UpDown {
             &grid,
             n,
             centre,
-            spec.metric,
-            spec.reward,
-            spec.normalisation,
+            RewardConfig {
+                metric: spec.metric,
+                form: spec.reward,
+                normalisation: spec.normalisation,
+                link_weight: spec.link_weight,
+            },
         )?;
+        // The lateral flight still needed from each position of the last column to B's: one
+        // pure lateral move (row or level) at a time, in the last column.
+        let last = spec.cells_x - 1;
+        let end_cost: Vec<f64> = (0..lateral)
+            .map(|l| {
+                if spec.rule == RewardRule::Paper || !spec.charge_remaining {
+                    return 0.0;
+                }
+                let (lo, hi) = (l.min(spec.goal), l.max(spec.goal));
+                (lo..hi)
+                    .map(|k| {
+                        energy.of(
+                            centre_of(&grid, spec, last, k),
+                            centre_of(&grid, spec, last, k + 1),
+                        )
+                    })
+                    .sum()
+            })
+            .collect();
         let start = spec.start;
         let cell_metric = CellMetric::new(scene, &grid, spec.metric, heights, spec.path_loss_table);
         let mut e = Self {
@@ -364,6 +401,7 @@ impl UpDown {
             expected_reward,
             energy,
             step_cost,
+            end_cost,
             col: 0,
             lat: spec.start,
             position_m: [0.0; 3],
@@ -498,13 +536,23 @@ impl UpDown {
         &self.energy
     }
 
+    /// What entering `(col, lat)` adds at the end: the landing bonus in B's lateral position,
+    /// minus the lateral flight still needed elsewhere; 0 before the last column.
     #[inline]
     fn bonus(&self, col: usize, lat: usize) -> f64 {
-        if col + 1 == self.spec.cells_x && lat == self.spec.goal {
+        if col + 1 != self.spec.cells_x {
+            0.0
+        } else if lat == self.spec.goal {
             self.spec.landing_bonus
         } else {
-            0.0
+            -self.end_cost[lat]
         }
+    }
+
+    /// The lateral flight still needed from each position of the last column to B's, as the
+    /// end charges it (0 without the charge).
+    pub fn end_costs(&self) -> &[f64] {
+        &self.end_cost
     }
 
     /// The exact known model.
@@ -541,6 +589,7 @@ impl UpDown {
             start: self.start,
             terminal: self.terminal_states(),
             transitions,
+            deadline_penalty: 0.0,
         }
     }
 }

@@ -65,17 +65,35 @@ pub fn grid_spec_of(p: &GridParams, altitude_m: f64) -> GridSpec {
     GridSpec::new(&p.check().expect("valid [grid]"), &flight(altitude_m))
 }
 
-/// The default gridworld (5 x 5, A = (0, 0), B = (4, 4), access-pl, sigmoid over min-max, the
-/// markov rule) flown at `altitude_m`.
+/// `[grid]` with the paper's reward (access-pl, the sigmoid over min-max, no crash penalty),
+/// the rest as the defaults: what the tests of the paper's scenario fly.
+pub fn paper_grid_params() -> GridParams {
+    GridParams {
+        metric: aru_uav::scene::Metric::AccessPl,
+        reward: aru_uav::reward::RewardForm::Sigmoid,
+        crash_penalty: aru_uav::grid::CrashPenalty::Value(0.0),
+        ..grid_params()
+    }
+}
+
+/// The paper's gridworld (5 x 5, A = (0, 0), B = (4, 4), access-pl, sigmoid over min-max, the
+/// markov rule, no crash penalty) flown at `altitude_m`.
 pub fn grid_spec(altitude_m: f64) -> GridSpec {
+    grid_spec_of(&paper_grid_params(), altitude_m)
+}
+
+/// The default gridworld (the embedded defaults: e2e-rate, the linear form, a crash penalty)
+/// flown at `altitude_m`.
+pub fn default_grid_spec(altitude_m: f64) -> GridSpec {
     grid_spec_of(&grid_params(), altitude_m)
 }
 
-/// The up/down MDP of `p` (checked), rewarded as the default `[grid]`, flown at `altitude_m`.
+/// The up/down MDP of `p` (checked), rewarded as the paper's `[grid]` ([`paper_grid_params`]),
+/// flown at `altitude_m`.
 pub fn updown_spec_of(p: &UpDownParams, altitude_m: f64) -> UpDownSpec {
     UpDownSpec::new(
         &p.check().expect("valid [updown]"),
-        &grid_params().check().expect("valid [grid]"),
+        &paper_grid_params().check().expect("valid [grid]"),
         &flight(altitude_m),
     )
 }
