@@ -920,9 +920,44 @@ impl StepCosts {
     }
 }
 
-/// Largest number of states for the exact optimum of the `paper` rule (its state is the cell
-/// and the set of cells visited: `2^n n` values).
+/// Largest number of states for the exact optimum of the `paper` rule by backward induction
+/// over the step limit (its state is the cell and the set of cells visited: `2^n n` values).
 pub const MAX_PAPER_EXACT_STATES: usize = 16;
+
+/// Largest number of states for the exact optimum of the `paper` rule by layers of equal
+/// visited set ([`GridWorld::paper_optimum_layers`]): 25 (5 x 5) needs 2^24 visited sets,
+/// 218 million values, about 0.9 GB and 10 s.
+pub const MAX_PAPER_LAYER_STATES: usize = 25;
+
+/// The most steps of the enumeration of [`GridWorld::paper_best_stationary`] the baseline of
+/// the `paper` rule takes (5 x 5 takes about 4 million).
+pub const MAX_STATIONARY_WALKS: u64 = 200_000_000;
+
+/// The memory the layered exact optimum may take, bytes.
+pub const MAX_PAPER_LAYER_BYTES: u64 = 2_000_000_000;
+
+/// The memory the layered exact optimum of the `paper` rule needs on `n` states, bytes: a
+/// 4-byte value per (visited set holding A, cell in it) and a 4-byte offset per set.
+pub fn paper_layers_bytes(n: usize) -> u64 {
+    if n == 0 || n > 40 {
+        return u64::MAX;
+    }
+    let sets = 1u64 << (n - 1);
+    // Sum over the sets holding A of their size: 2^(n-1) (1 + (n - 1) / 2).
+    let values = sets + sets / 2 * (n as u64 - 1);
+    4 * values + 4 * sets
+}
+
+/// The exact optimum of the `paper` rule by layers, with its flight.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperOptimum {
+    /// The optimal flight's exact expected return (its own walk, in f64).
+    pub value: f64,
+    /// Its actions from A.
+    pub actions: Vec<usize>,
+    /// Whether it lands within the step limit (then `value` is the optimum within it).
+    pub within_limit: bool,
+}
 
 impl GridWorld {
     /// The `markov` rule's cost of a horizontal move north, south, east, west, and of a step
@@ -1001,6 +1036,235 @@ impl GridWorld {
             std::mem::swap(&mut cur, &mut nxt);
         }
         Some(cur[(1usize << self.start) * n + self.start])
+    }
+
+    /// The exact best expected return of the `paper` rule without a step limit, by layers of
+    /// equal visited set, and its flight: `V(M, s)` for every visited set `M` holding A and
+    /// the UAV's cell `s` in `M`. A move to a cell outside `M` leads to the larger set
+    /// `M + s'`, whose values are final (sets in decreasing numeric order: adding a cell
+    /// increases the number); a move inside `M` stays in the layer, where every cycle loses
+    /// reward (a closer move earns less than 1, and a cycle needs as many moves that are not
+    /// closer, each -1), so Bellman-Ford relaxation within the layer converges in at most
+    /// `|M|` rounds. Values are stored in `f32` (0.9 GB on 5 x 5); the flight is read off
+    /// greedily and its return walked in `f64`, so `value` is the return of a real flight
+    /// within the f32 rounding of the best (about 1e-5). `None` beyond
+    /// [`MAX_PAPER_LAYER_STATES`] states, or when the memory exceeds `max_bytes`.
+    pub fn paper_optimum_layers(&self, max_bytes: u64) -> Option<PaperOptimum> {
+        let n = self.visited.len();
+        if n > MAX_PAPER_LAYER_STATES || paper_layers_bytes(n) > max_bytes {
+            return None;
+        }
+        let na = self.num_actions;
+        let a0 = self.start;
+        let next: Vec<usize> = (0..n * na)
+            .map(|i| self.next_state(i / na, i % na))
+            .collect();
+        let dist: Vec<usize> = (0..n).map(|s| self.distance_to_goal(s)).collect();
+        let goal: Vec<bool> = (0..n).map(|s| self.is_goal(s)).collect();
+        let er: Vec<f64> = self.expected_reward.to_vec();
+        // Sets holding A, indexed by the set without A's bit compressed out.
+        let sets = 1usize << (n - 1);
+        let full = |k: usize| -> usize {
+            let low = k & ((1usize << a0) - 1);
+            let high = (k >> a0) << (a0 + 1);
+            low | high | (1 << a0)
+        };
+        let index = |m: usize| -> usize {
+            let low = m & ((1usize << a0) - 1);
+            let high = m >> (a0 + 1) << a0;
+            low | high
+        };
+        let mut offset = vec![0u32; sets];
+        let mut total = 0u64;
+        for (k, o) in offset.iter_mut().enumerate() {
+            *o = total as u32;
+            total += full(k).count_ones() as u64;
+        }
+        let mut v = vec![f32::NEG_INFINITY; total as usize];
+        let slot = |m: usize, s: usize| -> usize {
+            offset[index(m)] as usize + (m & ((1usize << s) - 1)).count_ones() as usize
+        };
+        let mut layer: Vec<f64> = Vec::with_capacity(n);
+        let mut cells: Vec<usize> = Vec::with_capacity(n);
+        let goal_bits = (0..n).filter(|&s| goal[s]).fold(0usize, |b, s| b | 1 << s);
+        // A flight's visited set is connected (4-neighbours in the plane, 2-D only): the other
+        // sets hold no state any flight reaches and are skipped.
+        let (nx, planar) = (self.grid.nx, self.levels == 1);
+        let not_first_col = (0..n)
+            .filter(|s| s % nx != 0)
+            .fold(0usize, |b, s| b | 1 << s);
+        let not_last_col = (0..n)
+            .filter(|s| s % nx != nx - 1)
+            .fold(0usize, |b, s| b | 1 << s);
+        let connected = |m: usize| -> bool {
+            let mut x = 1usize << a0;
+            loop {
+                let grown = (x
+                    | ((x << 1) & not_first_col)
+                    | ((x >> 1) & not_last_col)
+                    | (x << nx)
+                    | (x >> nx))
+                    & m;
+                if grown == x {
+                    return x == m;
+                }
+                x = grown;
+            }
+        };
+        for k in (0..sets).rev() {
+            let m = full(k);
+            if m & goal_bits != 0 || (planar && !connected(m)) {
+                // Entering B ends the flight: no state holds it; nor a set no flight visits.
+                continue;
+            }
+            cells.clear();
+            cells.extend((0..n).filter(|&s| m >> s & 1 == 1 && !goal[s]));
+            layer.clear();
+            // Moves out of the layer first (their sets are final), then relax within it.
+            for &s in &cells {
+                let mut best = f64::NEG_INFINITY;
+                for &s2 in &next[s * na..(s + 1) * na] {
+                    if m >> s2 & 1 == 0 {
+                        let rest = if goal[s2] {
+                            0.0
+                        } else {
+                            f64::from(v[slot(m | 1 << s2, s2)])
+                        };
+                        best = best.max(er[s2] + rest);
+                    }
+                }
+                layer.push(best);
+            }
+            for _ in 0..=cells.len() {
+                let mut changed = false;
+                for (i, &s) in cells.iter().enumerate() {
+                    for &s2 in &next[s * na..(s + 1) * na] {
+                        if m >> s2 & 1 == 1 {
+                            let r = if dist[s2] < dist[s] { er[s2] } else { -1.0 };
+                            // B is never in a set (entering it ends the flight).
+                            let j = cells.partition_point(|&c| c < s2);
+                            let cand = r + layer[j];
+                            if cand > layer[i] {
+                                layer[i] = cand;
+                                changed = true;
+                            }
+                        }
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+            for (i, &s) in cells.iter().enumerate() {
+                v[slot(m, s)] = layer[i] as f32;
+            }
+        }
+        // The flight: greedy on the stored values from (A, {A}).
+        let (mut s, mut m) = (a0, 1usize << a0);
+        let mut actions = Vec::new();
+        let limit = (n * n + 4 * n).max(self.max_steps);
+        while !goal[s] && actions.len() < limit {
+            let mut best = (f64::NEG_INFINITY, 0usize);
+            for a in 0..na {
+                let s2 = next[s * na + a];
+                let fresh = m >> s2 & 1 == 0;
+                let r = if fresh || dist[s2] < dist[s] {
+                    er[s2]
+                } else {
+                    -1.0
+                };
+                let rest = if goal[s2] {
+                    0.0
+                } else {
+                    f64::from(v[slot(m | 1 << s2, s2)])
+                };
+                if r + rest > best.0 {
+                    best = (r + rest, a);
+                }
+            }
+            actions.push(best.1);
+            s = next[s * na + best.1];
+            m |= 1 << s;
+        }
+        let within_limit = goal[s] && actions.len() <= self.max_steps;
+        let value = self.paper_actions_return(|_, t| actions.get(t).copied().unwrap_or(0));
+        Some(PaperOptimum {
+            value,
+            actions,
+            within_limit,
+        })
+    }
+
+    /// The best expected return of the `paper` rule over deterministic cell-stationary
+    /// policies (one action per cell, what a tabular learner's greedy policy is): such a
+    /// policy's flight from A either reaches B without entering a cell twice (every move
+    /// fresh: the path's expected rewards) or enters a cell twice and then repeats its cycle
+    /// until the step limit. Every self-avoiding walk from A is enumerated (depth first), with
+    /// each way it can close a cycle; `None` beyond `max_walks` walks.
+    pub fn paper_best_stationary(&self, max_walks: u64) -> Option<f64> {
+        let n = self.visited.len();
+        let na = self.num_actions;
+        let mut on = vec![false; n];
+        let mut path: Vec<usize> = vec![self.start];
+        on[self.start] = true;
+        let mut best = f64::NEG_INFINITY;
+        let mut walks = 0u64;
+        // Depth-first over self-avoiding walks, with an explicit stack of next actions.
+        let mut next_action: Vec<usize> = vec![0];
+        let mut gains: Vec<f64> = vec![0.0];
+        while let Some(a) = next_action.last().copied() {
+            let s = *path.last().expect("the path holds A");
+            if a == na {
+                next_action.pop();
+                gains.pop();
+                on[s] = false;
+                path.pop();
+                continue;
+            }
+            *next_action.last_mut().expect("a frame") += 1;
+            walks += 1;
+            if walks > max_walks {
+                return None;
+            }
+            let s2 = self.next_state(s, a);
+            let g = *gains.last().expect("a frame");
+            if on[s2] {
+                // The policy's action at s is a; the flight cycles s2 -> ... -> s -> s2 with
+                // every cell already visited, until the step limit.
+                let pos = path.iter().position(|&c| c == s2).expect("on the path");
+                let cycle: Vec<usize> = path[pos..].to_vec();
+                let mut t = path.len() - 1;
+                let mut total = g;
+                let mut k = 0usize;
+                let mut from = s;
+                while t < self.max_steps {
+                    let to = cycle[k % cycle.len()];
+                    total += if self.distance_to_goal(to) < self.distance_to_goal(from) {
+                        self.expected_reward[to]
+                    } else {
+                        -1.0
+                    };
+                    from = to;
+                    k += 1;
+                    t += 1;
+                }
+                best = best.max(total);
+                continue;
+            }
+            let g2 = g + self.expected_reward[s2];
+            if path.len() > self.max_steps {
+                continue;
+            }
+            if self.is_goal(s2) {
+                best = best.max(g2);
+                continue;
+            }
+            on[s2] = true;
+            path.push(s2);
+            next_action.push(0);
+            gains.push(g2);
+        }
+        Some(best)
     }
 
     /// The exact expected return of the `paper` rule for a deterministic cell policy (one
@@ -1205,28 +1469,40 @@ impl crate::scenario::Scenario for GridWorld {
         use crate::scenario::{Optimum, OptimumKind};
         match self.spec.rule {
             RewardRule::Markov => Optimum::of_known_model(known, self.max_steps, max_work),
-            RewardRule::Paper => match self.paper_optimum() {
-                Some(value) => Optimum {
-                    value,
-                    kind: OptimumKind::Exact,
-                    method: "backward induction over (cell, visited set)".into(),
-                },
-                None => match self.sweep() {
-                    Some((_, value)) => Optimum {
+            RewardRule::Paper => {
+                if let Some(p) = self.paper_optimum_layers(MAX_PAPER_LAYER_BYTES)
+                    && p.within_limit
+                {
+                    return Optimum {
+                        value: p.value,
+                        kind: OptimumKind::Exact,
+                        method: "layers of equal visited set over (cell, visited set), the optimal flight walked (values stored in f32: within about 1e-5)".into(),
+                    };
+                }
+                match self.paper_optimum() {
+                    Some(value) => Optimum {
                         value,
-                        kind: OptimumKind::LowerBound,
-                        method: "boustrophedon sweep (more than 16 states: no exact optimum)"
-                            .into(),
+                        kind: OptimumKind::Exact,
+                        method: "backward induction over (cell, visited set)".into(),
                     },
-                    None => Optimum {
-                        value: f64::NEG_INFINITY,
-                        kind: OptimumKind::LowerBound,
-                        method: "none yet (more than 16 states: no exact optimum)".into(),
+                    None => match self.sweep() {
+                        Some((_, value)) => Optimum {
+                            value,
+                            kind: OptimumKind::LowerBound,
+                            method: "boustrophedon sweep (more than 25 states: no exact optimum)"
+                                .into(),
+                        },
+                        None => Optimum {
+                            value: f64::NEG_INFINITY,
+                            kind: OptimumKind::LowerBound,
+                            method: "none yet (more than 25 states: no exact optimum)".into(),
+                        },
                     },
-                },
-            },
+                }
+            }
         }
     }
+
     fn policy_return(&self, known: &aru_rl::FiniteMdp, policy: &[usize]) -> f64 {
         match self.spec.rule {
             RewardRule::Markov => aru_rl::horizon::policy_return(known, policy, self.max_steps),
@@ -1235,7 +1511,10 @@ impl crate::scenario::Scenario for GridWorld {
     }
     fn baseline(&self) -> Option<(&'static str, f64)> {
         match self.spec.rule {
-            RewardRule::Paper => self.sweep().map(|(_, v)| ("boustrophedon sweep", v)),
+            RewardRule::Paper => match self.paper_best_stationary(MAX_STATIONARY_WALKS) {
+                Some(v) => Some(("best cell-stationary policy", v)),
+                None => self.sweep().map(|(_, v)| ("boustrophedon sweep", v)),
+            },
             RewardRule::Markov => None,
         }
     }
@@ -1953,6 +2232,55 @@ pub(crate) mod tests {
             best
         }
         go(w, w.start_state(), 1 << w.start_state(), depth)
+    }
+
+    #[test]
+    fn paper_layers_equal_backward_induction_and_the_best_stationary_policy_is_brute_force() {
+        for (nx, ny) in [(3, 3), (3, 4), (4, 4), (2, 5)] {
+            let sp = GridSpec {
+                cells_x: nx,
+                cells_y: ny,
+                goal: [nx - 1, ny - 1],
+                ..spec(3)
+            };
+            let w = GridWorld::new(&scene(), &sp).unwrap();
+            let bi = w.paper_optimum().unwrap();
+            let p = w.paper_optimum_layers(u64::MAX).unwrap();
+            assert!(p.within_limit, "{nx} x {ny}");
+            // f32 storage: the flight read off is optimal within its rounding.
+            assert!(
+                (p.value - bi).abs() < 1e-5,
+                "{nx} x {ny}: {} vs {bi}",
+                p.value
+            );
+            assert_eq!(p.value, w.paper_actions_return(|_, t| p.actions[t]));
+            // Every deterministic cell policy, flown: the best equals the enumeration.
+            let n = nx * ny;
+            if n <= 9 {
+                let mut best = f64::NEG_INFINITY;
+                for code in 0..4usize.pow(n as u32) {
+                    let pi: Vec<usize> = (0..n).map(|s| code / 4usize.pow(s as u32) % 4).collect();
+                    best = best.max(w.paper_policy_return(&pi));
+                }
+                let st = w.paper_best_stationary(u64::MAX).unwrap();
+                assert!((st - best).abs() < 1e-12, "{nx} x {ny}: {st} vs {best}");
+            }
+            let st = w.paper_best_stationary(u64::MAX).unwrap();
+            assert!(st <= bi + 1e-12, "no stationary policy beats the optimum");
+        }
+        assert_eq!(paper_layers_bytes(25), 4 * ((1 << 24) * 13) + 4 * (1 << 24));
+    }
+
+    #[test]
+    #[ignore = "timing of the 5 x 5 exact paper-rule optimum (about 1 GB); run with --ignored"]
+    fn paper_5x5_timing() {
+        let w = GridWorld::new(&scene(), &spec(5)).unwrap();
+        let t = std::time::Instant::now();
+        let p = w.paper_optimum_layers(u64::MAX).unwrap();
+        eprintln!("layers {:?} {:?}", t.elapsed(), p);
+        let t = std::time::Instant::now();
+        let st = w.paper_best_stationary(u64::MAX).unwrap();
+        eprintln!("stationary {:?} {st}", t.elapsed());
     }
 
     #[test]
