@@ -5,7 +5,7 @@ use aru_config::parse_value;
 use aru_config::{Builder, DEFAULT_TOML, Origin, load};
 use aru_radio::Environment;
 use aru_radio::{A2gModel, LosModel};
-use aru_rl::learn::{DEFAULT_ALPHA, DEFAULT_DELTA, DEFAULT_EPSILON, DEFAULT_GAMMA, DEFAULT_WINDOW};
+use aru_rl::learn::{DEFAULT_ALPHA, DEFAULT_DELTA, DEFAULT_EPSILON, DEFAULT_WINDOW};
 use aru_rl::{Algorithm, LearnConfig};
 use aru_uav::reward::{Normalisation, RewardForm, RewardRule};
 use aru_uav::scene::Metric;
@@ -20,7 +20,7 @@ fn problems(files: &[(&str, &str)], sets: &[&str]) -> Vec<String> {
 }
 
 #[test]
-fn the_embedded_defaults_are_the_papers_values() {
+fn the_embedded_defaults_are_the_papers_values_or_the_stated_departures() {
     let v = load(&[], &[]).expect("the defaults load and check");
     let h = v.spec().uav.altitude_m;
     assert_eq!(h, 150.0);
@@ -36,13 +36,19 @@ fn the_embedded_defaults_are_the_papers_values() {
             sc.node_tx_power_dbm,
             sc.uav_tx_power_dbm
         ),
-        (10e6, 7.0, 20.0, 30.0)
+        (10e6, 7.0, 20.0, 24.0)
+    );
+    // Departures (docs/model.md §3, §6): orthogonal access, so that the relay can bind.
+    assert_eq!(
+        sc.access_interference,
+        aru_uav::scene::AccessInterference::Orthogonal
     );
     assert_eq!(sc.tower_antennas, 100);
     assert_eq!((sc.layout.x_m, sc.layout.subregion_x_m), (400.0, 80.0));
     assert_eq!(sc.layout.towers_xy_m, vec![[0.0, 400.0]]);
-    // Scenario 1: 5 x 5 from (0, 0) to (4, 4), access path loss, sigmoid over min-max, the
-    // markov rule with energy weight 1, the paper's in-cell offset of 40 m.
+    // Scenario 1: 5 x 5 from (0, 0) to (4, 4), the paper's in-cell offset of 40 m; departures:
+    // the linear reward of the end-to-end rate over min-max (weight 0.5), the markov rule with
+    // energy weight 1, a crash at the step limit.
     let g = v.grid_spec();
     assert_eq!(
         (g.cells_x, g.cells_y, g.start, g.goal),
@@ -51,11 +57,15 @@ fn the_embedded_defaults_are_the_papers_values() {
     assert_eq!(
         (g.metric, g.reward, g.normalisation, g.rule),
         (
-            Metric::AccessPl,
-            RewardForm::Sigmoid,
+            Metric::E2eRate,
+            RewardForm::Linear,
             Normalisation::MinMax,
             RewardRule::Markov
         )
+    );
+    assert_eq!(
+        (g.link_weight, g.crash_penalty, g.quadrature),
+        (0.5, aru_uav::grid::CrashPenalty::AUTO, 64)
     );
     assert_eq!(
         (g.energy_weight, g.landing_bonus, g.serve_offset_m),
@@ -88,6 +98,8 @@ fn the_embedded_defaults_are_the_papers_values() {
     let rl = &v.spec().rl;
     let mut table_i = LearnConfig::new(Algorithm::QLearning, rl.episodes);
     table_i.max_steps = 100;
+    // Departure: gamma = 1 (Table I's 0.8 is aru reproduce's Table I parts').
+    table_i.gamma = 1.0;
     assert_eq!(
         v.learn_config(Algorithm::QLearning, rl.episodes, 100),
         table_i
@@ -96,7 +108,7 @@ fn the_embedded_defaults_are_the_papers_values() {
         (rl.alpha, rl.gamma, rl.epsilon, rl.window, rl.delta),
         (
             DEFAULT_ALPHA,
-            DEFAULT_GAMMA,
+            1.0,
             DEFAULT_EPSILON,
             DEFAULT_WINDOW,
             DEFAULT_DELTA

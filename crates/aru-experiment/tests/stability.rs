@@ -1,7 +1,8 @@
 //! Value stability (rand's style): exact values of a few seeded outputs, so that a refactor
 //! cannot change results silently. If a change is meant to alter them (a new random stream,
 //! a model fix), update the numbers in the same commit and say why in its message. (Updated
-//! when the default reward rule became `markov`: link reward minus the step's energy cost.)
+//! when the default reward rule became `markov`: link reward minus the step's energy cost; and
+//! when the default reward became the linear form of the end-to-end rate with a crash penalty.)
 
 use aru_config::{MethodKind, load};
 use aru_experiment::link::{CapacityParams, capacity};
@@ -74,14 +75,13 @@ fn capacity_estimate() {
 }
 
 const PINNED_GRID_REWARDS: [f64; 6] = [
-    -0.28538984232802544,
-    -0.4111682658839335,
-    -0.2689414213699951,
-    -0.49975000002083336,
-    -0.41320388398226704,
-    -0.2689414213699951,
+    -0.5542351424068528,
+    -0.5366920035592853,
+    -0.5676982045118952,
+    -0.5015023472304879,
+    -0.5364281960050752,
+    -0.6299283324667224,
 ];
-const PINNED_Q_RETURNS: [f64; 3] = [-25.63797314824903, -33.94144274218634, -33.27617397900875];
-const PINNED_SARSA_RETURNS: [f64; 3] =
-    [-35.44078093677055, -4.166303482403526, -19.167915773561003];
+const PINNED_Q_RETURNS: [f64; 3] = [-37.877616672007235, -204.4834339543116, -27.78651325681129];
+const PINNED_SARSA_RETURNS: [f64; 3] = [-204.6880003672511, -33.26868352497413, -8.944887436952184];
 const PINNED_CAPACITY: [f64; 3] = [1.663203286320889, 5.5038082744986285, 11.214521902058634];

@@ -148,7 +148,10 @@ pub fn present(
             .iter()
             .map(|&m| series(m.name(), &records(v, m), |e| e.avg_reward, sm, false))
             .collect();
-        let form = vo.label.replace(' ', "_");
+        // Named by the form alone (linear, sigmoid, inverse-sigmoid): the label is a phrase.
+        let form = crate::parts::MAIN_FORMS
+            .get(v)
+            .map_or_else(|| vo.label.replace(' ', "_"), |(f, _)| f.to_string());
         let title = format!(
             "Fig. 5: average reward per episode (behaviour policy), {}",
             vo.label

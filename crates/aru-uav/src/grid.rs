@@ -266,7 +266,7 @@ impl Section for GridParams {
                 "give none (2-D at uav.altitude_m) or at least two levels (3-D)".into(),
             );
         }
-        c.count("quadrature", self.quadrature, 1, MAX_QUADRATURE);
+        c.count("quadrature", self.quadrature, 0, MAX_QUADRATURE);
         c.range("energy_weight", self.energy_weight, 0.0, 1.0e6, "");
         c.range("landing_bonus", self.landing_bonus, -1.0e6, 1.0e6, "");
         c.range("link_weight", self.link_weight, 0.0, 1.0e6, "");
@@ -393,10 +393,23 @@ impl GridSpec {
             max_steps: g.max_steps,
             altitudes_m,
             serve_offset_m: uav.serve_offset_m,
-            quadrature: g.quadrature,
+            quadrature: auto_quadrature(g.quadrature, g.cells_x, g.cells_y),
             path_loss_table: g.path_loss_table,
         }
     }
+}
+
+/// The quadrature order of `quadrature` on `nx x ny` cells: itself, or for 0 (auto) about
+/// 320 points along the longer side of the area, `clamp(ceil(320 / max(nx, ny)), 8, 64)`
+/// per cell side (64 on 5 x 5, 8 from 40 x 40): the expected rewards converge only like 1/k
+/// (docs/model.md §6), so coarse grids need many points.
+pub fn auto_quadrature(quadrature: usize, nx: usize, ny: usize) -> usize {
+    if quadrature > 0 {
+        return quadrature;
+    }
+    320usize
+        .div_ceil(nx.max(ny).max(1))
+        .clamp(8, MAX_QUADRATURE)
 }
 
 /// The gridworld environment. Owns a clone of its scene; allocation-free per step.
@@ -1971,12 +1984,12 @@ pub(crate) mod tests {
         assert!(bad(&|p| p.metric = Metric::Objective)[0].starts_with("metric: `objective`"));
         assert!(bad(&|p| p.altitude_levels_m = vec![150.0])[0].contains("at least two levels"));
         assert!(bad(&|p| p.altitude_levels_m = vec![200.0, 100.0])[0].contains("increasing"));
-        assert!(bad(&|p| p.quadrature = 0)[0].starts_with("quadrature: 0 is out of range"));
+        assert!(bad(&|p| p.quadrature = 65)[0].starts_with("quadrature: 65 is out of range"));
         assert!(bad(&|p| p.energy_weight = f64::NAN)[0].starts_with("energy_weight: NaN"));
         // Every problem at once.
         assert_eq!(
             bad(&|p| {
-                p.quadrature = 0;
+                p.quadrature = 65;
                 p.landing_bonus = 1e9;
                 p.goal = [9, 0];
             })

@@ -274,7 +274,7 @@ impl UpDownSpec {
             reward: g.reward,
             normalisation: g.normalisation,
             serve_offset_m: uav.serve_offset_m,
-            quadrature: g.quadrature,
+            quadrature: crate::grid::auto_quadrature(g.quadrature, ud.columns, ud.rows),
             path_loss_table: g.path_loss_table,
         }
     }
