@@ -136,7 +136,8 @@ impl Method for DynamicProgramming {
         let t0 = Instant::now();
         let sol = value_iteration(&setup.known, &DpOptions::new(setup.learn.gamma))
             .map_err(ExperimentError::Dp)?;
-        let policy_time_s = t0.elapsed().as_secs_f64();
+        // Its time to the policy: building the known model (timed with the setup) and solving it.
+        let policy_time_s = setup.model_time_s + t0.elapsed().as_secs_f64();
         let (episodes, steps_total) = fly_episodes(setup, world, &sol.q, rng, tick);
         let every = setup.eval_every;
         if every > 0 {

@@ -61,7 +61,7 @@ pub struct RunOutput {
     pub steps_total: u64,
     /// Wall-clock time of the training, s (for `mdp`: with its recorded flights).
     pub wall_s: f64,
-    /// Wall-clock time until the policy existed, s (for `mdp`: the value iteration alone).
+    /// Wall-clock time until the policy existed, s (for `mdp`: the known model and value iteration).
     pub policy_time_s: f64,
     /// The greedy evaluations during learning, every `rl.eval_every` episodes.
     pub eval_curve: Vec<EvalPoint>,

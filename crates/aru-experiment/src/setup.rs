@@ -24,6 +24,9 @@ pub struct Setup {
     /// The best expected undiscounted return from A within the step limit, and whether it is
     /// exact or a lower bound (docs/model.md §6).
     pub optimum: Optimum,
+    /// Wall-clock time to build the known model from the scenario's tables, s (part of the
+    /// `mdp` method's time to its policy; not reproducible).
+    pub model_time_s: f64,
     /// The optimum of the objective the methods optimise at `rl.gamma` < 1: the best expected
     /// discounted return from A on the known model (infinite horizon: the learners bootstrap
     /// through the step limit); `None` at gamma = 1 (the objective is the undiscounted one,
@@ -63,10 +66,12 @@ impl Setup {
         scene: &Scene,
     ) -> Result<Setup, ExperimentError> {
         let world = World::build(valid, kind, scene)?;
+        let t0 = std::time::Instant::now();
         let known = world
             .known_model()
             .to_mdp()
             .map_err(ExperimentError::Model)?;
+        let model_time_s = t0.elapsed().as_secs_f64();
         let max_steps = Scenario::max_steps(&world);
         let optimum = world.optimum(&known, aru_rl::horizon::DEFAULT_MAX_WORK);
         let learn = valid.learn_config(Algorithm::QLearning, episodes, max_steps);
@@ -80,6 +85,7 @@ impl Setup {
         };
         Ok(Setup {
             kind,
+            model_time_s,
             discounted_optimum,
             learn,
             world,

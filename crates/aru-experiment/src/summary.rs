@@ -47,7 +47,8 @@ pub struct RunSummary {
     pub optimality_gap: f64,
     /// Eq. 9's ratio in the consistent form (AR of discounted returns), last window.
     pub final_ratio_consistent: f64,
-    /// Time until the policy existed, s (for `mdp`: the value iteration alone; not
+    /// Time until the policy existed, s (for `mdp`: building the known model and value
+    /// iteration; not
     /// reproducible).
     pub policy_time_s: f64,
     /// The first greedy evaluation from which the greedy policy's expected return stays

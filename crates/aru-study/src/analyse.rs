@@ -42,6 +42,11 @@ pub struct MethodStats {
     pub optimality_gap: Spread,
     /// The gap over the optimum's magnitude: comparable across reward forms and grid sizes.
     pub relative_gap: Spread,
+    /// The discount factor the method optimised, and its gap against that objective's
+    /// optimum (the discounted optimum at gamma < 1; the undiscounted gap at gamma = 1), over
+    /// the seeds where it is known.
+    pub objective_gamma: f64,
+    pub objective_gap: Spread,
     /// Seeds whose relative gap is at most 1%.
     pub within_1pct: Rate,
     /// The greedy flight reached B.
@@ -157,6 +162,46 @@ pub struct RadioOut {
     /// Cells of the optimal path not on the arbitrary shortest path.
     pub cells_differing: usize,
     pub metric_spread: MetricSpread,
+    /// Every shortest (monotone) flight from A to B: how many, the median of their exact
+    /// expected returns, and the fraction the optimal flight beats.
+    pub shortest_flights: usize,
+    pub median_shortest_return: f64,
+    pub beats_fraction: f64,
+}
+
+/// The exact expected return of every monotone flight (the shortest ones on a grid without
+/// blocked cells) from A to B, on the known model.
+fn monotone_returns(setup: &Setup) -> Vec<f64> {
+    let World::Grid(g) = &setup.world else {
+        return Vec::new();
+    };
+    let goal = g.goal_states()[0];
+    let (gx, gy, _) = g.cell_of(goal);
+    let (ax, ay, _) = g.cell_of(g.start_state());
+    let (sx, sy) = (
+        if gx >= ax { EAST } else { WEST },
+        if gy >= ay { NORTH } else { SOUTH },
+    );
+    let (nx, ny) = (gx.abs_diff(ax), gy.abs_diff(ay));
+    let m = &setup.known;
+    let mut out = Vec::new();
+    // Depth first over (moves along x left, moves along y left), with the return so far.
+    let mut stack = vec![(g.start_state(), nx, ny, 0.0f64)];
+    while let Some((s, kx, ky, ret)) = stack.pop() {
+        if kx == 0 && ky == 0 {
+            out.push(ret);
+            continue;
+        }
+        for (a, left) in [(sx, kx), (sy, ky)] {
+            if left > 0 {
+                let r = m.expected_reward(s, a);
+                let t = m.outcomes(s, a).next().map_or(s, |o| o.0);
+                let (kx2, ky2) = if a == sx { (kx - 1, ky) } else { (kx, ky - 1) };
+                stack.push((t, kx2, ky2, ret + r));
+            }
+        }
+    }
+    out
 }
 
 /// One point of the energy-link trade-off.
@@ -259,6 +304,19 @@ pub fn stats(optimum: &Optimum, method: MethodKind, runs: &[&RunSummary]) -> Met
         policy_expected_return: col(&|r| r.policy_expected_return),
         optimality_gap: col(&gap),
         relative_gap: col(&rel),
+        objective_gamma: runs.first().map_or(1.0, |r| r.objective_gamma),
+        objective_gap: spread(
+            &runs
+                .iter()
+                .map(|r| {
+                    if r.objective_gamma >= 1.0 {
+                        gap(r)
+                    } else {
+                        r.objective_gap.unwrap_or(f64::NAN)
+                    }
+                })
+                .collect::<Vec<_>>(),
+        ),
         within_1pct: rate(runs.iter().map(|r| rel(r) <= TARGET_RELATIVE_GAP + 1e-12)),
         reached_goal: rate(runs.iter().map(|r| r.reached_goal)),
         shortest_path: rate(runs.iter().map(|r| r.shortest_path())),
@@ -571,9 +629,25 @@ impl Study {
             .iter()
             .filter(|x| !short.cells.contains(x))
             .count();
+        let mut all = monotone_returns(&c.setup);
+        all.sort_by(f64::total_cmp);
+        let median = if all.is_empty() {
+            f64::NAN
+        } else if all.len() % 2 == 1 {
+            all[all.len() / 2]
+        } else {
+            0.5 * (all[all.len() / 2 - 1] + all[all.len() / 2])
+        };
+        let beaten = all
+            .iter()
+            .filter(|&&r| r < opt.expected_return - 1e-9)
+            .count();
         Ok(Some((
             RadioOut {
-                description: "10 x 10 grid over the area, the bottom row of sub-regions in highrise-urban (radio.environment_map), the rest suburban; metric e2e-rate (min of access and fronthaul), sigmoid of min-max, markov rule with energy weight 1, A = (0, 0), B = (9, 9), gamma = 1. Every shortest path costs the same energy, so the radio alone decides among them.".into(),
+                description: "10 x 10 grid over the area, the bottom row of sub-regions in highrise-urban (radio.environment_map), the rest suburban; metric e2e-rate (min of access and fronthaul, orthogonal access), the linear reward over min-max, markov rule with energy weight 1, A = (0, 0), B = (9, 9), gamma = 1. Every shortest path costs the same energy, so the radio alone decides among them.".into(),
+                shortest_flights: all.len(),
+                median_shortest_return: median,
+                beats_fraction: beaten as f64 / all.len().max(1) as f64,
                 optimal: opt,
                 shortest: short,
                 cells_differing: differing,
@@ -712,6 +786,9 @@ impl Study {
                     r.shortest.link_reward,
                 ),
                 cells_differing: r.cells_differing,
+                median_shortest: r.median_shortest_return,
+                shortest_flights: r.shortest_flights,
+                beats_fraction: r.beats_fraction,
             }),
             literal,
         };

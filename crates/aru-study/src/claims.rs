@@ -148,6 +148,12 @@ pub struct RadioEvidence {
     pub shortest: (usize, f64, f64),
     /// Cells of the DP path off the other path.
     pub cells_differing: usize,
+    /// The median exact expected return over every shortest flight.
+    pub median_shortest: f64,
+    /// How many shortest flights there are.
+    pub shortest_flights: usize,
+    /// The fraction of them the DP path beats.
+    pub beats_fraction: f64,
 }
 
 /// Every claim id, in the paper's order; `target-N` for each of [`TARGET_SIZES`].
@@ -354,6 +360,12 @@ fn verdict_over(results: &[bool]) -> Verdict {
     }
 }
 
+/// The tolerance of a "larger" or "smaller" against `v`: 1e-6 of its magnitude, at least 1e-9,
+/// so that a difference in the last digits never decides a verdict.
+fn tol(v: f64) -> f64 {
+    (1e-6 * v.abs()).max(1e-9)
+}
+
 fn untestable(why: &str) -> Vec<Evidence> {
     vec![sentence(why, Vec::new())]
 }
@@ -372,8 +384,8 @@ fn mdp_small(groups: &[Group<'_>]) -> Claim {
         let (mr, mt) = (get(&ret, "mdp"), get(&time, "mdp"));
         let others = without(&ret, "mdp");
         // A method with no run at this size makes a comparison NaN: the rule fails.
-        let better = others.iter().all(|(_, v)| mr >= v - 1e-9);
-        let faster = without(&time, "mdp").iter().all(|(_, v)| mt < *v);
+        let better = others.iter().all(|(_, v)| mr >= v - tol(*v));
+        let faster = without(&time, "mdp").iter().all(|(_, v)| mt < *v - tol(*v));
         results.push(better && faster);
         evidence.push(sentence(
             "{} ({}): median expected return MDP {} vs {}; median time to policy MDP {} ms vs {} ms.",
@@ -396,10 +408,10 @@ fn mdp_small(groups: &[Group<'_>]) -> Claim {
     Claim {
         id: "mdp-small",
         claim: "MDP does better on small grids and in less time.".into(),
-        rule: "On the smallest grid of each group with MDP, a learner and two or more grid sizes (pooled over its other axes and its seeds): MDP's median expected return of the greedy policy is at least every learner's median, and MDP's median time to its policy (value iteration alone, not its recorded flights) is below every learner's median learning time. Held if both hold in every such group.",
+        rule: "On the smallest grid of each group with MDP, a learner and two or more grid sizes (pooled over its other axes and its seeds): MDP's median expected return of the greedy policy is at least every learner's median, and MDP's median time to its policy (building the known model and value iteration, not its recorded flights) is below every learner's median learning time, each comparison with a tolerance of 1e-6 of the value. Held if both hold in every such group.",
         verdict,
         evidence,
-        confounds: "MDP knows the model (transition and expected rewards) that the learners must sample; its time excludes the flights it records for the curves.",
+        confounds: "MDP is given the scenario's model (its transitions and expected rewards come from the same per-cell tables the environment draws from) that the learners must sample; its time includes building that model from the tables but not the tables themselves, which the learners' environment needs too, nor the flights it records for the curves.",
     }
 }
 
@@ -428,8 +440,12 @@ fn sarsa_large(groups: &[Group<'_>]) -> Claim {
                 (m.to_string(), Shown::Count { k, n: of.len() })
             })
             .collect();
-        let best = rivals.iter().all(|m| get(&ret, "sarsa") > get(&ret, m));
-        let longer = rivals.iter().all(|m| get(&time, "sarsa") > get(&time, m));
+        let best = rivals
+            .iter()
+            .all(|m| get(&ret, "sarsa") > get(&ret, m) + tol(get(&ret, m)));
+        let longer = rivals
+            .iter()
+            .all(|m| get(&time, "sarsa") > get(&time, m) + tol(get(&time, m)));
         results.push(best && longer);
         let pick = |m: &[(String, f64)]| -> Vec<(String, f64)> {
             m.iter()
@@ -460,12 +476,14 @@ fn sarsa_large(groups: &[Group<'_>]) -> Claim {
         rule: "On the largest grid of each group with SARSA, Q-learning or MDP and two or more grid sizes: SARSA's median expected return is above Q-learning's and MDP's medians (those the group ran), and SARSA's median flight time (over flights that reached B) is above theirs. Held if both hold in every such group.",
         verdict,
         evidence,
-        confounds: "SARSA learns the value of its exploring policy, so its greedy policy keeps away from costly moves; MDP is exact, so 'better than MDP' is impossible beyond ties.",
+        confounds: "SARSA learns the value of its exploring policy, so its greedy policy keeps away from costly moves. MDP is exact for the objective it optimises (the discounted return at the part's gamma, with Table I's 0.8), not for the undiscounted return compared here, so beating it there measures the discount, not the method.",
     }
 }
 
 fn shortest_path(groups: &[Group<'_>]) -> Claim {
+    // k of the n flights that landed were shortest; `landed` of `flown` flights landed.
     let (mut k, mut n) = (0usize, 0usize);
+    let (mut landed, mut flown) = (0usize, 0usize);
     let mut per: Vec<(String, Shown)> = Vec::new();
     for g in groups {
         let rs: Vec<&RunRecord> = g
@@ -482,8 +500,12 @@ fn shortest_path(groups: &[Group<'_>]) -> Claim {
             let e = cells
                 .entry((size, rank(&r.method), r.method.as_str()))
                 .or_default();
-            e.0 += r.summary.shortest_path() as usize;
-            e.1 += 1;
+            flown += 1;
+            if r.summary.reached_goal {
+                landed += 1;
+                e.0 += r.summary.shortest_path() as usize;
+                e.1 += 1;
+            }
         }
         for ((size, _, m), (kk, nn)) in cells {
             k += kk;
@@ -499,26 +521,35 @@ fn shortest_path(groups: &[Group<'_>]) -> Claim {
     let (verdict, evidence) = if n == 0 {
         (
             Verdict::NotTestable,
-            untestable("No greedy flight on the grid scenario."),
+            untestable("No greedy flight on the grid scenario reached B."),
         )
     } else {
         let f = k as f64 / n as f64;
         (
             Verdict::of(f >= 0.95),
-            vec![sentence(
-                "{} ({}) of the greedy trajectories are shortest paths: {}.",
-                vec![
-                    Shown::Percent { value: f },
-                    Shown::Count { k, n },
-                    Shown::Each { entries: per },
-                ],
-            )],
+            vec![
+                sentence(
+                    "{} ({}) of the greedy flights that reached B took the fewest steps: {}.",
+                    vec![
+                        Shown::Percent { value: f },
+                        Shown::Count { k, n },
+                        Shown::Each { entries: per },
+                    ],
+                ),
+                sentence(
+                    "Landing, reported apart: {} of the greedy flights reached B.",
+                    vec![Shown::Count {
+                        k: landed,
+                        n: flown,
+                    }],
+                ),
+            ],
         )
     };
     Claim {
         id: "shortest-path",
         claim: "The learned trajectory is the shortest path from A to B.".into(),
-        rule: "Over every greedy flight of the groups on the grid scenario (every method, point and seed; under the sigmoid reward where a group varies the reward form): held if at least 95% reach B in the fewest steps.",
+        rule: "Over the greedy flights of the groups on the grid scenario that reach B (every method, point and seed; under the sigmoid reward where a group varies the reward form): held if at least 95% of them take the fewest steps. Whether the flights land is a different question, reported beside as a count.",
         verdict,
         evidence,
         confounds: "Under the markov rule with energy weight 1 every detour costs more than any cell pays, so the exact optimum is itself a shortest path here; the claim then tests whether the learners find the optimum's length.",
@@ -532,13 +563,21 @@ fn radio_decides(cx: &Context<'_>) -> Claim {
             untestable("Needs the radio scene of aru reproduce (a DP study, not runs)."),
         ),
         Some(r) => (
-            Verdict::of(r.optimal.0 == r.shortest.0 && r.optimal.1 > r.shortest.1 + 1e-9),
+            Verdict::of(
+                r.optimal.0 == r.shortest.0
+                    && r.optimal.1 > r.median_shortest + 1e-6 * r.median_shortest.abs().max(1.0),
+            ),
             vec![sentence(
-                "DP: {} steps, expected return {}, link reward {}; east then north: {} steps, expected return {}, link reward {}; {} of the DP path's cells are off the other path.",
+                "DP: {} steps, expected return {}, link reward {}; the {} shortest flights: median expected return {}, the DP flight beats {} of them; east then north: {} steps, expected return {}, link reward {}; {} of the DP path's cells are off it.",
                 vec![
                     text(r.optimal.0.to_string()),
                     number(r.optimal.1),
                     number(r.optimal.2),
+                    text(r.shortest_flights.to_string()),
+                    number(r.median_shortest),
+                    Shown::Percent {
+                        value: r.beats_fraction,
+                    },
                     text(r.shortest.0.to_string()),
                     number(r.shortest.1),
                     number(r.shortest.2),
@@ -550,7 +589,7 @@ fn radio_decides(cx: &Context<'_>) -> Claim {
     Claim {
         id: "radio-decides",
         claim: "Among shortest paths, the radio decides which one is optimal (scene of the radio study).".into(),
-        rule: "Held if the DP path and the east-then-north shortest path have the same number of steps and the DP path's exact expected return is higher by more than 1e-9.",
+        rule: "Held if the DP path is a shortest flight and its exact expected return is above the median over every shortest flight from A to B by more than 1e-6 of its magnitude (every shortest flight costs the same energy, so the difference is the radio's).",
         verdict,
         evidence,
         confounds: "",
@@ -705,7 +744,7 @@ fn inverse_sigmoid(groups: &[Group<'_>]) -> Claim {
         let gi = medians(&inv, |s| Some(s.relative_gap));
         let ar_s = medians(&sg, |s| Some(s.final_avg_reward));
         let ar_i = medians(&inv, |s| Some(s.final_avg_reward));
-        results.push(gs.iter().all(|(m, v)| get(&gi, m) > *v));
+        results.push(gs.iter().all(|(m, v)| get(&gi, m) > *v + tol(*v)));
         evidence.push(sentence(
             "{}: median relative gap, sigmoid {}; inverse sigmoid {}. Raw final average reward, sigmoid {}; inverse sigmoid {}.",
             vec![

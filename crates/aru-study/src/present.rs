@@ -853,7 +853,7 @@ fn stats_table(p: &PartOut, v: &VariantOut) -> Block {
     };
     Block::Table(Table {
         caption: Some(format!(
-            "{} settings, {}, rule {}: {}.{} Medians [quartiles] over seeds; k/n counts seeds.",
+            "{} settings, {}, rule {}: {}.{} Medians [quartiles] over seeds; k/n counts seeds. \"gap\" is against the undiscounted optimum; \"gap, own objective\" against the optimum of the objective the method optimises (the discounted one where gamma < 1). Expected returns are quadrature expectations (docs/model.md §6).",
             p.settings.name(),
             v.label,
             v.reward_rule,
@@ -865,6 +865,7 @@ fn stats_table(p: &PartOut, v: &VariantOut) -> Block {
             "expected return",
             gap,
             "relative gap",
+            "gap, own objective",
             "within 1%",
             "reached B",
             "shortest path",
@@ -885,6 +886,15 @@ fn stats_table(p: &PartOut, v: &VariantOut) -> Block {
                     mq(&s.policy_expected_return),
                     mq(&s.optimality_gap),
                     f3(s.relative_gap.median),
+                    if s.objective_gamma >= 1.0 {
+                        "= gap (gamma 1)".to_string()
+                    } else {
+                        format!(
+                            "{} (discounted, gamma {})",
+                            mq(&s.objective_gap),
+                            s.objective_gamma
+                        )
+                    },
                     kn(&s.within_1pct),
                     kn(&s.reached_goal),
                     kn(&s.shortest_path),
