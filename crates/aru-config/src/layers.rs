@@ -27,8 +27,10 @@ pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
 /// Sections of the defaults that are not part of a run's configuration: not in [`Spec`], not
 /// in its hash, not saved beside results. `[reproduce]` holds the settings of `aru
-/// reproduce`'s study (its seeds, episodes and grid sizes), read by the study itself.
-pub const OUTSIDE_RUN: [&str; 1] = ["reproduce"];
+/// reproduce`'s study (its seeds, episodes and grid sizes), read by the study itself;
+/// `[multi]` the team of `aru multi` and `aru.multi` (`aru_uav::multi::MultiParams`), which
+/// no single-UAV run reads.
+pub const OUTSIDE_RUN: [&str; 2] = ["reproduce", "multi"];
 
 /// Where a key's value came from.
 #[derive(Debug, Clone, PartialEq, Eq)]

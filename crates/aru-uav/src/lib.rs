@@ -18,6 +18,7 @@ pub mod features;
 pub mod grid;
 pub mod layout;
 pub mod mission;
+pub mod multi;
 pub mod reward;
 pub mod scenario;
 pub mod scene;

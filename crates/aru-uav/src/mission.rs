@@ -737,7 +737,7 @@ impl Mission {
 
 /// The cell next to `cell` in direction `action`, `None` off the grid.
 #[inline]
-fn neighbour(nx: usize, ny: usize, cell: usize, action: usize) -> Option<usize> {
+pub(crate) fn neighbour(nx: usize, ny: usize, cell: usize, action: usize) -> Option<usize> {
     let (ix, iy) = (cell % nx, cell / nx);
     match action {
         NORTH if iy + 1 < ny => Some(cell + nx),
