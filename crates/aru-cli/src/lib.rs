@@ -39,6 +39,9 @@ pub enum Command {
     /// A published scenario from its authors' own definitions against its exact optimum
     /// (`aru scenario bayerlein2018`); none lists them.
     Scenario(cmd::scenario::ScenarioArgs),
+    /// Several UAVs in one airspace: the exact joint optimum, the learners' gaps, one UAV
+    /// alone (the shipped two-site scene, or --config's).
+    Multi(cmd::multi::MultiArgs),
     /// Train one method on a scenario (one or several seeds): curves, Q table, trajectory.
     Train(cmd::train::TrainArgs),
     /// Fly a saved policy again on the configuration it was trained with.
@@ -68,6 +71,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     if let Command::Scenario(a) = &cli.command {
         return cmd::scenario::run(a, cli.config.as_deref(), &cli.sets);
     }
+    if let Command::Multi(a) = &cli.command {
+        return cmd::multi::run(a, cli.config.as_deref(), &cli.sets);
+    }
     if let Command::Sweep(a) = &cli.command {
         return cmd::sweep::run(a, cli.config.as_deref(), &cli.sets);
     }
@@ -82,7 +88,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energy(a) => cmd::energy::run(a, base),
         Command::Train(a) => cmd::train::run(a, base),
         Command::Reproduce(a) => cmd::reproduce::run(a, base),
-        Command::Eval(_) | Command::Sweep(_) | Command::Scenario(_) => Ok(()),
+        Command::Eval(_) | Command::Sweep(_) | Command::Scenario(_) | Command::Multi(_) => Ok(()),
     }
 }
 

@@ -14,7 +14,8 @@
 //! * [`limits`]: memory estimates before any work; [`stats`]: statistics over runs;
 //! * [`map`], [`link`], [`energy`], [`pathloss`]: maps over the area, the MIMO link studies,
 //!   the power model at one speed, one path-loss evaluation;
-//! * [`mdp_file`]: a finite MDP given as data, solved or learned.
+//! * [`mdp_file`]: a finite MDP given as data, solved or learned;
+//! * [`multi`]: several UAVs, their exact joint optimum and learners (docs/model.md §12).
 
 pub mod energy;
 pub mod error;
@@ -25,6 +26,7 @@ pub mod link;
 pub mod map;
 pub mod mdp_file;
 pub mod method;
+pub mod multi;
 pub mod pathloss;
 pub mod policy;
 pub mod rng;

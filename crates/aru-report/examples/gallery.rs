@@ -108,6 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         label: "B (landing)".into(),
                     },
                 ],
+                paths: vec![],
                 zones: vec![],
             },
         };

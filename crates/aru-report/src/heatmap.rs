@@ -102,12 +102,13 @@ impl Symbols {
         &self,
         area: &DrawingArea<DB, CT>,
         at: CT::From,
+        color: RGBColor,
     ) -> Result<(), ReportError> {
         let r = self.start_r;
         area.draw(
             &(EmptyElement::at(at)
                 + Circle::new((0, 0), r, WHITE.filled())
-                + Circle::new((0, 0), r, PATH_COLOR.stroke_width(self.thick))),
+                + Circle::new((0, 0), r, color.stroke_width(self.thick))),
         )
         .map_err(draw_err)
     }
@@ -117,11 +118,12 @@ impl Symbols {
         &self,
         area: &DrawingArea<DB, CT>,
         at: CT::From,
+        color: RGBColor,
     ) -> Result<(), ReportError> {
         let q = self.end_q;
         area.draw(
             &(EmptyElement::at(at)
-                + Rectangle::new([(-q, -q), (q, q)], PATH_COLOR.filled())
+                + Rectangle::new([(-q, -q), (q, q)], color.filled())
                 + Rectangle::new([(-q, -q), (q, q)], WHITE.stroke_width(self.lw))),
         )
         .map_err(draw_err)
@@ -275,6 +277,9 @@ impl<'m, 'a> Prepared<'m, 'a> {
         check_points("clusters_m", &o.clusters_m)?;
         check_points("towers_m", &o.towers_m)?;
         check_points("path_m", &o.path_m)?;
+        for p in &o.paths {
+            check_points("paths", &p.points_m)?;
+        }
         for (i, z) in o.zones.iter().enumerate() {
             if z.ring_m
                 .iter()
@@ -304,6 +309,7 @@ impl<'m, 'a> Prepared<'m, 'a> {
             .iter()
             .chain(&o.towers_m)
             .chain(&o.path_m)
+            .chain(o.paths.iter().flat_map(|p| &p.points_m))
             .copied()
             .chain(o.markers.iter().map(|m| m.xy_m));
         let (mut x0, mut x1) = (ex[0], ex[ex.len() - 1]);
@@ -736,28 +742,55 @@ impl Prepared<'_, '_> {
         area: &PlotArea<DB>,
         sz: &Sizes,
     ) -> Result<(), ReportError> {
+        let o = &self.map.overlays;
+        self.draw_one_path(area, sz, &o.path_m, PATH_COLOR, false)?;
+        for p in &o.paths {
+            let [r, g, b] = p.rgb;
+            self.draw_one_path(area, sz, &p.points_m, RGBColor(r, g, b), true)?;
+        }
+        Ok(())
+    }
+
+    fn draw_one_path<DB: DrawingBackend>(
+        &self,
+        area: &PlotArea<DB>,
+        sz: &Sizes,
+        path: &[[f64; 2]],
+        path_color: RGBColor,
+        segments: bool,
+    ) -> Result<(), ReportError> {
         let lw = Symbols::new(sz).lw;
-        let path = &self.map.overlays.path_m;
         if path.is_empty() {
             return Ok(());
         }
         let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[0], p[1])).collect();
         let thick = 2 * lw + 1;
-        area.draw(&PathElement::new(
-            pts.clone(),
-            WHITE.mix(0.9).stroke_width(thick + 2 * lw),
-        ))
-        .map_err(draw_err)?;
-        area.draw(&PathElement::new(
-            pts.clone(),
-            PATH_COLOR.stroke_width(thick),
-        ))
-        .map_err(draw_err)?;
+        // A path that turns back on itself (out and back along the same cells) loses
+        // segments when stroked wide as one polyline: it is stroked segment by segment.
+        let pieces: Vec<Vec<(f64, f64)>> = if segments {
+            pts.windows(2).map(|w| w.to_vec()).collect()
+        } else {
+            vec![pts.clone()]
+        };
+        for piece in &pieces {
+            area.draw(&PathElement::new(
+                piece.clone(),
+                WHITE.mix(0.9).stroke_width(thick + 2 * lw),
+            ))
+            .map_err(draw_err)?;
+        }
+        for piece in &pieces {
+            area.draw(&PathElement::new(
+                piece.clone(),
+                path_color.stroke_width(thick),
+            ))
+            .map_err(draw_err)?;
+        }
         // Dots at the visited cells (when they are not too dense to read).
         if pts.len() <= 400 {
             for &p in &pts {
                 let e =
-                    EmptyElement::at(p) + Circle::new((0, 0), (lw + 2) as i32, PATH_COLOR.filled());
+                    EmptyElement::at(p) + Circle::new((0, 0), (lw + 2) as i32, path_color.filled());
                 area.draw(&e).map_err(draw_err)?;
             }
         }
@@ -797,7 +830,7 @@ impl Prepared<'_, '_> {
                         (-dy * a - dx * a * 0.8) as i32,
                     );
                     let e = EmptyElement::at(at)
-                        + Polygon::new(vec![tip, l1, l2], PATH_COLOR.filled())
+                        + Polygon::new(vec![tip, l1, l2], path_color.filled())
                         + PathElement::new(vec![tip, l1, l2, tip], WHITE.stroke_width(1));
                     area.draw(&e).map_err(draw_err)?;
                     next += spacing;
@@ -807,8 +840,8 @@ impl Prepared<'_, '_> {
         }
         // Start: ring; end: square.
         let sym = Symbols::new(sz);
-        sym.start(area, pts[0])?;
-        sym.end(area, pts[pts.len() - 1])?;
+        sym.start(area, pts[0], path_color)?;
+        sym.end(area, pts[pts.len() - 1], path_color)?;
         Ok(())
     }
 
@@ -834,6 +867,11 @@ impl Prepared<'_, '_> {
         }
         if !o.path_m.is_empty() {
             legend.push(("trajectory", 3));
+        }
+        for (i, p) in o.paths.iter().enumerate().take(100) {
+            legend.push((p.label.as_str(), 100 + i as u8));
+        }
+        if !o.path_m.is_empty() || !o.paths.is_empty() {
             legend.push(("start", 4));
             legend.push(("end", 5));
         }
@@ -952,8 +990,21 @@ impl Prepared<'_, '_> {
                         )),
                     )
                     .map_err(draw_err),
-                4 => sym.start(side, c),
-                5 => sym.end(side, c),
+                4 => sym.start(side, c, PATH_COLOR),
+                5 => sym.end(side, c, PATH_COLOR),
+                k if k >= 100 => {
+                    let [r, g, b] = o.paths[usize::from(k - 100)].rgb;
+                    side.draw(
+                        &(e + PathElement::new(
+                            vec![(-hw, 0), (hw, 0)],
+                            WHITE.stroke_width(sym.thick + 2 * lw),
+                        ) + PathElement::new(
+                            vec![(-hw, 0), (hw, 0)],
+                            RGBColor(r, g, b).stroke_width(sym.thick),
+                        )),
+                    )
+                    .map_err(draw_err)
+                }
                 7 => side
                     .draw(
                         &(e + Rectangle::new(

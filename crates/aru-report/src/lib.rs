@@ -97,9 +97,23 @@ pub struct Overlays {
     pub path_m: Vec<[f64; 2]>,
     /// Labelled markers.
     pub markers: Vec<Marker>,
+    /// More trajectories (several UAVs), each in its own colour with its own legend entry,
+    /// drawn like `path_m`.
+    pub paths: Vec<ColouredPath>,
     /// Polygons of a scene file: buildings (grey, darker = taller), no-fly zones (red), the
     /// flyable area's outline; drawn under the other overlays.
     pub zones: Vec<Zone>,
+}
+
+/// A trajectory in a colour of its own, with its legend label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColouredPath {
+    /// The polyline `[x_m, y_m]`.
+    pub points_m: Vec<[f64; 2]>,
+    /// Its colour, RGB.
+    pub rgb: [u8; 3],
+    /// Its legend entry.
+    pub label: String,
 }
 
 /// A polygon drawn over a heat map.

@@ -91,6 +91,7 @@ fn full_overlays() -> Overlays {
                 label: "B".into(),
             },
         ],
+        paths: vec![],
         zones: vec![
             aru_report::Zone {
                 ring_m: vec![

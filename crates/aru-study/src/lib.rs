@@ -13,6 +13,7 @@
 //!   exact optimum (`aru scenario`, and a section of `aru reproduce`);
 //! * [`figures`]: the figures the commands and the Python `render()` share;
 //! * [`params`]: `[reproduce]`, the study's settings (outside the run configuration).
+//! * [`multi`]: several UAVs on a shipped scene against their exact joint optimum (`aru multi`).
 //!
 //! This crate does no file or terminal I/O.
 
@@ -21,6 +22,7 @@ pub mod claims;
 pub mod error;
 pub mod figures;
 pub mod link_figures;
+pub mod multi;
 pub mod params;
 pub mod parts;
 pub mod present;

@@ -599,7 +599,12 @@ impl MultiMission {
     }
 
     /// Each UAV's legal actions at `codes` as a list (a landed UAV: `[0]`), into `out`.
-    fn action_lists(&self, codes: &[usize; MAX_UAVS], out: &mut [[usize; 5]; MAX_UAVS], len: &mut [usize; MAX_UAVS]) {
+    fn action_lists(
+        &self,
+        codes: &[usize; MAX_UAVS],
+        out: &mut [[usize; 5]; MAX_UAVS],
+        len: &mut [usize; MAX_UAVS],
+    ) {
         for i in 0..self.uavs {
             len[i] = 0;
             if !self.airborne(codes, i) {

@@ -66,10 +66,38 @@ fn brute(w: &MultiMission) -> f64 {
 #[test]
 fn joint_optimum_equals_brute_force_on_tiny_cases() {
     let cases: Vec<(bool, InvalidMoves, usize, f64, &str, [[i64; 2]; 2])> = vec![
-        (false, InvalidMoves::Masked, 1, 0.0, "min-rate", [[0, 0], [2, 0]]),
-        (true, InvalidMoves::Masked, 1, 20.0, "sum-rate", [[0, 0], [2, 2]]),
-        (false, InvalidMoves::Bump, 2, 5.0, "min-rate", [[1, 1], [2, 2]]),
-        (true, InvalidMoves::Masked, 2, 1.0, "mean-rate", [[2, 0], [0, 0]]),
+        (
+            false,
+            InvalidMoves::Masked,
+            1,
+            0.0,
+            "min-rate",
+            [[0, 0], [2, 0]],
+        ),
+        (
+            true,
+            InvalidMoves::Masked,
+            1,
+            20.0,
+            "sum-rate",
+            [[0, 0], [2, 2]],
+        ),
+        (
+            false,
+            InvalidMoves::Bump,
+            2,
+            5.0,
+            "min-rate",
+            [[1, 1], [2, 2]],
+        ),
+        (
+            true,
+            InvalidMoves::Masked,
+            2,
+            1.0,
+            "mean-rate",
+            [[2, 0], [0, 0]],
+        ),
     ];
     for (hover, invalid, sep, cost, metric, landings) in cases {
         let m = mission(|p| {
@@ -125,7 +153,11 @@ fn three_uavs_equal_brute_force() {
     });
     let opt = w.joint_optimum();
     let b = brute(&w);
-    assert!((opt.value - b).abs() <= 1e-9 * b.abs().max(1.0), "{} {b}", opt.value);
+    assert!(
+        (opt.value - b).abs() <= 1e-9 * b.abs().max(1.0),
+        "{} {b}",
+        opt.value
+    );
 }
 
 #[test]
@@ -283,20 +315,26 @@ fn keys_that_do_not_fit_are_named() {
     // cfoh's multiplicative factors are a single UAV's.
     let m = mission(|p| p.early_factor_per_move_left = -1.0);
     let p: MultiParams = support::section("multi");
-    let errs = MultiMission::new(&m, &MultiParams {
-        starts: vec![[0, 0], [2, 0]],
-        landings: vec![[0, 0], [2, 0]],
-        ..p
-    })
+    let errs = MultiMission::new(
+        &m,
+        &MultiParams {
+            starts: vec![[0, 0], [2, 0]],
+            landings: vec![[0, 0], [2, 0]],
+            ..p
+        },
+    )
     .unwrap_err();
     assert_eq!(errs[0].field, "mission.early_factor_per_move_left");
     // Out of reach within the budget.
     let m = mission(|p| p.budget_moves = 1);
-    let errs = MultiMission::new(&m, &MultiParams {
-        starts: vec![[0, 0], [2, 0]],
-        landings: vec![[0, 0], [0, 2]],
-        ..support::section("multi")
-    })
+    let errs = MultiMission::new(
+        &m,
+        &MultiParams {
+            starts: vec![[0, 0], [2, 0]],
+            landings: vec![[0, 0], [0, 2]],
+            ..support::section("multi")
+        },
+    )
     .unwrap_err();
     assert!(errs[0].message.contains("4 moves"), "{errs:?}");
     let _ = EAST;

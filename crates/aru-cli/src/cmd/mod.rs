@@ -6,6 +6,7 @@ pub mod eval;
 pub mod link;
 pub mod map;
 pub mod mdp;
+pub mod multi;
 pub mod pathloss;
 pub mod reproduce;
 pub mod scenario;

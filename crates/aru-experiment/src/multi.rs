@@ -1,0 +1,568 @@
+//! Several UAVs (docs/model.md §12): the team of a configuration, the joint optimum with its
+//! memory and time estimated and refused beyond the limit, and the two learners, independent
+//! Q-learning (each UAV its own table over its own cell and the moves made: the common,
+//! non-stationary baseline) and joint-action Q-learning over the joint state (where its table
+//! fits), with their per-episode returns, greedy evaluation curves and gaps to the optimum.
+//!
+//! Both learners are undiscounted (the moves made are in the state, the flight is finite),
+//! epsilon-greedy over the legal actions with epsilon decayed linearly over the episodes, and
+//! break ties by the lowest action (in the greedy flight too). An independent learner's flight
+//! ends for it when its UAV lands: its last target is the team reward of that move.
+
+use crate::error::ExperimentError;
+use crate::limits::MemoryEstimate;
+use crate::rng::{Stream, stream_rng};
+use aru_config::Valid;
+use aru_uav::mission::Mission;
+use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams};
+use rand::{Rng, RngExt};
+use serde::Serialize;
+
+/// Joint moves the exact optimum may evaluate: about 50 ns each measured on this code (one
+/// outcome with its association over the users), so about 100 s of one core.
+pub const MAX_JOINT_EVALUATIONS: u64 = 2_000_000_000;
+
+/// Nanoseconds per joint move evaluated, for the time estimate (measured, rounded up).
+pub const NS_PER_JOINT_EVALUATION: u64 = 50;
+
+/// The team of a checked configuration and its `[multi]`, over the scene the configuration
+/// builds: the single-UAV mission whose tables it flies, and the team.
+pub fn team(valid: &Valid, params: &MultiParams) -> Result<MultiMission, ExperimentError> {
+    let scene = crate::scene::build_scene(valid)?;
+    let mission = Mission::new(&scene, &valid.mission_spec()).map_err(|source| {
+        ExperimentError::Scenario {
+            scenario: "mission",
+            source,
+        }
+    })?;
+    team_of(&mission, params)
+}
+
+/// The team of `params` over `mission`; a key that does not fit is named.
+pub fn team_of(mission: &Mission, params: &MultiParams) -> Result<MultiMission, ExperimentError> {
+    MultiMission::new(mission, params).map_err(|errors| {
+        let e = &errors[0];
+        ExperimentError::Param {
+            name: format!("{}:", e.field),
+            message: e.message.clone(),
+            hint: (errors.len() > 1).then(|| {
+                errors[1..]
+                    .iter()
+                    .map(|e| format!("{}: {}", e.field, e.message))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            }),
+        }
+    })
+}
+
+/// The memory of the joint optimum (its value table).
+pub fn joint_optimum_memory(team: &MultiMission) -> MemoryEstimate {
+    let s = team.joint_size();
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!(
+            "the joint optimum's values ({} joint states x 8 B)",
+            s.states
+        ),
+        s.value_bytes,
+    );
+    e
+}
+
+/// The memory of joint-action Q-learning (its table over joint states and joint actions).
+pub fn joint_q_memory(team: &MultiMission) -> MemoryEstimate {
+    let s = team.joint_size();
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!(
+            "the joint Q table ({} joint states x {} joint actions x 8 B)",
+            s.states, s.joint_actions
+        ),
+        s.states.saturating_mul(s.joint_actions).saturating_mul(8),
+    );
+    e
+}
+
+/// The joint optimum, refused before any work when its value table exceeds `limit_bytes`
+/// or its joint moves exceed [`MAX_JOINT_EVALUATIONS`] (the messages give the estimates).
+pub fn joint_optimum(
+    team: &MultiMission,
+    limit_bytes: u64,
+) -> Result<JointOptimum, ExperimentError> {
+    check_joint(team, limit_bytes)?;
+    Ok(team.joint_optimum())
+}
+
+/// `Ok` when the joint optimum fits the memory limit and the time limit.
+pub fn check_joint(team: &MultiMission, limit_bytes: u64) -> Result<(), ExperimentError> {
+    let s = team.joint_size();
+    let hint = Some(
+        "fewer UAVs (multi.uavs), fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)"
+            .to_string(),
+    );
+    if let Err(m) = joint_optimum_memory(team).check(limit_bytes) {
+        return Err(ExperimentError::Param {
+            name: "the joint optimum".into(),
+            message: m,
+            hint,
+        });
+    }
+    if s.evaluations > MAX_JOINT_EVALUATIONS {
+        return Err(ExperimentError::Param {
+            name: "the joint optimum".into(),
+            message: format!(
+                "would evaluate up to {} joint moves ({} joint states x {} joint actions, about {} s); the limit is {MAX_JOINT_EVALUATIONS} (about {} s)",
+                s.evaluations,
+                s.states,
+                s.joint_actions,
+                s.evaluations / 1_000_000_000 * NS_PER_JOINT_EVALUATION,
+                MAX_JOINT_EVALUATIONS / 1_000_000_000 * NS_PER_JOINT_EVALUATION
+            ),
+            hint,
+        });
+    }
+    Ok(())
+}
+
+/// The learners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Learner {
+    /// Each UAV its own Q table over (its cell, moves made).
+    IndependentQ,
+    /// One Q table over (joint state, joint action).
+    JointQ,
+}
+
+impl Learner {
+    /// The name, as printed.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::IndependentQ => "independent-q",
+            Self::JointQ => "joint-q",
+        }
+    }
+}
+
+/// One learner's run.
+#[derive(Debug, Clone, Serialize)]
+pub struct LearnerRun {
+    /// Which.
+    pub learner: Learner,
+    /// The seed.
+    pub seed: u64,
+    /// The return of every episode (exploring; written as a CSV table, not in JSON).
+    #[serde(skip_serializing)]
+    pub episode_returns: Vec<f64>,
+    /// `(episodes done, greedy return)` every `eval_every` episodes and at the end.
+    pub greedy_curve: Vec<(usize, f64)>,
+    /// The final greedy flight's return.
+    pub greedy_return: f64,
+    /// The final greedy flight's joint actions.
+    pub greedy_actions: Vec<[usize; MAX_UAVS]>,
+    /// Joint moves resolved by sending a UAV back, in the final greedy flight.
+    pub greedy_conflicts: usize,
+}
+
+fn epsilon(p: &MultiParams, episode: usize) -> f64 {
+    let f = if p.episodes > 1 {
+        episode as f64 / (p.episodes - 1) as f64
+    } else {
+        1.0
+    };
+    p.epsilon_start + (p.epsilon_final - p.epsilon_start) * f
+}
+
+/// The lowest legal action of `mask` with the largest `q`, or a uniformly random legal one
+/// with probability `eps`.
+#[inline]
+fn choose<R: Rng + ?Sized>(q: &[f64], mask: u64, eps: f64, rng: &mut R) -> usize {
+    if eps > 0.0 && rng.random::<f64>() < eps {
+        let n = mask.count_ones();
+        let mut k = rng.random_range(0..n);
+        for a in 0..64 {
+            if mask >> a & 1 == 1 {
+                if k == 0 {
+                    return a;
+                }
+                k -= 1;
+            }
+        }
+    }
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (a, &v) in q.iter().enumerate() {
+        if mask >> a & 1 == 1 && v > best.0 {
+            best = (v, a);
+        }
+    }
+    best.1
+}
+
+#[inline]
+fn max_legal(q: &[f64], mask: u64) -> f64 {
+    q.iter()
+        .enumerate()
+        .filter(|(a, _)| mask >> a & 1 == 1)
+        .fold(f64::NEG_INFINITY, |m, (_, &v)| m.max(v))
+}
+
+/// Independent Q-learning: `uavs` tables over `(t, own cell)`, one episode after another.
+pub fn independent_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
+    let (k, n, na, t_max) = (team.uavs(), team.cells(), team.num_actions(), team.budget());
+    let per = (t_max + 1) * n * na;
+    let mut q = vec![p.q_init; k * per];
+    let idx = |i: usize, t: usize, c: usize| i * per + (t * n + c) * na;
+    let mut rng = stream_rng(seed, Stream::Learning);
+    let mut env = team.clone();
+    let mut returns = Vec::with_capacity(p.episodes);
+    let mut curve = Vec::new();
+    let greedy = |q: &[f64]| -> Vec<[usize; MAX_UAVS]> {
+        let mut w = team.clone();
+        let mut codes = w.reset();
+        let mut acts = Vec::new();
+        let mut unused = stream_rng(0, Stream::Evaluation);
+        while !w.is_done() {
+            let mut a = [0usize; MAX_UAVS];
+            for (i, ai) in a.iter_mut().enumerate().take(k) {
+                if w.airborne(&codes, i) {
+                    let o = idx(i, w.steps(), codes[i]);
+                    *ai = choose(&q[o..o + na], w.legal_at(codes[i]), 0.0, &mut unused);
+                }
+            }
+            acts.push(a);
+            codes = w.step(&a).expect("a flight in progress").codes;
+        }
+        acts
+    };
+    for e in 0..p.episodes {
+        let eps = epsilon(p, e);
+        let mut codes = env.reset();
+        let mut g = 0.0;
+        while !env.is_done() {
+            let t = env.steps();
+            let mut a = [0usize; MAX_UAVS];
+            for (i, ai) in a.iter_mut().enumerate().take(k) {
+                if env.airborne(&codes, i) {
+                    let o = idx(i, t, codes[i]);
+                    *ai = choose(&q[o..o + na], env.legal_at(codes[i]), eps, &mut rng);
+                }
+            }
+            let out = env.step(&a).expect("a flight in progress");
+            g += out.reward;
+            for i in 0..k {
+                if !env.airborne(&codes, i) {
+                    continue;
+                }
+                let target = if out.end || !env.airborne(&out.codes, i) {
+                    out.reward
+                } else {
+                    let o2 = idx(i, t + 1, out.codes[i]);
+                    out.reward + max_legal(&q[o2..o2 + na], env.legal_at(out.codes[i]))
+                };
+                let cell = &mut q[idx(i, t, codes[i]) + a[i]];
+                *cell += p.alpha * (target - *cell);
+            }
+            codes = out.codes;
+        }
+        returns.push(g);
+        if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
+            curve.push((e + 1, team.fly_actions(&greedy(&q)).0));
+        }
+    }
+    finish(
+        team,
+        Learner::IndependentQ,
+        seed,
+        returns,
+        curve,
+        greedy(&q),
+    )
+}
+
+fn finish(
+    team: &MultiMission,
+    learner: Learner,
+    seed: u64,
+    episode_returns: Vec<f64>,
+    greedy_curve: Vec<(usize, f64)>,
+    greedy_actions: Vec<[usize; MAX_UAVS]>,
+) -> LearnerRun {
+    let mut w = team.clone();
+    let mut conflicts = 0;
+    let mut g = 0.0;
+    w.reset();
+    for a in &greedy_actions {
+        let o = w.step(a).expect("a flight in progress");
+        g += o.reward;
+        conflicts += o.conflicts;
+    }
+    LearnerRun {
+        learner,
+        seed,
+        episode_returns,
+        greedy_curve,
+        greedy_return: g,
+        greedy_actions,
+        greedy_conflicts: conflicts,
+    }
+}
+
+/// The joint action index `sum_i a_i A^i` and back.
+fn joint_action_index(a: &[usize; MAX_UAVS], k: usize, na: usize) -> usize {
+    (0..k).rev().fold(0, |s, i| s * na + a[i])
+}
+
+/// The legal joint actions at `codes` as a bit set over joint action indices (a landed UAV
+/// takes action 0), into `out` (cleared first).
+fn joint_mask(team: &MultiMission, codes: &[usize; MAX_UAVS], out: &mut [bool]) {
+    let (k, na) = (team.uavs(), team.num_actions());
+    for (j, slot) in out.iter_mut().enumerate() {
+        let mut r = j;
+        let mut ok = true;
+        for i in 0..k {
+            let a = r % na;
+            r /= na;
+            ok &= if team.airborne(codes, i) {
+                team.legal_at(codes[i]) >> a & 1 == 1
+            } else {
+                a == 0
+            };
+        }
+        *slot = ok;
+    }
+}
+
+fn actions_of(j: usize, k: usize, na: usize) -> [usize; MAX_UAVS] {
+    let mut a = [0usize; MAX_UAVS];
+    let mut r = j;
+    for ai in a.iter_mut().take(k) {
+        *ai = r % na;
+        r /= na;
+    }
+    a
+}
+
+/// Joint-action Q-learning: one table over (joint state, joint action). The caller checks
+/// [`joint_q_memory`] first.
+pub fn joint_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
+    let (k, na) = (team.uavs(), team.num_actions());
+    let ja = na.pow(k as u32);
+    let states = team.num_states() - 1;
+    let mut q = vec![p.q_init; states * ja];
+    let mut rng = stream_rng(seed, Stream::Learning);
+    let mut env = team.clone();
+    let mut mask = vec![false; ja];
+    let mut mask2 = vec![false; ja];
+    let mut returns = Vec::with_capacity(p.episodes);
+    let mut curve = Vec::new();
+    let pick = |q: &[f64], mask: &[bool], eps: f64, rng: &mut crate::rng::ExpRng| -> usize {
+        if eps > 0.0 && rng.random::<f64>() < eps {
+            let n = mask.iter().filter(|&&m| m).count();
+            let mut r = rng.random_range(0..n);
+            for (j, &m) in mask.iter().enumerate() {
+                if m {
+                    if r == 0 {
+                        return j;
+                    }
+                    r -= 1;
+                }
+            }
+        }
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (j, (&v, &m)) in q.iter().zip(mask).enumerate() {
+            if m && v > best.0 {
+                best = (v, j);
+            }
+        }
+        best.1
+    };
+    let greedy = |q: &[f64], mask: &mut [bool]| -> Vec<[usize; MAX_UAVS]> {
+        let mut w = team.clone();
+        let mut codes = w.reset();
+        let mut acts = Vec::new();
+        let mut dummy = stream_rng(0, Stream::Evaluation);
+        while !w.is_done() {
+            joint_mask(team, &codes, mask);
+            let s = w.state();
+            let j = pick(&q[s * ja..(s + 1) * ja], mask, 0.0, &mut dummy);
+            let a = actions_of(j, k, na);
+            acts.push(a);
+            codes = w.step(&a).expect("a flight in progress").codes;
+        }
+        acts
+    };
+    for e in 0..p.episodes {
+        let eps = epsilon(p, e);
+        let mut codes = env.reset();
+        let mut g = 0.0;
+        while !env.is_done() {
+            let s = env.state();
+            joint_mask(team, &codes, &mut mask);
+            let j = pick(&q[s * ja..(s + 1) * ja], &mask, eps, &mut rng);
+            let a = actions_of(j, k, na);
+            debug_assert_eq!(joint_action_index(&a, k, na), j);
+            let out = env.step(&a).expect("a flight in progress");
+            g += out.reward;
+            let target = if out.end {
+                out.reward
+            } else {
+                let s2 = env.state();
+                joint_mask(team, &out.codes, &mut mask2);
+                out.reward
+                    + q[s2 * ja..(s2 + 1) * ja]
+                        .iter()
+                        .zip(&mask2)
+                        .filter(|(_, m)| **m)
+                        .fold(f64::NEG_INFINITY, |m, (&v, _)| m.max(v))
+            };
+            let cell = &mut q[s * ja + j];
+            *cell += p.alpha * (target - *cell);
+            codes = out.codes;
+        }
+        returns.push(g);
+        if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
+            curve.push((e + 1, team.fly_actions(&greedy(&q, &mut mask2)).0));
+        }
+    }
+    let acts = greedy(&q, &mut mask2);
+    finish(team, Learner::JointQ, seed, returns, curve, acts)
+}
+
+/// One team's study: the joint optimum, each UAV alone, and the learners over seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct TeamStudy {
+    /// UAVs.
+    pub uavs: usize,
+    /// Cells along x and y.
+    pub cells: [usize; 2],
+    /// The budget in moves.
+    pub budget_moves: usize,
+    /// The joint optimum's return.
+    pub optimum: f64,
+    /// Its joint actions.
+    pub optimal_actions: Vec<[usize; MAX_UAVS]>,
+    /// Every UAV's cells along the optimal flight (`[ix, iy]`), the start first.
+    pub optimal_cells: Vec<Vec<[usize; 2]>>,
+    /// Joint states of the backward induction.
+    pub joint_states: u64,
+    /// Joint moves it evaluated.
+    pub joint_evaluations: u64,
+    /// Its wall time, s (not a result: varies run to run).
+    pub optimum_wall_time_s: f64,
+    /// The optimum of each UAV flying alone (its start and landing, the same users).
+    pub alone: Vec<f64>,
+    /// The learners' runs.
+    pub runs: Vec<LearnerRun>,
+    /// Why a learner did not run (its table beyond the memory limit), by learner.
+    pub skipped: Vec<(Learner, String)>,
+}
+
+impl TeamStudy {
+    /// The mean final greedy return of a learner over its seeds and its gap to the optimum
+    /// (`None` when it did not run).
+    pub fn learner_mean(&self, l: Learner) -> Option<(f64, f64)> {
+        let g: Vec<f64> = self
+            .runs
+            .iter()
+            .filter(|r| r.learner == l)
+            .map(|r| r.greedy_return)
+            .collect();
+        if g.is_empty() {
+            return None;
+        }
+        let m = g.iter().sum::<f64>() / g.len() as f64;
+        Some((m, self.optimum - m))
+    }
+}
+
+/// The study of one team: the joint optimum (refused beyond `limit_bytes` or the time limit),
+/// each UAV alone, and `learners` over `params.seeds` seeds from `seed` (joint-action
+/// Q-learning skipped, with the reason, when its table exceeds the limit).
+pub fn study_team(
+    team: &MultiMission,
+    params: &MultiParams,
+    learners: &[Learner],
+    seed: u64,
+    limit_bytes: u64,
+) -> Result<TeamStudy, ExperimentError> {
+    let clock = std::time::Instant::now();
+    let opt = joint_optimum(team, limit_bytes)?;
+    let wall = clock.elapsed().as_secs_f64();
+    let nx = team.shape().0;
+    let optimal_cells = team
+        .cells_along(&opt.codes)
+        .into_iter()
+        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
+        .collect();
+    let alone = (0..team.uavs())
+        .map(|i| team.alone(i).joint_optimum().value)
+        .collect();
+    let mut skipped = Vec::new();
+    let mut jobs: Vec<(Learner, u64)> = Vec::new();
+    for &l in learners {
+        if l == Learner::JointQ
+            && let Err(m) = joint_q_memory(team).check(limit_bytes)
+        {
+            skipped.push((l, m));
+            continue;
+        }
+        for s in 0..params.seeds as u64 {
+            jobs.push((l, seed + s));
+        }
+    }
+    use rayon::prelude::*;
+    let runs = jobs
+        .par_iter()
+        .map(|&(l, s)| match l {
+            Learner::IndependentQ => independent_q(team, params, s),
+            Learner::JointQ => joint_q(team, params, s),
+        })
+        .collect();
+    Ok(TeamStudy {
+        uavs: team.uavs(),
+        cells: [team.shape().0, team.shape().1],
+        budget_moves: team.budget(),
+        optimum: opt.value,
+        optimal_actions: opt.actions,
+        optimal_cells,
+        joint_states: opt.states,
+        joint_evaluations: opt.evaluations,
+        optimum_wall_time_s: wall,
+        alone,
+        runs,
+        skipped,
+    })
+}
+
+/// The team of `params` on a smaller grid of the same scene: `cells` per side, `budget`
+/// moves, the first `uavs` of the south-west cells `[0, 0], [1, 0], [0, 1], [1, 1]` as starts
+/// and landings (for the gap-against-N study).
+pub fn small_team(
+    valid: &Valid,
+    params: &MultiParams,
+    cells: usize,
+    budget: usize,
+    uavs: usize,
+) -> Result<(MultiMission, MultiParams), ExperimentError> {
+    let scene = crate::scene::build_scene(valid)?;
+    let mut spec = valid.mission_spec();
+    spec.params.cells_x = cells;
+    spec.params.cells_y = cells;
+    spec.params.budget_moves = budget;
+    spec.params.budget_j = 0.0;
+    spec.start = [0, 0];
+    spec.landing = [0, 0];
+    let mission = Mission::new(&scene, &spec).map_err(|source| ExperimentError::Scenario {
+        scenario: "mission",
+        source,
+    })?;
+    let corners: [[i64; 2]; 4] = [[0, 0], [1, 0], [0, 1], [1, 1]];
+    let p = MultiParams {
+        uavs,
+        starts: corners[..uavs].to_vec(),
+        landings: corners[..uavs].to_vec(),
+        ..params.clone()
+    };
+    Ok((team_of(&mission, &p)?, p))
+}

@@ -1,0 +1,355 @@
+//! `aru multi`: two UAVs (or more) on a shipped scene where splitting the users between them
+//! matters (`examples/scenes/twosites.{toml,geojson}`, embedded), held against their exact
+//! joint optimum: the optimum and its joint path, each learner's gap, each UAV alone (what the
+//! second UAV buys), and how the independent learners' gap grows with the number of UAVs on a
+//! smaller grid of the same scene. The figures: the joint trajectories over the rate map (one
+//! colour per UAV) and the learners' greedy curves against the optimum.
+
+use crate::error::StudyError;
+use crate::figures::{chart, scene_overlays};
+use crate::render::{OutFile, json_bytes};
+use aru_config::Builder;
+use aru_experiment::World;
+use aru_experiment::map::scenario_map;
+use aru_experiment::multi::{Learner, TeamStudy, small_team, study_team, team};
+use aru_report::{ColouredPath, Figure, Heatmap, Series};
+use aru_uav::mission::Mission;
+use aru_uav::multi::{MultiMission, MultiParams};
+use serde::Serialize;
+
+/// `examples/scenes/twosites.toml`, embedded.
+pub const TWOSITES_TOML: &str = include_str!("../../../examples/scenes/twosites.toml");
+/// `examples/scenes/twosites.geojson`, embedded.
+pub const TWOSITES_GEOJSON: &str = include_str!("../../../examples/scenes/twosites.geojson");
+
+/// UAV colours (Okabe-Ito blue, orange, bluish green, reddish purple).
+pub const UAV_RGB: [[u8; 3]; 4] = [[0, 114, 178], [230, 159, 0], [0, 158, 115], [204, 121, 167]];
+
+/// The shipped scene's layers with `sets` over them.
+pub fn shipped_builder(sets: &[String]) -> Builder {
+    let mut b = Builder::new();
+    b.file("twosites (built in)", TWOSITES_TOML);
+    for s in sets {
+        b.set_arg(s);
+    }
+    b.scene_file_bytes("twosites.geojson", TWOSITES_GEOJSON.as_bytes().to_vec());
+    b
+}
+
+/// One row of the gap-against-N study.
+#[derive(Debug, Clone, Serialize)]
+pub struct GapRow {
+    /// UAVs.
+    pub uavs: usize,
+    /// Cells per side.
+    pub cells: usize,
+    /// Budget in moves.
+    pub budget_moves: usize,
+    /// The joint optimum.
+    pub optimum: f64,
+    /// Independent Q-learning's mean final greedy return over the seeds.
+    pub independent_q: f64,
+    /// Its gap to the optimum.
+    pub gap: f64,
+    /// The gap as a percentage of |optimum|.
+    pub gap_percent: f64,
+    /// Joint-action Q-learning's mean, where it ran.
+    pub joint_q: Option<f64>,
+}
+
+/// What `aru multi` computed.
+#[derive(Debug, Clone, Serialize)]
+pub struct MultiRun {
+    /// The configuration's name.
+    pub name: String,
+    /// `[multi]` as run.
+    pub params: MultiParams,
+    /// The team on the configured scene.
+    pub main: TeamStudy,
+    /// The gap against the number of UAVs on a smaller grid.
+    pub gap_by_uavs: Vec<GapRow>,
+    /// The independent learners' seeds are `seed..seed + seeds`.
+    pub seed: u64,
+    /// The team flown (for the figures).
+    #[serde(skip)]
+    pub team: Option<MultiMission>,
+    #[serde(skip)]
+    world: Option<World>,
+    #[serde(skip)]
+    altitude_m: f64,
+}
+
+/// The gap study's grid: cells per side and budget, and its UAV counts.
+pub const GAP_GRID: (usize, usize) = (5, 12);
+/// UAV counts of the gap study.
+pub const GAP_UAVS: [usize; 2] = [2, 3];
+
+/// Runs `aru multi` on `builder`'s configuration: `quick` runs a quarter of the episodes with
+/// two seeds. `limit_bytes` bounds the joint optimum and the joint Q table (a learner beyond
+/// it is skipped with the reason; the optimum beyond it is refused).
+pub fn run(
+    name: &str,
+    builder: &Builder,
+    quick: bool,
+    limit_bytes: u64,
+) -> Result<MultiRun, StudyError> {
+    let valid = builder.build()?;
+    let mut params = builder.section::<MultiParams>("multi")?;
+    if quick {
+        params.episodes = (params.episodes / 4).max(1);
+        params.seeds = params.seeds.min(2);
+        params.eval_every = params.eval_every.min(params.episodes);
+    }
+    let seed = valid.spec().rl.seed;
+    let t = team(&valid, &params)?;
+    let main = study_team(
+        &t,
+        &params,
+        &[Learner::IndependentQ, Learner::JointQ],
+        seed,
+        limit_bytes,
+    )?;
+    let mut gap_by_uavs = Vec::new();
+    for &n in &GAP_UAVS {
+        let (small, p) = small_team(&valid, &params, GAP_GRID.0, GAP_GRID.1, n)?;
+        let learners: &[Learner] = if n == 2 {
+            &[Learner::IndependentQ, Learner::JointQ]
+        } else {
+            &[Learner::IndependentQ]
+        };
+        let s = study_team(&small, &p, learners, seed, limit_bytes)?;
+        let (iq, gap) = s
+            .learner_mean(Learner::IndependentQ)
+            .unwrap_or((f64::NAN, f64::NAN));
+        gap_by_uavs.push(GapRow {
+            uavs: n,
+            cells: GAP_GRID.0,
+            budget_moves: GAP_GRID.1,
+            optimum: s.optimum,
+            independent_q: iq,
+            gap,
+            gap_percent: 100.0 * gap / s.optimum.abs(),
+            joint_q: s.learner_mean(Learner::JointQ).map(|m| m.0),
+        });
+    }
+    let world = World::Mission(Box::new(t.mission().clone()));
+    Ok(MultiRun {
+        name: name.to_string(),
+        params,
+        main,
+        gap_by_uavs,
+        seed,
+        team: Some(t),
+        world: Some(world),
+        altitude_m: valid.mission_spec().altitude_m,
+    })
+}
+
+/// The joint trajectories (cells `[ix, iy]` per UAV) over the single-UAV rate map of
+/// `mission`, one colour per UAV, the users and the zones: as a PNG/SVG figure.
+pub fn joint_trajectory_figure(
+    world: &World,
+    mission: &Mission,
+    altitude_m: f64,
+    title: &str,
+    cells: &[Vec<[usize; 2]>],
+) -> Result<Figure, StudyError> {
+    let (s, overlays, label) = joint_map(world, mission, altitude_m, cells);
+    aru_report::heatmap(&heatmap_of(title, &s, overlays, &label), 900, 800)
+        .map_err(StudyError::figure(title))
+}
+
+/// The same as pixels (Python's `render()`), `width_px x height_px`.
+pub fn joint_trajectory_rgb(
+    world: &World,
+    mission: &Mission,
+    title: &str,
+    cells: &[Vec<[usize; 2]>],
+    width_px: u32,
+    height_px: u32,
+) -> Result<aru_report::Rgb, StudyError> {
+    let altitude_m = mission.spec().altitude_m;
+    let (s, overlays, label) = joint_map(world, mission, altitude_m, cells);
+    aru_report::heatmap_rgb(
+        &heatmap_of(title, &s, overlays, &label),
+        width_px,
+        height_px,
+    )
+    .map_err(StudyError::figure(title))
+}
+
+fn heatmap_of<'a>(
+    title: &'a str,
+    s: &'a aru_experiment::map::Sampled,
+    overlays: aru_report::Overlays,
+    label: &'a str,
+) -> Heatmap<'a> {
+    Heatmap {
+        title,
+        x_label: "x (m)",
+        y_label: "y (m)",
+        colorbar_label: label,
+        xs: &s.xs,
+        ys: &s.ys,
+        values: &s.values,
+        overlays,
+    }
+}
+
+fn joint_map(
+    world: &World,
+    mission: &Mission,
+    altitude_m: f64,
+    cells: &[Vec<[usize; 2]>],
+) -> (aru_experiment::map::Sampled, aru_report::Overlays, String) {
+    use aru_uav::scenario::Scenario;
+    let scene = world.scene();
+    let res = (scene.layout.x_m.min(scene.layout.y_m) / 160.0).max(0.5);
+    let s = scenario_map(world, altitude_m, res);
+    let mut overlays = scene_overlays(scene);
+    let (nx, _) = mission.shape();
+    let centre = |c: [usize; 2]| {
+        let p = mission.cell_centre_m(c[1] * nx + c[0]);
+        [p[0], p[1]]
+    };
+    // A small offset per UAV so that paths along the same cells stay visible.
+    let (ex, ey) = world.cell_edges_m();
+    let cell_m = (ex[1] - ex[0]).min(ey[1] - ey[0]);
+    for (i, path) in cells.iter().enumerate() {
+        let off = (i as f64 - (cells.len() as f64 - 1.0) / 2.0) * 0.08 * cell_m;
+        // A hover repeats a cell: drawn once (a polyline with zero-length segments loses
+        // its turns when stroked wide).
+        let mut points_m: Vec<[f64; 2]> = Vec::with_capacity(path.len());
+        for &c in path {
+            let p = centre(c);
+            let q = [p[0] + off, p[1] + off];
+            if points_m.last() != Some(&q) {
+                points_m.push(q);
+            }
+        }
+        overlays.paths.push(ColouredPath {
+            points_m,
+            rgb: UAV_RGB[i % UAV_RGB.len()],
+            label: format!("UAV {i}"),
+        });
+    }
+    overlays.grid_x_m = ex;
+    overlays.grid_y_m = ey;
+    overlays.towers_m.clear();
+    let label = format!(
+        "one UAV's {} ({})",
+        world.metric_name(),
+        world.metric_unit()
+    );
+    (s, overlays, label)
+}
+
+fn cells_of(
+    team: &MultiMission,
+    actions: &[[usize; aru_uav::multi::MAX_UAVS]],
+) -> Vec<Vec<[usize; 2]>> {
+    let (_, path) = team.fly_actions(actions);
+    let nx = team.shape().0;
+    team.cells_along(&path)
+        .into_iter()
+        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
+        .collect()
+}
+
+/// The files of a run: `multi.json`, the joint trajectories of the optimum and of each
+/// learner's first seed, the greedy curves, and every episode's return (`episodes.csv`).
+pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
+    let team = run
+        .team
+        .as_ref()
+        .ok_or_else(|| StudyError::Other("no team".into()))?;
+    let mut files = vec![OutFile {
+        path: "multi.json".into(),
+        bytes: json_bytes(run),
+    }];
+    let world = run
+        .world
+        .as_ref()
+        .ok_or_else(|| StudyError::Other("no scene".into()))?;
+    let m = &run.main;
+    let fig = joint_trajectory_figure(
+        world,
+        team.mission(),
+        run.altitude_m,
+        &format!(
+            "{}: the exact joint optimum of {} UAVs, {:.2}",
+            run.name, m.uavs, m.optimum
+        ),
+        &m.optimal_cells,
+    )?;
+    files.push(OutFile {
+        path: "trajectories_optimum.png".into(),
+        bytes: fig.png,
+    });
+    for l in [Learner::IndependentQ, Learner::JointQ] {
+        if let Some(r) = m.runs.iter().find(|r| r.learner == l) {
+            let fig = joint_trajectory_figure(
+                world,
+                team.mission(),
+                run.altitude_m,
+                &format!(
+                    "{}: {} (seed {}) flown greedily, {:.2}",
+                    run.name,
+                    l.name(),
+                    r.seed,
+                    r.greedy_return
+                ),
+                &cells_of(team, &r.greedy_actions),
+            )?;
+            files.push(OutFile {
+                path: format!("trajectories_{}.png", l.name()),
+                bytes: fig.png,
+            });
+        }
+    }
+    let mut series = Vec::new();
+    for l in [Learner::IndependentQ, Learner::JointQ] {
+        let runs: Vec<_> = m.runs.iter().filter(|r| r.learner == l).collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let xs: Vec<f64> = runs[0].greedy_curve.iter().map(|p| p.0 as f64).collect();
+        let ys: Vec<f64> = (0..xs.len())
+            .map(|k| runs.iter().map(|r| r.greedy_curve[k].1).sum::<f64>() / runs.len() as f64)
+            .collect();
+        series.push(Series {
+            name: format!("{} (mean of {} seeds)", l.name(), runs.len()),
+            xs,
+            ys,
+            band: None,
+            dashed: false,
+        });
+    }
+    let mut hlines = vec![(m.optimum, "exact joint optimum".to_string())];
+    if let Some(a) = m.alone.first() {
+        hlines.push((*a, "UAV 0 alone (optimum)".to_string()));
+    }
+    let fig = chart(
+        &format!("{}: greedy return while learning", run.name),
+        "episodes",
+        "greedy return",
+        series,
+        hlines,
+        false,
+    )?;
+    files.push(OutFile {
+        path: "greedy_curves.png".into(),
+        bytes: fig.png,
+    });
+    let mut csv = String::from("learner,seed,episode,return\n");
+    for r in &m.runs {
+        for (e, g) in r.episode_returns.iter().enumerate() {
+            csv.push_str(&format!("{},{},{},{g}\n", r.learner.name(), r.seed, e + 1));
+        }
+    }
+    files.push(OutFile {
+        path: "episodes.csv".into(),
+        bytes: csv.into_bytes(),
+    });
+    Ok(files)
+}
