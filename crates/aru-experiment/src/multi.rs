@@ -18,12 +18,13 @@ use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 
-/// Joint moves the exact optimum may evaluate: about 50 ns each measured on this code (one
-/// outcome with its association over the users), so about 100 s of one core.
-pub const MAX_JOINT_EVALUATIONS: u64 = 2_000_000_000;
+/// Joint moves the exact optimum may evaluate: about 120 ns each measured on this code (one
+/// outcome with its association over 4 users, two UAVs: 1.42e6 in 0.17 s on `aru multi`'s
+/// scene), so at most about 150 s of one core.
+pub const MAX_JOINT_EVALUATIONS: u64 = 1_000_000_000;
 
 /// Nanoseconds per joint move evaluated, for the time estimate (measured, rounded up).
-pub const NS_PER_JOINT_EVALUATION: u64 = 50;
+pub const NS_PER_JOINT_EVALUATION: u64 = 150;
 
 /// The team of a checked configuration and its `[multi]`, over the scene the configuration
 /// builds: the single-UAV mission whose tables it flies, and the team.
@@ -116,8 +117,8 @@ pub fn check_joint(team: &MultiMission, limit_bytes: u64) -> Result<(), Experime
                 s.evaluations,
                 s.states,
                 s.joint_actions,
-                s.evaluations / 1_000_000_000 * NS_PER_JOINT_EVALUATION,
-                MAX_JOINT_EVALUATIONS / 1_000_000_000 * NS_PER_JOINT_EVALUATION
+                s.evaluations.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000,
+                MAX_JOINT_EVALUATIONS * NS_PER_JOINT_EVALUATION / 1_000_000_000
             ),
             hint,
         });

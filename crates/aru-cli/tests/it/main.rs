@@ -7,6 +7,7 @@ mod faults;
 mod link;
 mod map;
 mod mdp;
+mod multi;
 mod pathloss;
 mod published;
 mod readme;
