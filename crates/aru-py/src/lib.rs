@@ -6,6 +6,7 @@
 //! * [`vector::VecEnv`]: N copies stepped in one call, numpy arrays in and out;
 //! * [`info::ScenarioInfo`]: what both expose as `info`, the scenario (sizes, names, the
 //!   configuration, the states' geometry and features, the known model, the optimum);
+//! * [`multi::MultiEnv`]: several UAVs, the engine of `aru.multi` (PettingZoo);
 //! * [`train::train`]: one run of `aru train` (same numbers as the CLI);
 //! * [`config`]: the `config=` argument as aru's configuration layers; [`errors`]: aru's
 //!   errors as Python exceptions ([`errors::ConfigError`] is a `ValueError`).
@@ -20,6 +21,7 @@ pub mod env;
 pub mod errors;
 pub mod info;
 pub mod model;
+pub mod multi;
 pub mod render;
 pub mod train;
 pub mod vector;
@@ -33,6 +35,7 @@ fn _aru(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Env>()?;
     m.add_class::<vector::VecEnv>()?;
     m.add_class::<info::ScenarioInfo>()?;
+    m.add_class::<multi::MultiEnv>()?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(train::config_toml, m)?)?;
     m.add_function(wrap_pyfunction!(train::default_config_toml, m)?)?;
