@@ -62,7 +62,8 @@ impl MultiEnv {
         let params = b
             .section::<MultiParams>("multi")
             .map_err(|e| config_error(&e.to_string(), e.hint()))?;
-        let team = aru_experiment::multi::team(&valid, &params).map_err(|e| experiment_error(&e))?;
+        let team =
+            aru_experiment::multi::team(&valid, &params).map_err(|e| experiment_error(&e))?;
         let world = World::Mission(Box::new(team.mission().clone()));
         let start = team.start_codes();
         Ok(Self {
