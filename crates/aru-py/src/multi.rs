@@ -11,6 +11,9 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// A cell `(ix, iy)`.
+type Cell = (usize, usize);
+
 /// A team of UAVs.
 #[pyclass(module = "aru._aru", name = "MultiEnv")]
 #[derive(Clone)]
@@ -132,7 +135,7 @@ impl MultiEnv {
             .collect()
     }
     /// Start and landing cells `(ix, iy)` of every UAV.
-    fn starts_landings(&self) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+    fn starts_landings(&self) -> (Vec<Cell>, Vec<Cell>) {
         let (nx, _) = self.team.shape();
         let xy = |c: &usize| (c % nx, c / nx);
         (

@@ -65,7 +65,8 @@ fn brute(w: &MultiMission) -> f64 {
 
 #[test]
 fn joint_optimum_equals_brute_force_on_tiny_cases() {
-    let cases: Vec<(bool, InvalidMoves, usize, f64, &str, [[i64; 2]; 2])> = vec![
+    type Case = (bool, InvalidMoves, usize, f64, &'static str, [[i64; 2]; 2]);
+    let cases: Vec<Case> = vec![
         (
             false,
             InvalidMoves::Masked,
