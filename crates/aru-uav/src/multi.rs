@@ -574,12 +574,13 @@ impl MultiMission {
             reward -= cost[i];
             let at = next[i] == self.landings[i];
             if t2 == self.budget {
+                // The flight is over: a UAV back lands; one elsewhere stays where it is.
                 if at {
                     reward += self.landing_bonus;
+                    next[i] = landed_code(self.cells);
                 } else {
                     reward -= self.not_landed_penalty;
                 }
-                next[i] = landed_code(self.cells);
             } else if at && self.land_on_entry {
                 reward += self.landing_bonus;
                 next[i] = landed_code(self.cells);

@@ -276,6 +276,12 @@ fn conflicts_send_the_movers_back_and_swaps_are_refused() {
     let o2 = w.outcome(&o.codes, 1, &[NORTH, SOUTH, 0, 0]);
     assert_eq!(o2.codes[1], 9);
     assert!(o2.end);
+    // At move T a UAV that is not back stays where it is (drawn there), paying the penalty.
+    let o = w.outcome(&start, 3, &[NORTH, HOVER, 0, 0]);
+    assert!(o.end);
+    assert_eq!(&o.codes[..2], &[6, 5]);
+    let back = w.outcome(&[0, 2, 9, 9], 3, &[HOVER, HOVER, 0, 0]);
+    assert_eq!(&back.codes[..2], &[9, 9]);
     // Separation 2: diagonal neighbours conflict.
     let w2 = team(&m, |p| {
         p.starts = vec![[0, 2], [2, 0]];
