@@ -6,7 +6,7 @@
 //! colour per UAV) and the learners' greedy curves against the optimum.
 
 use crate::error::StudyError;
-use crate::figures::{chart, scene_overlays};
+use crate::figures::scene_overlays;
 use crate::render::{OutFile, json_bytes};
 use aru_config::Builder;
 use aru_experiment::World;
@@ -329,14 +329,33 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
     if let Some(a) = m.alone.first() {
         hlines.push((*a, "UAV 0 alone (optimum)".to_string()));
     }
-    let fig = chart(
-        &format!("{}: greedy return while learning", run.name),
-        "episodes",
-        "greedy return",
-        series,
-        hlines,
-        false,
-    )?;
+    // Room under the curves for the legend, so that it covers neither a curve nor the
+    // optimum's label.
+    let lo = series
+        .iter()
+        .flat_map(|s| s.ys.iter().copied())
+        .chain(hlines.iter().map(|h| h.0))
+        .fold(f64::INFINITY, f64::min);
+    let hi = m.optimum.max(lo + 1.0);
+    let title = format!("{}: greedy return while learning", run.name);
+    let fig = aru_report::line_chart_with(
+        &aru_report::LineChart {
+            title: &title,
+            x_label: "episodes",
+            y_label: "greedy return",
+            series,
+            hlines,
+            log_y: false,
+        },
+        &aru_report::LineOptions {
+            y_range: Some((lo - 0.45 * (hi - lo), hi + 0.06 * (hi - lo))),
+            legend: aru_report::LegendPlace::LowerRight,
+            ..aru_report::LineOptions::default()
+        },
+        1000,
+        600,
+    )
+    .map_err(StudyError::figure("greedy curves"))?;
     files.push(OutFile {
         path: "greedy_curves.png".into(),
         bytes: fig.png,
