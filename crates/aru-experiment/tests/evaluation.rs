@@ -114,13 +114,31 @@ fn the_paper_rule_optimum_beats_the_sweep_and_the_lower_bound_is_labelled() {
         10,
     );
     assert_eq!(s.optimum.kind, OptimumKind::Exact);
-    let (name, sweep) = s.world.baseline().unwrap();
-    assert_eq!(name, "boustrophedon sweep");
-    assert!(sweep <= s.optimum.value + 1e-9);
-    // 5 x 5: no exact optimum; the sweep is the lower bound, and labelled so.
-    let s = setup(&["grid.reward_rule=paper"], ScenarioKind::Grid, 10);
+    let (name, stationary) = s.world.baseline().unwrap();
+    assert_eq!(name, "best cell-stationary policy");
+    assert!(stationary <= s.optimum.value + 1e-9);
+    // The sweep visits every cell once: a cell-stationary policy, so no better than the best.
+    let aru_experiment::World::Grid(g) = &s.world else {
+        panic!("a gridworld")
+    };
+    let (_, sweep) = g.sweep().unwrap();
+    assert!(sweep <= stationary + 1e-12, "{sweep} vs {stationary}");
+    // 6 x 6 (36 cells): no exact optimum; the sweep is the lower bound, and labelled so.
+    let s = setup(
+        &[
+            "grid.reward_rule=paper",
+            "grid.cells_x=6",
+            "grid.cells_y=6",
+            "grid.quadrature=2",
+        ],
+        ScenarioKind::Grid,
+        10,
+    );
     assert_eq!(s.optimum.kind, OptimumKind::LowerBound);
-    assert_eq!(s.optimum.value, s.world.baseline().unwrap().1);
+    let aru_experiment::World::Grid(g) = &s.world else {
+        panic!("a gridworld")
+    };
+    assert_eq!(s.optimum.value, g.sweep().unwrap().1);
 }
 
 #[test]

@@ -216,6 +216,7 @@ fn scenario_2_goes_to_b_about_as_often_as_the_wind_allows() {
         }
     }
     best = best.max(v[Scenario::start_state(&s.world)]);
+    println!("scenario 2: optimal policy ends in B's row {optimal}, ceiling {best}");
     assert!(
         optimal >= 0.9 * best,
         "the optimal policy ends in B's row with probability {optimal}, the ceiling is {best}"

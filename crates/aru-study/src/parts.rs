@@ -201,6 +201,8 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
         labels: Vec<String>,
     }
     let one = |key: &str, vals: Vec<Value>| SweepAxis::one(key, vals);
+    // The paper rule's exact optimum by layers takes about 10 s and 0.9 GB on 5 x 5.
+    let paper_sizes: [usize; 2] = if quick { [3, 4] } else { [4, 5] };
     let p3 = PAPER_METHODS.to_vec();
     let defs = vec![
         Def {
@@ -282,7 +284,7 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
         },
         Def {
             name: "paper-rule",
-            what: "The paper's reward rule with the paper's sigmoid of the access path loss: exact optimum over (cell, visited set) on 4 x 4 and 5 x 5.",
+            what: "The paper's reward rule with the paper's sigmoid of the access path loss: exact optimum over (cell, visited set) on 4 x 4 and 5 x 5 (3 x 3 and 4 x 4 with --quick), beside the best cell-stationary policy, the most a tabular learner's greedy policy can reach.",
             settings: Settings::TableI,
             methods: p3.clone(),
             axis: SweepAxis {
@@ -298,7 +300,7 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
                 .iter()
                 .map(|k| k.to_string())
                 .collect(),
-                values: [4usize, 5]
+                values: paper_sizes
                     .iter()
                     .map(|&n| {
                         vec![
@@ -313,7 +315,10 @@ pub fn builtin_parts(base: &Builder, quick: bool) -> Result<Vec<BuiltinPart>, Ex
                     })
                     .collect(),
             },
-            labels: vec!["paper rule, 4 x 4".into(), "paper rule, 5 x 5".into()],
+            labels: paper_sizes
+                .iter()
+                .map(|n| format!("paper rule, {n} x {n}"))
+                .collect(),
         },
         Def {
             name: "updown",

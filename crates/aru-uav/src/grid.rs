@@ -2285,18 +2285,6 @@ pub(crate) mod tests {
     }
 
     #[test]
-    #[ignore = "timing of the 5 x 5 exact paper-rule optimum (about 1 GB); run with --ignored"]
-    fn paper_5x5_timing() {
-        let w = GridWorld::new(&scene(), &spec(5)).unwrap();
-        let t = std::time::Instant::now();
-        let p = w.paper_optimum_layers(u64::MAX).unwrap();
-        eprintln!("layers {:?} {:?}", t.elapsed(), p);
-        let t = std::time::Instant::now();
-        let st = w.paper_best_stationary(u64::MAX).unwrap();
-        eprintln!("stationary {:?} {st}", t.elapsed());
-    }
-
-    #[test]
     fn paper_optimum_equals_brute_force() {
         for (nx, ny, steps) in [(2, 2, 8), (2, 3, 8), (3, 3, 8), (3, 2, 9)] {
             let mut sp = spec(2);

@@ -603,7 +603,8 @@ fn reproduce_quick_writes_the_report_and_every_number() {
     }
     let pr = part("paper-rule");
     assert_eq!(pr["variants"][0]["optimum_kind"], "exact");
-    assert_eq!(pr["variants"][1]["optimum_kind"], "lower-bound");
+    // --quick runs the paper rule on 3 x 3 and 4 x 4 (5 x 5 is exact too, in 10 s).
+    assert_eq!(pr["variants"][1]["optimum_kind"], "exact");
     let lit = &part("literal")["variants"][0]["metric_spread"];
     assert_eq!(
         lit["reward_span"], 0.0,
