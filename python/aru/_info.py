@@ -21,6 +21,7 @@ SCENARIO_INFO = (
     "scenario",
     "observation",
     "num_states",
+    "num_observations",
     "num_actions",
     "max_steps",
     "start_state",
@@ -46,6 +47,11 @@ SCENARIO_INFO = (
     "optimum",
     "best_expected_return",
     "policy_expected_return",
+    "stochastic_policy_expected_return",
+    "time_policy_expected_return",
+    "optimal_values",
+    "optimal_policy",
+    "legal_actions",
 )
 
 

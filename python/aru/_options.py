@@ -7,10 +7,14 @@ place with one set of messages:
 * ``options["reset_mask"]`` (vector envs): a numpy bool array of N, at least one true;
 * an int seed ``S`` of a vector env gives copy ``i`` the seed ``S + i`` (as Gymnasium's
   ``SyncVectorEnv`` and SB3's ``VecEnv.seed`` do); a list gives one seed (or ``None``) per copy;
-* a copy that has never been seeded and is given no seed is seeded with a 64-bit draw from
-  an entropy source (Gymnasium's ``np_random``): random, and reproducible from its seed.
+* a single environment that has never been seeded and is given no seed is seeded with
+  Gymnasium's own entropy seed ``np_random_seed`` (so ``reset(seed=env.np_random_seed)``
+  replays it); a vector env's copy ``i`` with ``np_random_seed + i``; SB3's adapter, which has
+  no such seed, draws 64 bits from an entropy source.
 
-The seeds' own range (0 to 2**64 - 1) is checked by the native module, which names the copy.
+Seeds are non-negative ints of any size (Gymnasium's entropy seeds have 128 bits); the native
+module folds one of 2**64 or more to 64 bits (``aru_experiment::rng::fold_seed``) and checks
+the sign, naming the copy.
 """
 
 from __future__ import annotations
@@ -103,9 +107,11 @@ def seed_copies(
     streams: Iterable[str],
     entropy: np.random.Generator,
     mask: np.ndarray | None = None,
+    entropy_seed_value: int | None = None,
 ) -> None:
-    """Seeds copy ``i`` of a native vector env ``core`` with ``seeds[i]`` on ``streams[i]``,
-    or from ``entropy`` if it has no seed and was never seeded; copies outside ``mask`` are
+    """Seeds copy ``i`` of a native vector env ``core`` with ``seeds[i]`` on ``streams[i]``;
+    if it has no seed and was never seeded, with ``entropy_seed_value + i`` (the vector env's
+    ``np_random_seed``) or, without one, a draw from ``entropy``; copies outside ``mask`` are
     left alone."""
     for i, (s, stream) in enumerate(zip(seeds, streams)):
         if mask is not None and not mask[i]:
@@ -113,13 +119,27 @@ def seed_copies(
         if s is not None:
             core.seed(i, s, stream)
         elif not core.seeded(i):
-            core.seed(i, entropy_seed(entropy), stream)
+            if entropy_seed_value is not None and int(entropy_seed_value) >= 0:
+                core.seed(i, int(entropy_seed_value) + i, stream)
+            else:
+                core.seed(i, entropy_seed(entropy), stream)
 
 
-def seed_one(core: Any, seed: int | None, stream: str, entropy: np.random.Generator) -> None:
-    """Seeds a native single env ``core`` with ``seed`` on ``stream``, or from ``entropy`` if
-    it has no seed and was never seeded (a reset without a seed continues the stream)."""
+def seed_one(
+    core: Any,
+    seed: int | None,
+    stream: str,
+    entropy: np.random.Generator,
+    entropy_seed_value: int | None = None,
+) -> None:
+    """Seeds a native single env ``core`` with ``seed`` on ``stream``; if it has no seed and
+    was never seeded, with ``entropy_seed_value`` (Gymnasium's ``np_random_seed``, so that
+    ``reset(seed=env.np_random_seed)`` replays the episode) or, without one, a draw from
+    ``entropy`` (a reset without a seed continues the stream)."""
     if seed is not None:
         core.seed(seed, stream)
     elif not core.seeded:
-        core.seed(entropy_seed(entropy), stream)
+        if entropy_seed_value is not None and int(entropy_seed_value) >= 0:
+            core.seed(int(entropy_seed_value), stream)
+        else:
+            core.seed(entropy_seed(entropy), stream)

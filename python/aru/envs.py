@@ -36,6 +36,7 @@ Rust learners draw for draw (see ``python/examples/q_learning_numpy.py``).
 from __future__ import annotations
 
 import copy
+import sys
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -52,6 +53,7 @@ __all__ = [
     "LegalDiscrete",
     "observation_space",
     "observation_space_of",
+    "make_max_episode_steps",
     "RESET_OPTIONS",
 ]
 
@@ -65,11 +67,11 @@ def observation_space(
     feature_low: Any = None,
     feature_high: Any = None,
 ) -> spaces.Space:
-    """The observation space of one environment: ``Discrete(num_states)`` for
-    ``"index"``, the features as a float32 ``Box`` for ``"features"`` (bounds
-    ``feature_low`` and ``feature_high``, the scenario's; by default the 7 of
-    ``aru._aru.FEATURE_LOW`` and ``FEATURE_HIGH``)."""
-    if observation == "features":
+    """The observation space of one environment: ``Discrete(num_states)`` for ``"index"``
+    and ``"index-time"`` (pass the number of observations), the features as a float32 ``Box``
+    for ``"features"`` and ``"features-time"`` (bounds ``feature_low`` and ``feature_high``,
+    the scenario's; by default the 7 of ``aru._aru.FEATURE_LOW`` and ``FEATURE_HIGH``)."""
+    if observation.startswith("features"):
         low = _aru.FEATURE_LOW if feature_low is None else feature_low
         high = _aru.FEATURE_HIGH if feature_high is None else feature_high
         return spaces.Box(
@@ -81,11 +83,35 @@ def observation_space(
 
 
 def observation_space_of(info: _aru.ScenarioInfo) -> spaces.Space:
-    """:func:`observation_space` of a built scenario (its observation, states and feature
-    bounds)."""
+    """:func:`observation_space` of a built scenario (its observation, number of
+    observations and feature bounds)."""
     return observation_space(
-        info.observation, info.num_states, info.feature_low, info.feature_high
+        info.observation, info.num_observations, info.feature_low, info.feature_high
     )
+
+
+def make_max_episode_steps() -> int | None:
+    """The ``max_episode_steps=`` of the ``gymnasium.make`` call that is setting an
+    environment's spec, if that is who is calling (``None`` otherwise).
+
+    ``gymnasium.make(id, max_episode_steps=K)`` passes ``K`` only to the ``TimeLimit`` wrapper
+    it stacks on the environment, never to the environment; the one call the environment sees
+    before that wrapper is built is ``env.unwrapped.spec = EnvSpec(...)`` from inside
+    ``make``. The spec's setter reads ``K`` from that frame (Gymnasium 1.1 to 1.4 name it
+    ``max_episode_steps``; tested on the floor and the newest) so that aru's own limit
+    becomes ``K`` and the wrapper, stacked at the same limit, never cuts an episode aru has
+    not already truncated.
+    """
+    frame = sys._getframe(2)  # 0: here, 1: the spec setter, 2: who set the spec
+    if (
+        frame.f_globals.get("__name__") != "gymnasium.envs.registration"
+        or frame.f_code.co_name != "make"
+    ):
+        return None
+    k = frame.f_locals.get("max_episode_steps")
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        return None
+    return k
 
 
 class LegalDiscrete(spaces.Discrete):
@@ -183,24 +209,45 @@ class UavEnv(gym.Env, ScenarioAttributes):
         config: Any = None,
         observation: str = "index",
         render_mode: str | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode = {render_mode!r} is not one of: None, "
                 + ", ".join(repr(m) for m in self.metadata["render_modes"])
             )
-        # The core first: it refuses any config it cannot read (a dict nested too deep or
-        # containing itself, which deepcopy could not copy) with a ConfigError.
-        self._core = _aru.Env(
-            scenario, config, observation, origin=f"UavEnv(scenario={scenario!r})"
-        )
+        self._spec = None
+        self._build(scenario, config, observation, max_episode_steps)
         self._init_kwargs = {
             "scenario": scenario,
             "config": copy.deepcopy(config),
             "observation": observation,
             "render_mode": render_mode,
         }
+        if max_episode_steps is not None:
+            self._init_kwargs["max_episode_steps"] = max_episode_steps
         self.render_mode = render_mode
+        self._closed = False
+        self._warned_ended = False
+
+    def _build(
+        self, scenario: str, config: Any, observation: str, max_episode_steps: int | None
+    ) -> None:
+        # The core first: it refuses any config it cannot read (a dict nested too deep or
+        # containing itself, which deepcopy could not copy) with a ConfigError.
+        if isinstance(max_episode_steps, bool) or not (
+            max_episode_steps is None or isinstance(max_episode_steps, (int, np.integer))
+        ):
+            raise TypeError(
+                f"max_episode_steps must be an int or None, got {type(max_episode_steps).__name__}"
+            )
+        self._core = _aru.Env(
+            scenario,
+            config,
+            observation,
+            origin=f"UavEnv(scenario={scenario!r})",
+            max_steps=None if max_episode_steps is None else int(max_episode_steps),
+        )
         info = self._core.info
         self.observation_space = observation_space_of(info)
         self.action_space = (
@@ -210,8 +257,35 @@ class UavEnv(gym.Env, ScenarioAttributes):
         )
         # The mission's flight cannot go on after it ends (the core refuses the step).
         self._steps_after_end = info.scenario != "mission"
-        self._closed = False
-        self._warned_ended = False
+
+    @property
+    def spec(self) -> Any:
+        """Gymnasium's ``EnvSpec`` (set by ``gymnasium.make``), its ``max_episode_steps``
+        aru's own step limit ``max_steps``. ``gymnasium.make(id, max_episode_steps=K)`` sets
+        aru's limit to ``K`` (``grid.max_steps``; the mission's ``mission.budget_moves``; the
+        up/down MDP refuses another length than its own), so the optimum follows, and
+        Gymnasium's ``TimeLimit`` is stacked at that same limit."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: Any) -> None:
+        if value is None:
+            self._spec = None
+            return
+        k = make_max_episode_steps()
+        if k is not None and k != self.max_steps:
+            kw = self._init_kwargs
+            self._build(kw["scenario"], kw["config"], kw["observation"], k)
+            kw["max_episode_steps"] = k
+        if k is not None or value.max_episode_steps != self.max_steps or (
+            "max_episode_steps" in self._init_kwargs
+            and value.kwargs.get("max_episode_steps") != self._init_kwargs["max_episode_steps"]
+        ):
+            value = copy.deepcopy(value)
+            value.max_episode_steps = self.max_steps
+            if "max_episode_steps" in self._init_kwargs:
+                value.kwargs = {**value.kwargs, "max_episode_steps": self.max_steps}
+        self._spec = value
 
     # ---- Gymnasium's API -----------------------------------------------------------------
 
@@ -225,7 +299,7 @@ class UavEnv(gym.Env, ScenarioAttributes):
         self._check_open()
         options = check_options(options, SINGLE_OPTIONS)
         stream = stream_of(options, seed=seed, needs_seed=True)
-        seed_one(self._core, seed, stream, self.np_random)
+        seed_one(self._core, seed, stream, self.np_random, self.np_random_seed)
         self._warned_ended = False
         return self._core.reset()
 
@@ -292,7 +366,7 @@ class UavEnv(gym.Env, ScenarioAttributes):
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_kwargs"])
-        self.spec = state["spec"]
+        self._spec = state["spec"]
 
     def __deepcopy__(self, memo: dict[int, Any]) -> UavEnv:
         # A deep copy keeps the episode and the stream (the Rust state is cloned).

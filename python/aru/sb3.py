@@ -26,14 +26,15 @@ from stable_baselines3.common.vec_env.base_vec_env import (
 )
 
 from . import ENV_IDS, _aru
-from ._info import SCENARIO_INFO
+from ._info import SCENARIO_INFO, ScenarioAttributes
 from ._options import SINGLE_OPTIONS, check_options, seed_copies, stream_of
 from .envs import observation_space_of
+from .vector import check_max_episode_steps, int_actions
 
 __all__ = ["AruVecEnv", "make_vec_env"]
 
 
-class AruVecEnv(VecEnv):
+class AruVecEnv(VecEnv, ScenarioAttributes):
     """N copies of an aru scenario as a Stable-Baselines3 ``VecEnv``.
 
     Args:
@@ -41,6 +42,13 @@ class AruVecEnv(VecEnv):
         scenario, config, observation: as for :class:`aru.UavEnv`.
         seed: if given, copy ``i`` is seeded with ``seed + i`` at the first ``reset()`` (as
             ``VecEnv.seed(seed)`` does).
+        max_episode_steps: aru's step limit (``grid.max_steps``, the mission's budget), as
+            for :class:`aru.UavEnv`; ``None`` keeps the configuration's.
+
+    The scenario's attributes (``optimum()``, ``policy_expected_return()``,
+    ``max_steps``, ...: every name of :data:`aru._info.SCENARIO_INFO`) are on the adapter
+    itself, as on :class:`aru.UavEnv`, and through ``get_attr`` / ``env_method`` for each
+    copy.
 
     ``infos[i]["action_mask"]`` is the legal actions of the state of that info (the last
     state of an episode that ended, as ``DummyVecEnv``'s info is); :meth:`action_masks`
@@ -55,6 +63,7 @@ class AruVecEnv(VecEnv):
         config: Any = None,
         observation: str = "index",
         seed: int | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
         self._core = _aru.VecEnv(
             num_envs,
@@ -63,6 +72,7 @@ class AruVecEnv(VecEnv):
             observation,
             "same-step",
             origin=f"AruVecEnv(scenario={scenario!r})",
+            max_steps=check_max_episode_steps(max_episode_steps),
         )
         self.render_mode = None
         self._entropy = np.random.default_rng()
@@ -89,10 +99,12 @@ class AruVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions, dtype=np.int64).reshape(-1)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions has {a.size} entries; expected num_envs = {self.num_envs}")
-        self._actions = a
+        # SB3 gives (n,) or, from some policies, (n, 1): refused otherwise, and floats are
+        # refused, not truncated.
+        a = np.asarray(actions)
+        if a.ndim == 2 and a.shape == (self.num_envs, 1):
+            a = a.reshape(-1)
+        self._actions = int_actions(a, self.num_envs)
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rewards, terminated, truncated, info = self._core.step(self._actions)
@@ -146,14 +158,23 @@ class AruVecEnv(VecEnv):
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
     ) -> list[Any]:
-        """``"action_masks"``: each copy's legal actions (sb3-contrib's ``MaskablePPO``);
-        there is no other method to call."""
+        """A method of each copy: ``"action_masks"`` (its legal actions, as sb3-contrib's
+        ``MaskablePPO`` calls it) or one of the scenario's (``"optimum"``,
+        ``"policy_expected_return"``, ...: the callable names of
+        :data:`aru._info.SCENARIO_INFO`, the same for every copy)."""
         if method_name == "action_masks" and not method_args and not method_kwargs:
             masks = self.action_masks()
             return [masks[i] for i in self._indices(indices)]
+        if method_name in SCENARIO_INFO:
+            f = getattr(self._core.info, method_name)
+            if callable(f):
+                return [f(*method_args, **method_kwargs) for _ in self._indices(indices)]
+        callables = sorted(
+            n for n in SCENARIO_INFO if callable(getattr(self._core.info, n))
+        )
         raise AttributeError(
-            f"AruVecEnv copies have no Python methods to call ({method_name!r}) but "
-            "'action_masks'; use aru.UavEnv"
+            f"AruVecEnv copies have no method {method_name!r}; known: "
+            f"{['action_masks', *callables]}"
         )
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:

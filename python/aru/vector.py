@@ -10,6 +10,7 @@ returns it (so do ``aru/UavUpDown-v0`` and ``aru/UavMission-v0``). Copy ``i`` is
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import gymnasium as gym
@@ -19,7 +20,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from . import _aru
-from ._info import ScenarioAttributes
+from ._info import SCENARIO_INFO, ScenarioAttributes
 from ._options import VECTOR_OPTIONS, check_options, reset_mask, seed_copies, stream_of, vector_seeds
 from .envs import observation_space_of
 
@@ -70,6 +71,7 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
         config: Any = None,
         observation: str = "index",
         render_mode: str | None = None,
+        max_episode_steps: int | None = None,
     ) -> None:
         if render_mode is not None:
             raise ValueError(
@@ -83,14 +85,30 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
             observation,
             "next-step",
             origin=f"UavVectorEnv(scenario={scenario!r})",
+            max_steps=check_max_episode_steps(max_episode_steps),
         )
         self.num_envs = int(num_envs)
         self.render_mode = None
+        self._spec = None
         info = self._core.info
         self.single_observation_space = observation_space_of(info)
         self.single_action_space = spaces.Discrete(info.num_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    @property
+    def spec(self) -> Any:
+        """Gymnasium's ``EnvSpec`` (set by ``gymnasium.make_vec``), its ``max_episode_steps``
+        aru's own step limit (``make_vec(..., max_episode_steps=K)`` passes ``K`` here, which
+        sets aru's limit, as for :class:`aru.UavEnv`)."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: Any) -> None:
+        if value is not None and value.max_episode_steps != self.max_steps:
+            value = copy.deepcopy(value)
+            value.max_episode_steps = self.max_steps
+        self._spec = value
 
     def reset(
         self,
@@ -109,15 +127,16 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
         stream = stream_of(options)
         mask = reset_mask(options, n)
         core = self._core
-        seed_copies(core, seeds, [stream] * n, self.np_random, mask)
+        entropy = None if any(s is not None for s in seeds) else self.np_random_seed
+        seed_copies(core, seeds, [stream] * n, self.np_random, mask, entropy)
         obs, info = core.reset(mask)
-        return obs, _with_masks(info, n)
+        return obs, _with_masks(info, n, mask)
 
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        a = actions if type(actions) is np.ndarray and actions.dtype == np.int64 else np.asarray(actions, dtype=np.int64)
-        obs, rewards, terminations, truncations, info = self._core.step(a.reshape(-1))
+        a = int_actions(actions, self.num_envs)
+        obs, rewards, terminations, truncations, info = self._core.step(a)
         return obs, rewards, terminations, truncations, _with_masks(info, self.num_envs)
 
     def action_masks(self) -> np.ndarray:
@@ -128,6 +147,45 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
     def close_extras(self, **kwargs: Any) -> None:
         pass
 
+    # ---- SyncVectorEnv's attribute access --------------------------------------------------
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """The attribute ``name`` of every copy, as ``SyncVectorEnv.get_attr``: the scenario's
+        (every name of :data:`aru._info.SCENARIO_INFO`, the same for every copy: a method is
+        returned as the method), ``render_mode``, ``observation_space`` and
+        ``action_space`` (the single copy's), and ``action_masks`` (a function of no argument
+        per copy)."""
+        return tuple(self._attr(name, i) for i in range(self.num_envs))
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """``name`` of every copy, called with the arguments if it is a method (as
+        ``SyncVectorEnv.call``): ``call("optimum")``, ``call("action_masks")``, ..."""
+        out = []
+        for i in range(self.num_envs):
+            v = self._attr(name, i)
+            out.append(v(*args, **kwargs) if callable(v) else v)
+        return tuple(out)
+
+    def set_attr(self, name: str, values: Any) -> None:
+        """Refused: a copy's attributes are its scenario's (set ``config=``)."""
+        raise AttributeError(
+            f"cannot set {name!r}: the copies are configured through config= (rebuild the env)"
+        )
+
+    def _attr(self, name: str, i: int) -> Any:
+        if name in SCENARIO_INFO:
+            return getattr(self._core.info, name)
+        if name == "action_masks":
+            return lambda: self._core.action_masks()[i]
+        if name == "render_mode":
+            return None
+        if name == "observation_space":
+            return self.single_observation_space
+        if name == "action_space":
+            return self.single_action_space
+        known = sorted({*SCENARIO_INFO, "action_masks", "render_mode", "observation_space", "action_space"})
+        raise AttributeError(f"the copies have no attribute {name!r}; known: {known}")
+
     # ---- Python conventions --------------------------------------------------------------
 
     def __repr__(self) -> str:
@@ -135,9 +193,36 @@ class UavVectorEnv(gym.vector.VectorEnv, ScenarioAttributes):
         return f"UavVectorEnv({name}, num_envs={self.num_envs}, observation={self.observation!r})"
 
 
-def _with_masks(info: dict[str, Any], n: int) -> dict[str, Any]:
-    """Gymnasium's vector info: every key with its ``_key`` mask (every copy has every key)."""
-    mask = np.ones(n, dtype=np.bool_)
+def _with_masks(info: dict[str, Any], n: int, mask: np.ndarray | None = None) -> dict[str, Any]:
+    """Gymnasium's vector info: every key with its ``_key`` mask, the copies the call
+    reports on (every copy after a step; after a reset with ``reset_mask``, the copies
+    reset, as ``SyncVectorEnv`` gives them)."""
+    m = np.ones(n, dtype=np.bool_) if mask is None else mask.copy()
     for k in INFO_KEYS:
-        info["_" + k] = mask
+        info["_" + k] = m
     return info
+
+
+def check_max_episode_steps(k: Any) -> int | None:
+    """``max_episode_steps=``: ``None`` or an int (its range is checked by the core)."""
+    if k is None:
+        return None
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+        raise TypeError(f"max_episode_steps must be an int or None, got {type(k).__name__}")
+    return int(k)
+
+
+def int_actions(actions: Any, n: int) -> np.ndarray:
+    """``actions`` as the int64 array of ``n`` the core takes: an integer array (or a list of
+    ints) of shape ``(n,)``; floats, bools and other shapes are refused (a float is not
+    silently truncated)."""
+    if type(actions) is np.ndarray and actions.dtype == np.int64 and actions.shape == (n,):
+        return actions
+    a = np.asarray(actions)
+    if a.dtype == np.bool_ or not np.issubdtype(a.dtype, np.integer):
+        raise TypeError(
+            f"actions must be integers (one action index per copy), got dtype {a.dtype}"
+        )
+    if a.shape != (n,):
+        raise ValueError(f"actions has shape {a.shape}; expected (num_envs,) = ({n},)")
+    return a.astype(np.int64, copy=False)

@@ -27,14 +27,22 @@ pub fn builder(config: Option<&Bound<'_, PyAny>>) -> PyResult<Builder> {
     if config.is_none() {
         return Ok(b);
     }
-    if let Ok(pair) = config.cast::<PyTuple>() {
-        if pair.len() != 2 {
-            return Err(PyTypeError::new_err(format!(
-                "config: a tuple must be (path, dict), got {} items",
-                pair.len()
-            )));
-        }
-        let (path, keys) = (pair.get_item(0)?, pair.get_item(1)?);
+    // `(path, dict)`, or `[path, dict]` as a JSON round trip of the tuple gives it back
+    // (gymnasium's `EnvSpec.to_json`).
+    let items: Option<Vec<Bound<'_, PyAny>>> = if let Ok(t) = config.cast::<PyTuple>() {
+        Some(t.iter().collect())
+    } else if let Ok(l) = config.cast::<PyList>() {
+        Some(l.iter().collect())
+    } else {
+        None
+    };
+    if let Some(items) = items {
+        let [path, keys] = <[Bound<'_, PyAny>; 2]>::try_from(items).map_err(|items| {
+            PyTypeError::new_err(format!(
+                "config: a tuple (or a list, as JSON gives it back) must be (path, dict), got {} items",
+                items.len()
+            ))
+        })?;
         if !path.is_none() {
             add_file(&mut b, &path)?;
         }
@@ -242,22 +250,38 @@ pub fn to_python<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-/// A seed argument: a non-negative int that fits in 64 bits (aru's `rl.seed` range).
+/// A seed argument: a non-negative int of any size; one of 2^64 or more is folded to 64 bits
+/// (`aru_experiment::rng::fold_seed`).
 pub fn seed_arg(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     if v.cast::<PyBool>().is_ok() {
         return Err(PyTypeError::new_err(format!(
             "{name} must be an int, got a bool"
         )));
     }
-    v.extract::<u64>().map_err(|_| {
-        let shown = v.repr().map(|s| s.to_string()).unwrap_or_default();
-        if v.extract::<i128>().is_ok() || v.cast::<PyInt>().is_ok() {
-            PyValueError::new_err(format!(
-                "{name} = {shown} is out of range; allowed 0 to {}",
-                u64::MAX
-            ))
-        } else {
-            PyTypeError::new_err(format!("{name} must be an int, got {}", type_name(v)))
-        }
-    })
+    if let Ok(s) = v.extract::<u64>() {
+        return Ok(s);
+    }
+    let Ok(int) = v.cast::<PyInt>() else {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be an int, got {}",
+            type_name(v)
+        )));
+    };
+    let shown = || v.repr().map(|s| s.to_string()).unwrap_or_default();
+    if int.lt(0)? {
+        return Err(PyValueError::new_err(format!(
+            "{name} = {} is out of range; allowed 0 or more",
+            shown()
+        )));
+    }
+    // A seed of 2^64 or more (Gymnasium's entropy seeds have 128 bits): its 64-bit words,
+    // least significant first, folded by aru's experiment library.
+    let bits: usize = int.call_method0("bit_length")?.extract()?;
+    let bytes = bits.div_ceil(64) * 8;
+    let raw: Vec<u8> = int.call_method1("to_bytes", (bytes, "little"))?.extract()?;
+    let limbs: Vec<u64> = raw
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+        .collect();
+    Ok(aru_experiment::rng::fold_seed(&limbs))
 }

@@ -63,11 +63,17 @@ pub struct Env {
 }
 
 impl Env {
+    /// The observation of state `s` after `self.steps` steps.
     fn obs<'py>(&self, py: Python<'py>, s: usize) -> PyResult<Bound<'py, PyAny>> {
-        Ok(match self.model.observation {
+        let m = &self.model;
+        Ok(match m.observation {
             Observation::Index => s.into_pyobject(py)?.into_any(),
-            Observation::Features => {
-                PyArray1::from_slice(py, self.model.features.row(s)).into_any()
+            Observation::IndexTime => m.time_index(s, self.steps).into_pyobject(py)?.into_any(),
+            Observation::Features => PyArray1::from_slice(py, m.features.row(s)).into_any(),
+            Observation::FeaturesTime => {
+                let mut v = m.features.row(s).to_vec();
+                v.push(m.steps_left(self.steps));
+                PyArray1::from_vec(py, v).into_any()
             }
         })
     }
@@ -106,19 +112,20 @@ impl Env {
 
 #[pymethods]
 impl Env {
-    /// `Env(scenario, config=None, observation="index", origin=None)`.
+    /// `Env(scenario, config=None, observation="index", origin=None, max_steps=None)`.
     #[new]
-    #[pyo3(signature = (scenario, config=None, observation="index", origin=None))]
+    #[pyo3(signature = (scenario, config=None, observation="index", origin=None, max_steps=None))]
     fn new(
         scenario: &str,
         config: Option<&Bound<'_, PyAny>>,
         observation: &str,
         origin: Option<&str>,
+        max_steps: Option<i64>,
     ) -> PyResult<Self> {
         let origin = origin
             .map(str::to_string)
             .unwrap_or_else(|| format!("scenario={scenario:?}"));
-        let model = Model::new(config, scenario, &origin, observation)?;
+        let model = Model::new(config, scenario, &origin, observation, max_steps)?;
         let world = model.world.clone();
         let state = world.start_state();
         let meter = model.flight_meter();

@@ -9,7 +9,7 @@ use crate::convert::word;
 use crate::errors::arg_error;
 use crate::model::Model;
 use aru_uav::scenario::Scenario;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -221,10 +221,36 @@ impl ScenarioInfo {
     /// reports it: `{"value": float, "kind": "exact" | "lower-bound" | "unknown", "method":
     /// str}`. `"exact"` under the default `grid.reward_rule = "markov"` (and for the up/down
     /// MDP and the mission); the `"paper"` rule's optimum is exact only up to 16 cells.
-    /// Computed once per configuration.
+    /// `"stationary"`: whether a stationary policy (one action per state, which is what an
+    /// agent observing `"index"` or `"features"` can be) attains it, `True` / `False`, or
+    /// `None` where it is not known (the `"paper"` rule); `"stationary_value"`: the exact
+    /// return of the best stationary policy found (the optimum when it attains it, else a
+    /// lower bound on the best stationary return: `aru_rl::horizon::stationary_optimum`).
+    /// Where no stationary policy attains it, the time-aware observations (`"index-time"`,
+    /// `"features-time"`) make it reachable. Computed once per configuration.
     fn optimum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let o = py.detach(|| self.model.optimum())?;
-        Self::optimum_dict(py, &o)
+        let (o, st) = py.detach(|| -> PyResult<_> {
+            Ok((self.model.optimum()?, self.model.stationary()?))
+        })?;
+        let d = Self::optimum_dict(py, &o)?;
+        match st {
+            Some(st) => {
+                d.set_item("stationary", st.attains)?;
+                d.set_item("stationary_value", st.value)?;
+            }
+            None => {
+                d.set_item("stationary", py.None())?;
+                d.set_item("stationary_value", f64::NAN)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// The number of `"index"` observations: `num_states`, or `num_states * (max_steps + 1)`
+    /// for `"index-time"` (`Discrete`'s `n`).
+    #[getter]
+    fn num_observations(&self) -> usize {
+        self.model.num_observations()
     }
 
     /// `optimum()["value"]`: `aru train`'s `best_expected_return`.
@@ -263,6 +289,138 @@ impl ScenarioInfo {
         }
         let pi: Vec<usize> = a.iter().map(|&x| x as usize).collect();
         py.detach(|| self.model.policy_return(&pi))
+    }
+
+    /// The best expected undiscounted return from every state with the whole step limit
+    /// left (`V_H`, `H = max_steps`, by backward induction on the known model;
+    /// `optimal_values()[start_state]` is `optimum()["value"]` up to rounding), `(num_states,)`.
+    fn optimal_values<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let setup = self.model.exact_setup("optimal_values()")?;
+        let h = self.model.max_steps;
+        let v = py.detach(|| aru_rl::horizon::optimal_values(&setup.known, h));
+        Ok(PyArray1::from_vec(py, v))
+    }
+
+    /// An optimal policy. `time_dependent=False`: one action per state, `(num_states,)`
+    /// int64, where a stationary policy attains the optimum (`optimum()["stationary"]`;
+    /// refused otherwise). `time_dependent=True`: `(max_steps, num_states)` int64, row `t`
+    /// the action after `t` steps (for the `"index-time"` / `"features-time"` observations).
+    #[pyo3(signature = (time_dependent=false))]
+    fn optimal_policy<'py>(
+        &self,
+        py: Python<'py>,
+        time_dependent: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let setup = self.model.exact_setup("optimal_policy()")?;
+        let (n, h) = (self.model.num_states(), self.model.max_steps);
+        if time_dependent {
+            let bytes = (h as u64).saturating_mul(n as u64).saturating_mul(16);
+            let limit = aru_front::memory::default_limit_bytes();
+            if bytes > limit {
+                return Err(arg_error(
+                    "time_dependent",
+                    format!(
+                        "= True: the policy of {h} steps x {n} states needs about {} MB, above the limit of {} MB (ARU_MAX_MEMORY_MB)",
+                        bytes >> 20,
+                        limit >> 20
+                    ),
+                ));
+            }
+            let pi = py.detach(|| aru_rl::horizon::time_dependent_policy(&setup.known, h));
+            let pi: Vec<i64> = pi.into_iter().map(|a| a as i64).collect();
+            return Ok(PyArray1::from_vec(py, pi).reshape([h, n])?.into_any());
+        }
+        let st = py.detach(|| self.model.stationary())?;
+        match st {
+            Some(st) if st.attains => {
+                let pi: Vec<i64> = st.policy.iter().map(|&a| a as i64).collect();
+                Ok(PyArray1::from_vec(py, pi).into_any())
+            }
+            Some(st) => Err(arg_error(
+                "time_dependent",
+                format!(
+                    "= False: no stationary policy found attains the optimum ({} against {}): call optimal_policy(time_dependent=True), observed through \"index-time\" or \"features-time\"",
+                    st.value,
+                    setup.optimum.value
+                ),
+            )),
+            None => Err(arg_error(
+                "time_dependent",
+                "= False: whether a stationary policy attains the optimum is not known here (work limit): call optimal_policy(time_dependent=True)",
+            )),
+        }
+    }
+
+    /// The exact expected undiscounted return from A within `max_steps` of the stochastic
+    /// stationary policy `probs`, `(num_states, num_actions)`, row `s` the probability of each
+    /// action in `s` (rows of non-negative numbers summing to 1; only legal actions may have a
+    /// probability; terminal states' rows are not read).
+    fn stochastic_policy_expected_return(
+        &self,
+        py: Python<'_>,
+        probs: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        let setup = self.model.exact_setup("stochastic_policy_expected_return()")?;
+        let (n, na) = (self.model.num_states(), self.model.num_actions());
+        let p = float_table(py, probs, "probs", n, na)?;
+        let known = &setup.known;
+        for s in (0..n).filter(|&s| !known.is_terminal(s)) {
+            let row = &p[s * na..(s + 1) * na];
+            if let Some((a, &x)) = row.iter().enumerate().find(|(_, x)| !(**x >= 0.0 && x.is_finite())) {
+                return Err(arg_error(
+                    &format!("probs[{s}, {a}]"),
+                    format!("= {x} is out of range; allowed 0 to 1"),
+                ));
+            }
+            let sum: f64 = row.iter().sum();
+            if (sum - 1.0).abs() > 1e-9 {
+                return Err(arg_error(
+                    &format!("probs[{s}]"),
+                    format!("sums to {sum}; allowed 1 (within 1e-9)"),
+                ));
+            }
+            let legal = self.model.legal_mask(&self.model.world, s);
+            if let Some(a) = (0..na).find(|&a| row[a] > 0.0 && legal >> a & 1 == 0) {
+                return Err(arg_error(
+                    &format!("probs[{s}, {a}]"),
+                    format!("= {} is out of range: action {a} is not legal in state {s}; allowed 0", row[a]),
+                ));
+            }
+        }
+        let h = self.model.max_steps;
+        Ok(py.detach(|| aru_rl::horizon::stochastic_policy_return(known, &p, h)))
+    }
+
+    /// The exact expected undiscounted return from A of the time-dependent policy `actions`,
+    /// `(max_steps, num_states)` ints, row `t` the action after `t` steps (what an agent on
+    /// the `"index-time"` / `"features-time"` observations is).
+    fn time_policy_expected_return(
+        &self,
+        py: Python<'_>,
+        actions: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        let setup = self.model.exact_setup("time_policy_expected_return()")?;
+        let (n, na, h) = (
+            self.model.num_states(),
+            self.model.num_actions(),
+            self.model.max_steps,
+        );
+        let a = int_table(py, actions, "actions", h, n, na)?;
+        Ok(py.detach(|| aru_rl::horizon::time_dependent_policy_return(&setup.known, &a, h)))
+    }
+
+    /// The legal actions of every state, `(num_states, num_actions)` int8, 1 for a legal action
+    /// (what `info["action_mask"]` holds in that state).
+    fn legal_actions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i8>>> {
+        let (n, na) = (self.model.num_states(), self.model.num_actions());
+        let mut m = vec![0i8; n * na];
+        for s in 0..n {
+            Model::write_mask(
+                self.model.legal_mask(&self.model.world, s),
+                &mut m[s * na..(s + 1) * na],
+            );
+        }
+        PyArray1::from_vec(py, m).reshape([n, na])
     }
 
     /// The parameters of a 2-D gridworld with the `access-pl` metric, for a reimplementation
@@ -365,4 +523,75 @@ fn access_models<'py>(
         out.append(d)?;
     }
     Ok(out)
+}
+
+/// `value` as a C-contiguous float64 table of `rows x cols` (`numpy.ascontiguousarray`).
+fn float_table(
+    py: Python<'_>,
+    value: &Bound<'_, PyAny>,
+    name: &str,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Vec<f64>> {
+    let np = py.import("numpy")?;
+    let kw = PyDict::new(py);
+    kw.set_item("dtype", np.getattr("float64")?)?;
+    let array = np.call_method("ascontiguousarray", (value,), Some(&kw))?;
+    let shape: Vec<usize> = array.getattr("shape")?.extract()?;
+    if shape != [rows, cols] {
+        return Err(arg_error(
+            name,
+            format!("has shape {shape:?}; expected ({rows}, {cols})"),
+        ));
+    }
+    let array: PyReadonlyArray2<'_, f64> = array.extract()?;
+    Ok(array
+        .as_slice()
+        .map_err(|e| arg_error(name, format!("must be contiguous: {e}")))?
+        .to_vec())
+}
+
+/// `value` as a table of `rows x cols` actions (integers in `0..num_actions`; floats refused).
+fn int_table(
+    py: Python<'_>,
+    value: &Bound<'_, PyAny>,
+    name: &str,
+    rows: usize,
+    cols: usize,
+    num_actions: usize,
+) -> PyResult<Vec<usize>> {
+    let np = py.import("numpy")?;
+    let array = np.call_method1("asarray", (value,))?;
+    let kind: String = array.getattr("dtype")?.getattr("kind")?.extract()?;
+    if kind != "i" && kind != "u" {
+        return Err(arg_error(
+            name,
+            format!("must hold integers (action indices), got dtype kind {kind:?}"),
+        ));
+    }
+    let kw = PyDict::new(py);
+    kw.set_item("dtype", np.getattr("int64")?)?;
+    let array = np.call_method("ascontiguousarray", (array,), Some(&kw))?;
+    let shape: Vec<usize> = array.getattr("shape")?.extract()?;
+    if shape != [rows, cols] {
+        return Err(arg_error(
+            name,
+            format!("has shape {shape:?}; expected ({rows}, {cols})"),
+        ));
+    }
+    let array: PyReadonlyArray2<'_, i64> = array.extract()?;
+    let a = array
+        .as_slice()
+        .map_err(|e| arg_error(name, format!("must be contiguous: {e}")))?;
+    if let Some((i, &bad)) = a
+        .iter()
+        .enumerate()
+        .find(|(_, x)| **x < 0 || **x as u64 >= num_actions as u64)
+    {
+        return Err(arg_error(
+            &format!("{name}[{}, {}]", i / cols, i % cols),
+            format!("= {bad} is out of range; allowed 0 to {}", num_actions - 1),
+        ));
+    }
+    Ok(a.iter().map(|&x| x as usize).collect())
 }

@@ -23,14 +23,20 @@ use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 use toml::Value;
 
-/// What an observation is; its word (`"index"`, `"features"`) is its serde name.
+/// What an observation is; its word (`"index"`, `"features"`, `"index-time"`,
+/// `"features-time"`) is its serde name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum Observation {
     /// The state index (`Discrete(num_states)`).
     Index,
     /// The feature vector (`Box(low, high, (7,), float32)`; 8 for the mission).
     Features,
+    /// The state and the steps taken `t`: `t * num_states + state`
+    /// (`Discrete(num_states * (max_steps + 1))`), so a time-dependent optimum is reachable.
+    IndexTime,
+    /// The features and an eighth, `steps_left = (max_steps - t) / max_steps`.
+    FeaturesTime,
 }
 
 impl Observation {
@@ -38,7 +44,9 @@ impl Observation {
         from_word(name).ok_or_else(|| {
             arg_error(
                 "observation",
-                format!("= {name:?} is not one of: \"index\", \"features\""),
+                format!(
+                    "= {name:?} is not one of: \"index\", \"features\", \"index-time\", \"features-time\""
+                ),
             )
         })
     }
@@ -46,7 +54,20 @@ impl Observation {
     pub fn name(self) -> PyResult<String> {
         word(&self)
     }
+
+    /// Whether the observation is built from the feature table.
+    pub fn uses_features(self) -> bool {
+        matches!(self, Observation::Features | Observation::FeaturesTime)
+    }
+
+    /// Whether the observation carries the steps taken.
+    pub fn has_time(self) -> bool {
+        matches!(self, Observation::IndexTime | Observation::FeaturesTime)
+    }
 }
+
+/// The name of the time-aware observations' extra feature.
+pub const STEPS_LEFT: &str = "steps_left";
 
 /// A built scenario and everything derived from it that does not change during an episode
 /// (shared by `Arc` between an environment, its copies and its [`crate::info::ScenarioInfo`]).
@@ -75,16 +96,24 @@ pub struct Model {
     /// `aru train`'s run setup (known model, optimum), built on first use: the optimum and
     /// policy returns come from the experiment library's own functions.
     setup: OnceLock<Setup>,
+    /// [`Model::stationary`], computed on first use.
+    stationary: OnceLock<Option<aru_rl::horizon::Stationary>>,
 }
 
 impl Model {
     /// Builds scenario `scenario` (`"grid"` or `"updown"`, set as the key `rl.scenario` after
     /// the user's layers and named `origin`) from a `config=` argument.
+    ///
+    /// `max_steps` (Gymnasium's `max_episode_steps`) sets the scenario's own step limit after
+    /// the user's layers: `grid.max_steps`, or the mission's budget `mission.budget_moves`
+    /// (with `mission.budget_j = 0`); the up/down MDP's episodes last `updown.columns` steps,
+    /// so another value is refused there.
     pub fn new(
         config: Option<&Bound<'_, PyAny>>,
         scenario: &str,
         origin: &str,
         observation: &str,
+        max_steps: Option<i64>,
     ) -> PyResult<Model> {
         let observation = Observation::parse(observation)?;
         let mut b = config::builder(config)?;
@@ -94,8 +123,38 @@ impl Model {
             Value::String(scenario.into()),
             origin.to_string(),
         );
+        let label = |k: i64| format!("max_episode_steps={k}");
+        if let Some(k) = max_steps {
+            if k < 1 {
+                return Err(arg_error(
+                    "max_episode_steps",
+                    format!("= {k} is out of range; allowed 1 or more (or None: aru's own limit)"),
+                ));
+            }
+            match scenario {
+                "grid" => config::fix(&mut b, "grid.max_steps", Value::Integer(k), label(k)),
+                "mission" => {
+                    config::fix(&mut b, "mission.budget_moves", Value::Integer(k), label(k));
+                    config::fix(&mut b, "mission.budget_j", Value::Float(0.0), label(k));
+                }
+                _ => {}
+            }
+        }
         let valid = config::build(&b)?;
-        Self::from_valid(valid, observation)
+        let model = Self::from_valid(valid, observation)?;
+        if let Some(k) = max_steps
+            && k as u64 != model.max_steps as u64
+        {
+            return Err(arg_error(
+                "max_episode_steps",
+                format!(
+                    "= {k}: the {} scenario's episodes last {} steps (updown.columns); set that key instead",
+                    model.kind.name(),
+                    model.max_steps
+                ),
+            ));
+        }
+        Ok(model)
     }
 
     pub fn from_valid(valid: Valid, observation: Observation) -> PyResult<Model> {
@@ -104,7 +163,21 @@ impl Model {
         let world = World::build(&valid, kind, &scene).map_err(|e| experiment_error(&e))?;
         let n = world.num_states();
         let centres_m: Vec<[f64; 3]> = (0..n).map(|s| world.centre_m(s)).collect();
-        let features = Features::of(&world, observation == Observation::Features);
+        if observation.has_time() && kind == ScenarioKind::Mission {
+            return Err(arg_error(
+                "observation",
+                format!(
+                    "= {:?}: the mission's observations carry the moves made already (\"index\" is t * cells + cell, \"features\" ends with moves_left); use \"index\" or \"features\"",
+                    observation.name()?
+                ),
+            ));
+        }
+        let mut features = Features::of(&world, observation.uses_features());
+        if observation == Observation::FeaturesTime {
+            features.names.push(STEPS_LEFT);
+            features.low.push(0.0);
+            features.high.push(1.0);
+        }
         let na = world.num_actions();
         let full_mask = if na >= 64 { u64::MAX } else { (1u64 << na) - 1 };
         let masks_actions = (0..n).any(|s| world.legal_actions(s) & full_mask != full_mask);
@@ -122,6 +195,7 @@ impl Model {
             observation,
             valid,
             setup: OnceLock::new(),
+            stationary: OnceLock::new(),
         })
     }
 
@@ -131,6 +205,28 @@ impl Model {
 
     pub fn num_actions(&self) -> usize {
         self.world.num_actions()
+    }
+
+    /// The `"index-time"` observation of state `s` after `t` steps: `t * num_states + s`.
+    #[inline]
+    pub fn time_index(&self, s: usize, t: usize) -> usize {
+        t.min(self.max_steps) * self.num_states() + s
+    }
+
+    /// The `"features-time"` feature `steps_left` after `t` steps: `(max_steps - t) /
+    /// max_steps`.
+    #[inline]
+    pub fn steps_left(&self, t: usize) -> f32 {
+        (self.max_steps.saturating_sub(t) as f64 / self.max_steps.max(1) as f64) as f32
+    }
+
+    /// The number of observations of `"index"` / `"index-time"`.
+    pub fn num_observations(&self) -> usize {
+        if self.observation.has_time() {
+            self.num_states() * (self.max_steps + 1)
+        } else {
+            self.num_states()
+        }
     }
 
     /// A flight meter of this scenario, at zero (`aru train`'s flight along the cell centres).
@@ -161,6 +257,43 @@ impl Model {
     pub fn policy_return(&self, actions: &[usize]) -> PyResult<f64> {
         let setup = self.setup()?;
         Ok(setup.world.policy_return(&setup.known, actions))
+    }
+
+    /// Whether a stationary policy attains the optimum (`aru_rl::horizon::stationary_optimum`
+    /// on `aru train`'s known model over the step limit), where the known model is exact
+    /// (`None` under the gridworld's `paper` rule, or beyond the work limit of the optimum).
+    pub fn stationary(&self) -> PyResult<Option<&aru_rl::horizon::Stationary>> {
+        if let Some(s) = self.stationary.get() {
+            return Ok(s.as_ref());
+        }
+        let setup = self.setup()?;
+        let st = if !setup.world.known_model_is_exact() || !setup.optimum.value.is_finite() {
+            None
+        } else {
+            aru_rl::horizon::stationary_optimum(
+                &setup.known,
+                self.max_steps,
+                setup.optimum.value,
+                aru_rl::horizon::DEFAULT_MAX_WORK,
+            )
+        };
+        Ok(self.stationary.get_or_init(|| st).as_ref())
+    }
+
+    /// `aru train`'s setup where its known model is the environment in expectation (every
+    /// scenario but the gridworld's `paper` rule, whose reward depends on the cells visited):
+    /// what the exact values and policies below are computed on.
+    pub fn exact_setup(&self, what: &str) -> PyResult<&Setup> {
+        let setup = self.setup()?;
+        if !setup.world.known_model_is_exact() {
+            return Err(arg_error(
+                "grid.reward_rule",
+                format!(
+                    "= \"paper\": {what} needs a known model that is the environment in expectation, and the paper rule's reward depends on the cells visited (use \"markov\")"
+                ),
+            ));
+        }
+        Ok(setup)
     }
 
     /// The legal actions of `state` as a bit set (bit `a`: action `a` is legal).
@@ -303,6 +436,13 @@ impl Features {
             out.push(left as f32);
         }
         out
+    }
+
+    /// The length of a feature observation (the table's row, and `steps_left` for
+    /// `"features-time"`).
+    #[inline]
+    pub fn obs_dim(&self) -> usize {
+        self.names.len()
     }
 
     /// The features of state `s` (built table only).

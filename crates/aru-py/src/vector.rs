@@ -56,6 +56,8 @@ struct Copy {
     pending_reset: bool,
     /// Reset at least once.
     started: bool,
+    /// Steps taken in the episode (the time-aware observations).
+    steps: usize,
 }
 
 /// What one call returns, per copy.
@@ -81,8 +83,8 @@ struct Buffers {
 
 impl Buffers {
     fn new(n: usize, model: &Model) -> Self {
-        let f = if model.observation == Observation::Features {
-            n * model.features.dim
+        let f = if model.observation.uses_features() {
+            n * model.features.obs_dim()
         } else {
             0
         };
@@ -116,14 +118,20 @@ pub struct VecEnv {
     out: Buffers,
 }
 
-/// Writes state `s`'s observation into slot `i`.
+/// Writes state `s`'s observation after `t` steps into slot `i`.
 #[inline]
-fn write_obs(model: &Model, index: &mut [i64], features: &mut [f32], i: usize, s: usize) {
+fn write_obs(model: &Model, index: &mut [i64], features: &mut [f32], i: usize, s: usize, t: usize) {
     match model.observation {
         Observation::Index => index[i] = s as i64,
+        Observation::IndexTime => index[i] = model.time_index(s, t) as i64,
         Observation::Features => {
             let d = model.features.dim;
             features[i * d..(i + 1) * d].copy_from_slice(model.features.row(s))
+        }
+        Observation::FeaturesTime => {
+            let (d, o) = (model.features.dim, model.features.obs_dim());
+            features[i * o..i * o + d].copy_from_slice(model.features.row(s));
+            features[i * o + d] = model.steps_left(t);
         }
     }
 }
@@ -149,9 +157,10 @@ impl VecEnv {
             c.state = c.world.start_state();
         }
         c.meter.reset();
+        c.steps = 0;
         c.pending_reset = false;
         c.started = true;
-        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
+        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state, c.steps);
         out.reward[i] = 0.0;
         out.terminated[i] = false;
         out.truncated[i] = false;
@@ -193,12 +202,14 @@ impl VecEnv {
             );
             let st = o.step;
             c.state = st.next_state;
+            c.steps += 1;
             write_obs(
                 model,
                 &mut out.obs_index,
                 &mut out.obs_features,
                 i,
                 st.next_state,
+                c.steps,
             );
             out.reward[i] = st.reward;
             out.terminated[i] = st.terminated;
@@ -224,12 +235,14 @@ impl VecEnv {
                             &mut out.final_features,
                             i,
                             st.next_state,
+                            c.steps,
                         );
                         if let Some(rng) = c.rng.as_mut() {
                             c.state = c.world.reset(rng);
                         }
                         c.meter.reset();
-                        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state);
+                        c.steps = 0;
+                        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state, c.steps);
                     }
                 }
             }
@@ -244,9 +257,11 @@ impl VecEnv {
     ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.copies.len();
         Ok(match self.model.observation {
-            Observation::Index => PyArray1::from_slice(py, index).into_any(),
-            Observation::Features => {
-                let a = PyArray2::<f32>::zeros(py, [n, self.model.features.dim], false);
+            Observation::Index | Observation::IndexTime => {
+                PyArray1::from_slice(py, index).into_any()
+            }
+            Observation::Features | Observation::FeaturesTime => {
+                let a = PyArray2::<f32>::zeros(py, [n, self.model.features.obs_dim()], false);
                 // SAFETY: `a` was just created here, is C-contiguous and no other reference to
                 // its data exists yet.
                 unsafe { a.as_slice_mut() }
@@ -301,9 +316,10 @@ impl VecEnv {
 #[pymethods]
 impl VecEnv {
     /// `VecEnv(num_envs, scenario, config=None, observation="index", autoreset="next-step",
-    /// origin=None)`.
+    /// origin=None, max_steps=None)`.
     #[new]
-    #[pyo3(signature = (num_envs, scenario, config=None, observation="index", autoreset="next-step", origin=None))]
+    #[pyo3(signature = (num_envs, scenario, config=None, observation="index", autoreset="next-step", origin=None, max_steps=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
         scenario: &str,
@@ -311,6 +327,7 @@ impl VecEnv {
         observation: &str,
         autoreset: &str,
         origin: Option<&str>,
+        max_steps: Option<i64>,
     ) -> PyResult<Self> {
         if !(1..=MAX_ENVS as i64).contains(&num_envs) {
             return Err(arg_error(
@@ -327,7 +344,7 @@ impl VecEnv {
         let origin = origin
             .map(str::to_string)
             .unwrap_or_else(|| format!("scenario={scenario:?}"));
-        let model = Model::new(config, scenario, &origin, observation)?;
+        let model = Model::new(config, scenario, &origin, observation, max_steps)?;
         let n = num_envs as usize;
         // Every copy holds its own per-state tables: estimated and refused before they are
         // built, with the command line's limit (ARU_MAX_MEMORY_MB, or half of the memory).
@@ -350,6 +367,7 @@ impl VecEnv {
                 meter: model.flight_meter(),
                 pending_reset: false,
                 started: false,
+                steps: 0,
             })
             .collect();
         let out = Buffers::new(n, &model);

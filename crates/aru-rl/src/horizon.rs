@@ -270,6 +270,161 @@ pub fn policy_return(mdp: &FiniteMdp, policy: &[usize], horizon: usize) -> f64 {
     }
 }
 
+/// The greedy policy of `values` (one action per state, the lowest on ties; 0 in terminal
+/// states): `argmax_a r(s, a) + sum_{s'} p(s' | s, a) values(s')`.
+pub fn greedy_policy(mdp: &FiniteMdp, values: &[f64]) -> Vec<usize> {
+    dag_policy(mdp, values)
+}
+
+/// Whether a stationary policy (one action per state, whatever the steps left) attains the
+/// finite-horizon optimum, found by [`stationary_optimum`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stationary {
+    /// The stationary policy's return equals the optimum (within `1e-9 max(1, |optimum|)`).
+    pub attains: bool,
+    /// The expected return of the best stationary policy tried: the optimum when `attains`,
+    /// else a lower bound on the best stationary return.
+    pub value: f64,
+    /// That policy.
+    pub policy: Vec<usize>,
+}
+
+/// Whether a stationary policy attains `optimum`, the best return within `horizon` steps.
+/// The candidates are the greedy policies of the optimal values `V_h`, `h` steps left: every
+/// `h` up to the horizon on a deterministic MDP (each walked in `O(horizon)`), the last two on
+/// a stochastic one; the recursion stops at a fixed point, whose greedy policy is then the
+/// same for every later `h`. Each candidate is evaluated exactly by [`policy_return`]; the
+/// best is returned. `attains = false` means none of them does (the best stationary return is
+/// at least `value`). `None` when the backward induction would take more than `max_work`
+/// updates.
+pub fn stationary_optimum(
+    mdp: &FiniteMdp,
+    horizon: usize,
+    optimum: f64,
+    max_work: u64,
+) -> Option<Stationary> {
+    let work = (horizon as u64).saturating_mul(mdp.num_transitions() as u64);
+    if work > max_work {
+        return None;
+    }
+    let n = mdp.num_states();
+    let det = mdp.is_deterministic();
+    let tol = 1e-9 * optimum.abs().max(1.0);
+    let mut best: Option<Stationary> = None;
+    let mut last: Vec<usize> = Vec::new();
+    let mut cur = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for h in 1..=horizon.max(1) {
+        backup(mdp, &cur, &mut next, None);
+        let fixed = next == cur;
+        std::mem::swap(&mut cur, &mut next);
+        if det || fixed || h + 1 >= horizon {
+            let policy = greedy_policy(mdp, &cur);
+            if policy != last {
+                let value = policy_return(mdp, &policy, horizon);
+                if best.as_ref().is_none_or(|b| value > b.value) {
+                    best = Some(Stationary {
+                        attains: value >= optimum - tol,
+                        value,
+                        policy: policy.clone(),
+                    });
+                }
+                last = policy;
+            }
+        }
+        if fixed || best.as_ref().is_some_and(|b| b.attains) {
+            break;
+        }
+    }
+    best
+}
+
+/// The expected undiscounted return from the start within `horizon` steps of the stochastic
+/// stationary policy `probs` (`num_states x num_actions`, row-major; row `s` the probability
+/// of each action in `s`), by backward induction (stopping at a fixed point). Rows of terminal
+/// states are not read.
+pub fn stochastic_policy_return(mdp: &FiniteMdp, probs: &[f64], horizon: usize) -> f64 {
+    let (n, na) = (mdp.num_states(), mdp.num_actions());
+    debug_assert_eq!(probs.len(), n * na);
+    let mut cur = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for _ in 0..horizon {
+        for (s, v) in next.iter_mut().enumerate() {
+            if mdp.is_terminal(s) {
+                *v = 0.0;
+                continue;
+            }
+            *v = (0..na)
+                .filter(|&a| probs[s * na + a] != 0.0)
+                .map(|a| {
+                    let q = mdp.expected_reward(s, a)
+                        + mdp.outcomes(s, a).map(|(t, p, _)| p * cur[t]).sum::<f64>();
+                    probs[s * na + a] * q
+                })
+                .sum();
+        }
+        if next == cur {
+            break;
+        }
+        std::mem::swap(&mut cur, &mut next);
+    }
+    start_value(mdp, &cur)
+}
+
+/// The optimal time-dependent policy within `horizon` steps: row `t` (`t = 0..horizon`, the
+/// steps taken) holds the greedy action of every state with `horizon - t` steps left,
+/// `greedy(V_{horizon - t - 1})` (lowest action on ties), `horizon x num_states` row-major.
+/// Rows past a fixed point of the recursion repeat it.
+pub fn time_dependent_policy(mdp: &FiniteMdp, horizon: usize) -> Vec<usize> {
+    let n = mdp.num_states();
+    let mut out = vec![0usize; horizon * n];
+    let mut cur = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    let mut fixed = false;
+    // Steps left k = 1..=horizon: the action uses V_{k-1} (= cur before the backup).
+    for k in 1..=horizon {
+        let row = horizon - k;
+        let pi = greedy_policy(mdp, &cur);
+        out[row * n..(row + 1) * n].copy_from_slice(&pi);
+        if fixed {
+            // Every earlier row (more steps left) is the same greedy policy.
+            for r in 0..row {
+                out.copy_within(row * n..(row + 1) * n, r * n);
+            }
+            break;
+        }
+        backup(mdp, &cur, &mut next, None);
+        fixed = next == cur;
+        std::mem::swap(&mut cur, &mut next);
+    }
+    out
+}
+
+/// The expected undiscounted return from the start within `horizon` steps of the
+/// time-dependent policy `policy` (`horizon x num_states`, row `t` the action after `t`
+/// steps), by backward induction. Actions out of range are treated as 0.
+pub fn time_dependent_policy_return(mdp: &FiniteMdp, policy: &[usize], horizon: usize) -> f64 {
+    let n = mdp.num_states();
+    let na = mdp.num_actions();
+    debug_assert_eq!(policy.len(), horizon * n);
+    let mut cur = vec![0.0; n];
+    let mut next = vec![0.0; n];
+    for row in (0..horizon).rev() {
+        for (s, v) in next.iter_mut().enumerate() {
+            if mdp.is_terminal(s) {
+                *v = 0.0;
+                continue;
+            }
+            let a = policy[row * n + s];
+            let a = if a < na { a } else { 0 };
+            *v = mdp.expected_reward(s, a)
+                + mdp.outcomes(s, a).map(|(t, p, _)| p * cur[t]).sum::<f64>();
+        }
+        std::mem::swap(&mut cur, &mut next);
+    }
+    start_value(mdp, &cur)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -428,5 +583,117 @@ mod tests {
             let want = 2.0 * (1.0 - 0.5f64.powi(h as i32));
             assert!((optimal_value(&m, h) - want).abs() < 1e-12);
         }
+    }
+
+    /// Every stationary policy of a small MDP, by brute force.
+    fn all_policies(ns: usize, na: usize) -> Vec<Vec<usize>> {
+        let mut out = vec![vec![]];
+        for _ in 0..ns {
+            out = out
+                .into_iter()
+                .flat_map(|p: Vec<usize>| {
+                    (0..na).map(move |a| {
+                        let mut q = p.clone();
+                        q.push(a);
+                        q
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+
+    /// A loop 0 <-> 1 with a costly exit to 2 (terminal) from 1: staying pays 1 per step,
+    /// the exit pays `bonus`. With a short horizon the best is to loop then exit at the last
+    /// step, which no stationary policy does.
+    fn loop_exit(bonus: f64) -> FiniteMdp {
+        FiniteMdp::new(
+            3,
+            2,
+            vec![(0, 1.0)],
+            vec![2],
+            vec![
+                Transition::new(0, 0, 1, 1.0, 1.0),
+                Transition::new(0, 1, 1, 1.0, 1.0),
+                Transition::new(1, 0, 0, 1.0, 1.0),
+                Transition::new(1, 1, 2, 1.0, bonus),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn stationary_optimum_agrees_with_brute_force() {
+        for (bonus, horizon) in [(0.5, 4), (5.0, 4), (5.0, 2), (1.5, 3), (10.0, 6)] {
+            let m = loop_exit(bonus);
+            let opt = optimal_value(&m, horizon);
+            let best = all_policies(3, 2)
+                .iter()
+                .map(|p| policy_return(&m, p, horizon))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let st = stationary_optimum(&m, horizon, opt, u64::MAX).unwrap();
+            assert_eq!(st.attains, best >= opt - 1e-12, "bonus {bonus}, horizon {horizon}");
+            assert!(st.value <= best + 1e-12);
+            // On these the greedy candidates find the best stationary policy.
+            assert_eq!(st.value, best, "bonus {bonus}, horizon {horizon}");
+            assert_eq!(st.value, policy_return(&m, &st.policy, horizon));
+            if st.attains {
+                assert!((st.value - opt).abs() < 1e-12);
+            }
+        }
+        // Horizon 4, bonus 5: loop three steps then exit (3 + 5 = 8); a stationary policy
+        // exits at step 2 (1 + 5 = 6) or never (4).
+        let m = loop_exit(5.0);
+        assert_eq!(optimal_value(&m, 4), 8.0);
+        let st = stationary_optimum(&m, 4, 8.0, u64::MAX).unwrap();
+        assert!(!st.attains);
+        assert_eq!(st.value, 6.0);
+        assert!(stationary_optimum(&m, 4, 8.0, 3).is_none());
+    }
+
+    #[test]
+    fn stochastic_policy_return_is_the_mixture_of_deterministic_ones() {
+        // One decision at state 0 then deterministic: the return is linear in the mixture.
+        let m = line();
+        for horizon in [1, 2, 5] {
+            let stay = policy_return(&m, &[1, 1, 0], horizon);
+            let go = policy_return(&m, &[0, 0, 0], horizon);
+            let det = |a: usize| {
+                let mut p = vec![0.0; 6];
+                for s in 0..3 {
+                    p[s * 2 + a] = 1.0;
+                }
+                p
+            };
+            assert_eq!(stochastic_policy_return(&m, &det(1), horizon), stay);
+            assert_eq!(stochastic_policy_return(&m, &det(0), horizon), go);
+        }
+        // Uniform on the line, horizon 2 from 0: first step 0.5 * 1 + 0.5 * 0.5 = 0.75, then
+        // from 1 (p 0.5): 0.75; from 0 (p 0.5): 0.75. Total 1.5.
+        let u = vec![0.5; 6];
+        assert!((stochastic_policy_return(&m, &u, 2) - 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_time_dependent_policy_attains_the_optimum() {
+        for (bonus, horizon) in [(0.5, 4), (5.0, 4), (5.0, 2), (1.5, 3), (10.0, 6), (10.0, 1)] {
+            let m = loop_exit(bonus);
+            let pi = time_dependent_policy(&m, horizon);
+            assert_eq!(pi.len(), horizon * 3);
+            let v = time_dependent_policy_return(&m, &pi, horizon);
+            assert!((v - optimal_value(&m, horizon)).abs() < 1e-12, "{bonus} {horizon}");
+            // A stationary policy repeated in every row returns what policy_return says.
+            for st in all_policies(3, 2) {
+                let rows: Vec<usize> = (0..horizon).flat_map(|_| st.iter().copied()).collect();
+                assert_eq!(
+                    time_dependent_policy_return(&m, &rows, horizon),
+                    policy_return(&m, &st, horizon)
+                );
+            }
+        }
+        // Horizon 4, bonus 5: loop, loop, loop, exit: the rows at 1 differ by time.
+        let pi = time_dependent_policy(&loop_exit(5.0), 4);
+        assert_eq!(pi[3 * 3 + 1], 1);
+        assert_eq!(pi[1], 0);
     }
 }
