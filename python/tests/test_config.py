@@ -76,7 +76,7 @@ def test_unreadable_file_and_bad_argument_types():
         aru.UavEnv(config=3.5)
     with pytest.raises(aru.ConfigError, match="None is not a configuration value"):
         aru.UavEnv(config={"grid.cells_x": None})
-    with pytest.raises(TypeError, match="tuple must be"):
+    with pytest.raises(TypeError, match=r"tuple \(or a list, as JSON gives it back\) must be \(path, dict\)"):
         aru.UavEnv(config=("a", {}, "b"))
 
 

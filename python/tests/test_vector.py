@@ -114,7 +114,7 @@ def test_bad_actions_are_refused_before_any_copy_moves():
     envs.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions\[1\] = 9 is out of range; allowed 0 to 3"):
         envs.step(np.array([2, 9]))
-    with pytest.raises(ValueError, match="has 3 entries"):
+    with pytest.raises(ValueError, match=r"actions has shape \(3,\); expected \(num_envs,\) = \(2,\)"):
         envs.step(np.array([0, 0, 0]))
     obs, *_ = envs.step(np.array([2, 2]))
     assert list(obs) == [1, 1]  # the refused call moved nothing
