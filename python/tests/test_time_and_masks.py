@@ -246,3 +246,28 @@ def test_sb3_adapter_parity():
         venv.step(np.array([0, 1, 2]))
     venv.step(np.array([[1], [2]]))  # (n, 1), as some SB3 policies give
     assert AruVecEnv(1, config=SMALL_GRID, max_episode_steps=6).max_steps == 6
+
+
+def test_the_text_render_shows_the_no_fly_cells():
+    from conftest import ROOT
+
+    env = aru.UavEnv(config=str(ROOT / "examples" / "scenes" / "corridor.toml"), render_mode="ansi")
+    env.reset(seed=0)
+    grid = env.render().splitlines()[:-1]
+    blocked = sum(row.count("#") for row in grid)
+    assert blocked > 0
+    # Every '#' is a cell the known model refuses (a move east into it from the west bumps:
+    # the UAV stays), every '.' one it enters.
+    k = env.known_model()
+    nxt = {(int(s), int(a)): int(t) for s, a, t in zip(k["state"], k["action"], k["next_state"])}
+    rows, cols = len(grid), len(grid[0])
+    checked = 0
+    for r in range(rows):
+        line = grid[rows - 1 - r]  # north up
+        for c in range(1, cols):
+            west = r * cols + c - 1
+            if line[c - 1] == "#" or (west, 2) not in nxt:
+                continue
+            assert (nxt[(west, 2)] == west) == (line[c] == "#"), (r, c)
+            checked += 1
+    assert checked > blocked

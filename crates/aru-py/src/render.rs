@@ -92,7 +92,8 @@ impl Cache {
 
 /// The grid as text, north up: `U` the UAV, `A`, `B`, `*` visited this episode, `.` the rest
 /// (3-D grids: the UAV's level; up/down: columns east, lateral positions north), then a line
-/// with the step, the return and the last metric.
+/// with the step, the return and the last metric. `#` marks a gridworld cell that may not be
+/// entered at the UAV's level (a no-fly zone or a building of the scene file).
 pub fn ansi(
     world: &World,
     path: &[usize],
@@ -109,6 +110,16 @@ pub fn ansi(
     let cell = |s: usize| world.plan_cell(s);
     let mut grid = vec![b'.'; cols * rows];
     let (_, _, layer) = cell(state);
+    // The gridworld's cells that may not be entered at the UAV's level (no-fly zones and
+    // buildings of the scene file), as the mission's text shows its blocked cells.
+    if let World::Grid(g) = world {
+        for s in (0..aru_rl::Env::num_states(world)).filter(|&s| g.is_blocked(s)) {
+            let (c, r, l) = cell(s);
+            if l == layer {
+                grid[r * cols + c] = b'#';
+            }
+        }
+    }
     for &s in path {
         let (c, r, _) = cell(s);
         grid[r * cols + c] = b'*';
