@@ -173,3 +173,7 @@ def default_config_toml() -> str:
 
 def parse_set(arg: str) -> tuple[str, Any]:
     """One ``section.key=value`` argument as ``aru --set`` reads it: ``(key, value)``."""
+
+def spread(values: list[float]) -> dict[str, Any]:
+    """A sample's ``n``, ``mean``, ``ci95`` (Student-t half-width, ``None`` below two values),
+    ``median``, ``q1``, ``q3``, ``min``, ``max`` (``aru_experiment::stats::spread``)."""

@@ -37,6 +37,7 @@ fn _aru(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train::config_toml, m)?)?;
     m.add_function(wrap_pyfunction!(train::default_config_toml, m)?)?;
     m.add_function(wrap_pyfunction!(train::parse_set, m)?)?;
+    m.add_function(wrap_pyfunction!(train::spread, m)?)?;
     m.add("ConfigError", m.py().get_type::<errors::ConfigError>())?;
     m.add("N_FEATURES", features::N_FEATURES)?;
     m.add("FEATURE_NAMES", features::FEATURE_NAMES.to_vec())?;

@@ -173,3 +173,22 @@ pub fn parse_set<'py>(py: Python<'py>, arg: &str) -> PyResult<(String, Bound<'py
     })?;
     Ok((key.trim().to_string(), config::to_python(py, &v)?))
 }
+
+/// `spread(values)`: the summary of a sample as aru's study computes it
+/// (`aru_experiment::stats::spread`): a dict `n`, `mean`, `ci95` (the half-width of the
+/// Student-t 95% interval of the mean; `None` for fewer than two values), `median`, `q1`,
+/// `q3`, `min`, `max`.
+#[pyfunction]
+pub fn spread<'py>(py: Python<'py>, values: Vec<f64>) -> PyResult<Bound<'py, PyDict>> {
+    let s = aru_experiment::stats::spread(&values);
+    let d = PyDict::new(py);
+    d.set_item("n", s.n)?;
+    d.set_item("mean", s.mean)?;
+    d.set_item("ci95", s.ci95)?;
+    d.set_item("median", s.median)?;
+    d.set_item("q1", s.q1)?;
+    d.set_item("q3", s.q3)?;
+    d.set_item("min", s.min)?;
+    d.set_item("max", s.max)?;
+    Ok(d)
+}

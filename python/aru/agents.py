@@ -1,0 +1,303 @@
+"""The agents of ``python -m aru.bench compare``, trained at equal env-step budgets and
+measured with :mod:`aru.bench`'s exact protocol.
+
+* ``q-learning``: aru's tabular Q-learning (``aru.train``, the Rust learner) with the settings
+  of ``configs/tuned.toml`` (alpha 0.5 decaying linearly to 0.01, epsilon 0.3 decaying linearly
+  to 0, gamma 0.99), on the state index. Its budget is in episodes, so it runs the largest
+  number of episodes whose total env steps fit in the budget (found by bisection; the steps
+  used are reported).
+* ``dqn``, ``ppo``: Stable-Baselines3 on the task's observation through :class:`aru.sb3.
+  AruVecEnv`; ``maskable-ppo``: sb3-contrib's ``MaskablePPO`` with the env's action masks.
+  Their settings are :data:`SETTINGS` (the tuning is stated there).
+* ``random``: the uniform random policy over the legal actions (exact, no training).
+
+Each run records the exact expected return of its greedy policy at a few points of training
+(the learning curve, in env steps and wall-clock seconds) and at the end, the landing rate and
+flown returns of ``--flights`` flights. Everything is seeded: SB3 with ``seed``, the env copies
+with ``seed + i``, aru's learner with ``rl.seed = seed``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import bench
+from ._aru import train
+
+__all__ = ["SETTINGS", "TABULAR", "AGENTS", "run_one", "run_compare", "add_arguments"]
+
+#: aru's tuned tabular settings (configs/tuned.toml's [rl]).
+TABULAR = {
+    "rl.alpha": 0.5,
+    "rl.alpha_schedule": "linear",
+    "rl.alpha_final": 0.01,
+    "rl.epsilon": 0.3,
+    "rl.epsilon_schedule": "linear",
+    "rl.epsilon_final": 0.0,
+    "rl.decay_episodes": 0,
+    "rl.gamma": 0.99,
+    "rl.q_init": 0.0,
+}
+
+#: The deep agents' settings. DQN: 4 copies and one gradient step per vector step
+#: (``train_freq=1``: one per 4 transitions; the old example's ``train_freq=4`` with 8 copies
+#: was one per 32, which never landed, issue 25), a target update every 1,000 steps,
+#: exploration over the first 30% of the budget. PPO: 8 copies, 256 steps each per update,
+#: entropy 0.01. The tuning search (``--tune``) tries ``learning_rate`` in {3e-4, 1e-3} for
+#: each on the first task and seed 0 and keeps the better normalised score.
+SETTINGS: dict[str, dict[str, Any]] = {
+    "dqn": {
+        "n_envs": 4,
+        "learning_rate": 1e-3,
+        "buffer_size": 100_000,
+        "learning_starts": 1_000,
+        "batch_size": 64,
+        "gamma": 0.99,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "target_update_interval": 1_000,
+        "exploration_fraction": 0.3,
+        "exploration_final_eps": 0.02,
+        "net_arch": [64, 64],
+    },
+    "ppo": {
+        "n_envs": 8,
+        "learning_rate": 3e-4,
+        "n_steps": 256,
+        "batch_size": 256,
+        "n_epochs": 10,
+        "gamma": 0.99,
+        "ent_coef": 0.01,
+        "net_arch": [64, 64],
+    },
+}
+SETTINGS["maskable-ppo"] = dict(SETTINGS["ppo"])
+
+AGENTS = ("random", "q-learning", "dqn", "ppo", "maskable-ppo")
+
+
+def _greedy(model: Any) -> Any:
+    return lambda obs: model.predict(obs, deterministic=True)[0]
+
+
+def _tabular(task: bench.Task, budget: int, seed: int) -> tuple[np.ndarray, int, float]:
+    """The greedy state policy of aru's Q-learning after the largest number of episodes whose
+    env steps fit in ``budget``, the steps used and the wall time of that run."""
+    config = (task.config, TABULAR)
+    env = task.make("index")
+
+    def run(episodes: int) -> dict[str, Any]:
+        return train(config, scenario=task.scenario, algo="q-learning", episodes=episodes, seed=seed)
+
+    lo, hi = 0, max(1, budget // max(1, env.max_steps))
+    best: dict[str, Any] | None = None
+    # Grow hi until it overshoots, then bisect on the largest episodes within the budget.
+    while True:
+        r = run(hi)
+        if r["steps_total"] > budget:
+            break
+        lo, best = hi, r
+        if hi >= budget:  # every episode takes at least one step
+            break
+        hi *= 2
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        r = run(mid)
+        if r["steps_total"] <= budget:
+            lo, best = mid, r
+        else:
+            hi = mid
+    if best is None:
+        best = run(1)
+    t0 = time.perf_counter()
+    best = run(lo or 1)
+    wall = time.perf_counter() - t0
+    q = np.asarray(best["q"])
+    # The greedy action over the legal ones (the learner's Q table ranges over them).
+    legal = env.legal_actions().astype(bool)
+    q = np.where(legal, q, -np.inf)
+    return q.argmax(axis=1).astype(np.int64), int(best["steps_total"]), wall
+
+
+def run_one(
+    task: bench.Task,
+    agent: str,
+    seed: int,
+    budget: int,
+    *,
+    flights: int = 100,
+    curve_points: int = 5,
+    settings: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """One training run of ``agent`` on ``task`` with ``budget`` env steps: the protocol's
+    numbers (:func:`aru.bench.evaluate`) with ``steps_used``, ``wall_s`` and ``curve`` (a
+    list of ``[env_steps, wall_s, expected_return]``)."""
+    env = task.make()
+    curve: list[list[float]] = []
+    if agent == "random":
+        policy: Any = bench.uniform_policy(env)
+        steps, wall = 0, 0.0
+    elif agent == "q-learning":
+        # Its curve: the same seed at a quarter, half and the whole budget (separate runs).
+        for frac in (0.25, 0.5):
+            pi, used, w = _tabular(task, int(budget * frac), seed)
+            curve.append([used, w, bench.expected_return(task.make("index"), pi)])
+        policy, steps, wall = _tabular(task, budget, seed)
+        curve.append([steps, wall, bench.expected_return(task.make("index"), policy)])
+        env = task.make("index")
+    elif agent in ("dqn", "ppo", "maskable-ppo"):
+        policy, steps, wall, curve = _deep(task, agent, seed, budget, curve_points, settings)
+    else:
+        raise ValueError(f"agent = {agent!r} is not one of: {', '.join(AGENTS)}")
+    out = bench.evaluate(env, policy, flights=flights, seed=seed)
+    out.update({"task": task.id, "agent": agent, "seed": seed, "budget_steps": budget,
+                "steps_used": steps, "wall_s": wall, "curve": curve})
+    return out
+
+
+def _deep(
+    task: bench.Task,
+    agent: str,
+    seed: int,
+    budget: int,
+    curve_points: int,
+    settings: dict[str, Any] | None,
+) -> tuple[Any, int, float, list[list[float]]]:
+    import torch
+    from stable_baselines3 import DQN, PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    # One thread: small networks on a shared machine run several times faster than with
+    # PyTorch's default of one per core (measured), and runs are reproducible.
+    torch.set_num_threads(1)
+
+    s = dict(SETTINGS[agent] if settings is None else settings)
+    n_envs = s.pop("n_envs")
+    net = s.pop("net_arch")
+    venv = task.make_sb3(n_envs, seed)
+    env = task.make()
+    every = max(1, budget // max(1, curve_points))
+    curve: list[list[float]] = []
+    t0 = time.perf_counter()
+
+    class Curve(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next = every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next:
+                self.next += every
+                # Wall time excludes the evaluation itself.
+                w = time.perf_counter() - t0
+                curve.append([self.num_timesteps, w, bench.expected_return(env, _greedy(self.model))])
+            return True
+
+    kw = {"policy_kwargs": {"net_arch": net}, "seed": seed, "device": "cpu", "verbose": 0}
+    if agent == "dqn":
+        model = DQN("MlpPolicy", venv, **s, **kw)
+    elif agent == "ppo":
+        model = PPO("MlpPolicy", venv, **s, **kw)
+    else:
+        from sb3_contrib import MaskablePPO
+
+        model = MaskablePPO("MlpPolicy", venv, **s, **kw)
+    model.learn(total_timesteps=budget, callback=Curve())
+    wall = time.perf_counter() - t0
+    if agent == "maskable-ppo":
+        masks = env.legal_actions().astype(bool)
+        if env.observation.endswith("-time"):
+            masks = np.tile(masks, (env.max_steps, 1))
+
+        def policy(obs: Any) -> Any:
+            return model.predict(obs, deterministic=True, action_masks=masks)[0]
+
+        return bench.policy_table(env, policy)[1], int(model.num_timesteps), wall, curve
+    return bench.policy_table(env, _greedy(model))[1], int(model.num_timesteps), wall, curve
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--tasks", default="grid10-v0,grid20-v0", help="comma-separated task ids")
+    p.add_argument("--agents", default="random,q-learning,dqn,ppo", help=f"comma-separated, of: {', '.join(AGENTS)}")
+    p.add_argument("--seeds", type=int, default=3, help="training seeds 0 .. N-1")
+    p.add_argument("--budget-scale", type=float, default=1.0, help="times each task's env-step budget")
+    p.add_argument("--budget", type=int, default=0, help="env-step budget for every task (overrides the scale)")
+    p.add_argument("--flights", type=int, default=100)
+    p.add_argument("--curve-points", type=int, default=5)
+    p.add_argument("--tune", action="store_true", help="the small learning-rate search first (see aru.agents.SETTINGS)")
+    p.add_argument("--out", default="", help="directory for results.json and results.md")
+
+
+def _tune(task: bench.Task, agent: str, budget: int, flights: int) -> dict[str, Any]:
+    best, best_score = SETTINGS[agent], -np.inf
+    for lr in (3e-4, 1e-3):
+        s = {**SETTINGS[agent], "learning_rate": lr}
+        r = run_one(task, agent, 0, budget, flights=flights, curve_points=1, settings=s)
+        print(f"tune {agent} lr={lr}: normalised score {r['normalised_score']:.4f}", flush=True)
+        if r["normalised_score"] > best_score:
+            best, best_score = s, r["normalised_score"]
+    return best
+
+
+def table(runs: list[dict[str, Any]]) -> str:
+    """The results as a Markdown table, one row per task and agent over seeds."""
+    lines = [
+        "| task | agent | seeds | env steps (budget) | normalised score: median, IQM [95% bootstrap] | gap: median (IQM) | landing rate | wall s (mean) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    keys = sorted({(r["task"], r["agent"]) for r in runs}, key=lambda k: (k[0], bench_order(k[1])))
+    for t, a in keys:
+        rs = [r for r in runs if r["task"] == t and r["agent"] == a]
+        sc = bench.summarise([r["normalised_score"] for r in rs])
+        gap = bench.summarise([r["gap"] for r in rs])
+        land = np.mean([r.get("landing_rate", np.nan) for r in rs])
+        steps = int(np.mean([r["steps_used"] for r in rs]))
+        lines.append(
+            f"| {t} | {a} | {len(rs)} | {steps:,} ({rs[0]['budget_steps']:,}) | "
+            f"{sc['median']:.4f}, {sc['iqm']:.4f} [{sc['iqm_low']:.4f}, {sc['iqm_high']:.4f}] | "
+            f"{gap['median']:.4f} ({gap['iqm']:.4f}) | {land:.0%} | {np.mean([r['wall_s'] for r in rs]):.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def bench_order(agent: str) -> int:
+    return AGENTS.index(agent) if agent in AGENTS else len(AGENTS)
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    tasks = [bench.task(t) for t in args.tasks.split(",") if t]
+    agents = [a for a in args.agents.split(",") if a]
+    for a in agents:
+        if a not in AGENTS:
+            raise SystemExit(f"error: agent {a!r} is not one of: {', '.join(AGENTS)}")
+    out = Path(args.out) if args.out else None
+    if out:
+        out.mkdir(parents=True, exist_ok=True)
+    tuned: dict[str, Any] = {}
+    runs: list[dict[str, Any]] = []
+    for t in tasks:
+        budget = args.budget or max(1, int(t.budget_steps * args.budget_scale))
+        for a in agents:
+            if args.tune and a in SETTINGS and a not in tuned:
+                tuned[a] = _tune(t, a, budget, args.flights)
+            for seed in range(args.seeds):
+                r = run_one(t, a, seed, budget, flights=args.flights,
+                            curve_points=args.curve_points, settings=tuned.get(a))
+                runs.append(r)
+                print(f"{t.id} {a} seed {seed}: gap {r['gap']:.4f}, normalised {r['normalised_score']:.4f}, "
+                      f"landed {r.get('landing_rate', float('nan')):.0%}, {r['steps_used']} steps, {r['wall_s']:.1f} s",
+                      flush=True)
+                if out:
+                    (out / "results.json").write_text(json.dumps({"runs": runs, "settings": SETTINGS, "tuned": tuned, "tabular": TABULAR}, indent=1))
+    md = table(runs)
+    print()
+    print(md)
+    if out:
+        (out / "results.md").write_text(md)
+    return 0
