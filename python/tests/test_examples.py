@@ -69,15 +69,16 @@ def test_the_q_learning_example_runs_and_reports_equality():
 
 
 @pytest.mark.sb3
-def test_the_sb3_example_runs_on_a_small_grid_and_reports_its_exact_gap():
+def test_the_sb3_example_runs_a_task_and_reports_its_exact_gap():
     out = subprocess.run(
         [sys.executable, str(ROOT / "python/examples/sb3_optimality_gap.py"), "--algo", "ppo",
-         "--steps", "512", "--envs", "2", "--eval-episodes", "2",
-         "--set", "grid.cells_x=6", "--set", "grid.cells_y=6", "--set", "grid.max_steps=40"],
+         "--task", "updown-v0", "--steps", "512", "--flights", "2"],
         capture_output=True, text=True, check=True,
     )
     assert "(exact: " in out.stdout
-    env = aru.UavEnv(config={"grid.cells_x": 6, "grid.cells_y": 6, "grid.max_steps": 40})
-    best = env.best_expected_return()
-    assert f"| DP optimum (exact) | - | {best:.4f} | 0 | - |" in out.stdout
-    assert "| PPO (SB3, features) | 512 |" in out.stdout
+    from aru import bench
+
+    best = bench.task("updown-v0").make().best_expected_return()
+    assert f"| DP optimum (exact) | - | {best:.4f} | 0 | 1 | - | - |" in out.stdout
+    assert "| ppo | 2048 |" in out.stdout  # one rollout of 8 x 256 steps
+    assert "| random | 0 |" in out.stdout

@@ -1,0 +1,132 @@
+"""The benchmark protocol (aru.bench): frozen tasks, exact returns of every policy form, the
+normalised score's anchors, flights, the statistics, and a tiny-budget smoke run of the
+comparison (the real one is `python -m aru.bench compare`, docs/benchmark.md)."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+import aru
+from aru import bench
+
+
+def test_every_task_freezes_every_key_of_the_configuration():
+    # A key added to aru later (with its default) would change a task silently: the frozen
+    # file must hold every key the configuration has, and load back to itself.
+    for t in bench.TASKS.values():
+        env = t.make()
+        frozen = tomllib.loads(open(t.config).read())
+        current = tomllib.loads(env.config_toml)
+        for section, keys in current.items():
+            if section == "rl":
+                continue  # the learner's keys; the env sets rl.scenario
+            assert section in frozen, (t.id, section)
+            missing = set(keys) - set(frozen[section])
+            assert not missing, (t.id, section, missing)
+        assert env.optimum()["kind"] == "exact"
+
+
+def test_the_normalised_score_is_one_at_the_optimum_and_zero_at_random():
+    env = bench.task("grid10-v0").make("index")
+    best = env.optimal_policy()
+    e = bench.evaluate(env, best, flights=5)
+    assert e["gap"] == pytest.approx(0.0, abs=1e-9)
+    assert e["normalised_score"] == pytest.approx(1.0, abs=1e-12)
+    assert e["landing_rate"] == 1.0 and len(e["flown_returns"]) == 5
+    r = bench.evaluate(env, bench.uniform_policy(env), flights=0)
+    assert r["normalised_score"] == pytest.approx(0.0, abs=1e-12)
+    assert r["expected_return"] == pytest.approx(bench.random_return(env), abs=1e-12)
+    assert r["random_return"] < e["expected_return"]
+
+
+def test_the_random_return_is_the_mean_over_all_deterministic_policies_on_a_tiny_grid():
+    # Uniform random play is not the mean of deterministic policies in general; but on one
+    # step it is: with max_steps = 1 the return is the mean reward of A's four moves.
+    env = aru.UavEnv(config={"grid.cells_x": 3, "grid.cells_y": 2, "grid.max_steps": 1})
+    start = env.start_state
+    returns = []
+    for a in range(env.num_actions):
+        pi = np.zeros(env.num_states, dtype=np.int64)
+        pi[start] = a
+        returns.append(env.policy_expected_return(pi))
+    assert bench.random_return(env) == pytest.approx(np.mean(returns), abs=1e-12)
+
+
+def test_a_callable_is_tabulated_on_every_state_and_every_step():
+    env = aru.UavEnv(config={"grid.cells_x": 4, "grid.cells_y": 3}, observation="features")
+    pi = np.arange(env.num_states) % env.num_actions
+    feats = env.state_features()
+    lookup = {f.tobytes(): a for f, a in zip(feats, pi)}
+    call = lambda obs: np.array([lookup[o.tobytes()] for o in obs])  # noqa: E731
+    kind, table = bench.policy_table(env, call)
+    assert kind == "deterministic"
+    np.testing.assert_array_equal(table, pi)
+    assert bench.expected_return(env, call) == env.policy_expected_return(pi)
+    timed = aru.UavEnv(config={"grid.cells_x": 4, "grid.cells_y": 3}, observation="features-time")
+    kind, table = bench.policy_table(timed, lambda obs: (obs[:, -1] > 0.5).astype(np.int64) * 2)
+    assert kind == "time" and table.shape == (timed.max_steps, timed.num_states)
+    # Row t: east while more than half the steps are left.
+    t_half = [t for t in range(timed.max_steps) if (timed.max_steps - t) / timed.max_steps > 0.5]
+    assert (table[t_half] == 2).all() and (table[len(t_half):] == 0).all()
+    with pytest.raises(ValueError, match="allowed"):
+        bench.policy_table(env, np.zeros(3))
+    with pytest.raises(TypeError, match="integer actions"):
+        bench.policy_table(env, lambda obs: np.zeros(len(obs)) + 0.5)
+
+
+def test_flights_of_the_optimal_policy_average_to_its_expected_return():
+    # The rewards are drawn at the UAV's position, so the flown mean estimates the exact
+    # expected return: within 5 standard errors over 200 flights.
+    env = bench.task("grid10-v0").make("index")
+    f = bench.fly(env, env.optimal_policy(), flights=200, seed=3)
+    se = f["returns"].std(ddof=1) / np.sqrt(200)
+    assert abs(f["returns"].mean() - env.best_expected_return()) < 5 * se + 1e-9
+    assert f["landed"].all() and (f["steps"] == env.shortest_steps).all()
+
+
+def test_iqm_and_the_bootstrap_against_brute_force():
+    x = [5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 8.0, 4.0]
+    assert bench.iqm(x) == pytest.approx(np.mean([3.0, 4.0, 5.0, 7.0]))
+    s = bench.summarise(x, seed=1)
+    assert s["n"] == 8 and s["median"] == 4.5
+    assert s["iqm_low"] <= s["iqm"] <= s["iqm_high"]
+    assert bench.summarise(x, seed=1) == s  # seeded
+    # Student-t 95% half-width, by hand: t(0.975, 7) = 2.364624...
+    sd = np.std(x, ddof=1)
+    assert s["ci95"] == pytest.approx(2.3646242510102993 * sd / np.sqrt(8), rel=1e-9)
+
+
+def test_the_unknown_task_names_the_known_ones():
+    with pytest.raises(ValueError, match="grid10-v0"):
+        bench.task("grid11")
+
+
+def test_the_command_line_lists_and_shows(capsys):
+    assert bench.main(["list"]) == 0
+    assert "timed-v0" in capsys.readouterr().out
+    assert bench.main(["show", "timed-v0"]) == 0
+    shown = json.loads(capsys.readouterr().out)[0]
+    assert shown["optimum"]["stationary"] is False
+
+
+@pytest.mark.sb3
+def test_compare_smoke_at_a_tiny_budget(tmp_path, capsys):
+    # Seconds: every agent runs end to end on 10 x 10 with 600 env steps.
+    rc = bench.main([
+        "compare", "--tasks", "grid10-v0", "--agents", "random,q-learning,dqn,maskable-ppo",
+        "--seeds", "1", "--budget", "600", "--flights", "3", "--curve-points", "2",
+        "--out", str(tmp_path),
+    ])
+    assert rc == 0
+    runs = json.loads((tmp_path / "results.json").read_text())["runs"]
+    assert {r["agent"] for r in runs} == {"random", "q-learning", "dqn", "maskable-ppo"}
+    for r in runs:
+        assert np.isfinite(r["gap"]) and r["gap"] >= -1e-9
+        if r["agent"] in ("dqn", "q-learning"):
+            assert r["steps_used"] <= 600
+    assert "| grid10-v0 | dqn |" in (tmp_path / "results.md").read_text()
