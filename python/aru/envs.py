@@ -184,8 +184,12 @@ class UavEnv(gym.Env, ScenarioAttributes):
             and for the mission the moves left over the budget ``(T - t) / T``; names in
             ``feature_names``). Features are a function of the state.
         render_mode: ``None``, ``"rgb_array"`` (the heat map of the metric, sub-regions,
-            clusters, towers, A, B and the path so far; the mission's per-cell user metric,
-            its cells, users, start and landing) or ``"ansi"`` (the grid as text).
+            clusters, towers, buildings and no-fly zones, A, B and the path so far; the
+            mission's per-cell user metric, its cells, users, start and landing) or
+            ``"ansi"`` (the grid as text, ``#`` a blocked cell).
+        max_episode_steps: aru's step limit (``grid.max_steps``; the mission's budget
+            ``mission.budget_moves``); ``None`` keeps the configuration's. ``gymnasium.make(id,
+            max_episode_steps=K)`` sets it too.
 
     ``step`` returns ``(obs, reward, terminated, truncated, info)``; ``info`` carries
     ``state``, ``link_metric`` (measured at the drawn position, in ``metric_unit``; NaN after a
@@ -199,6 +203,39 @@ class UavEnv(gym.Env, ScenarioAttributes):
     The scenario's attributes (``max_steps``, ``optimum()``, ``state_features()``, ...: every
     name of :data:`aru._info.SCENARIO_INFO`) are read from the native core's
     :class:`aru._aru.ScenarioInfo`.
+
+    The three ids in Gymnasium's layout (the full pages are ``docs/envs/ID.md``):
+
+    **Description.** ``aru/UavGrid-v0``: a UAV flies a grid of cells from A to B, rewarded by
+    the link metric drawn in each cell it enters (docs/model.md §6). ``aru/UavUpDown-v0``: it
+    advances a column per step and chooses up or down, with wind slip (§7).
+    ``aru/UavMission-v0``: a flight with a budget of ``T`` moves over ground users, back to a
+    landing cell (§11). Each has an exact optimum, ``optimum()``.
+
+    **Action Space.** ``Discrete(4)`` north, south, east, west (6 with up, down in 3-D);
+    ``Discrete(2)`` up, down; the mission's ``LegalDiscrete(5)`` with hover, its illegal moves
+    masked (``info["action_mask"]``, ``action_masks()``).
+
+    **Observation Space.** ``"index"`` ``Discrete(num_states)``; ``"features"`` ``Box(7,)``
+    (the mission's 8 with ``moves_left``); ``"index-time"`` ``Discrete(num_states * (max_steps
+    + 1))`` and ``"features-time"`` ``Box(8,)`` with ``steps_left`` (grid and up/down).
+
+    **Rewards.** The grid's ``markov`` rule: the cell's sigmoid link reward minus the step's
+    energy cost, plus ``grid.landing_bonus`` at B (or the ``paper`` rule); the up/down MDP the
+    same plus ``updown.landing_bonus``; the mission the user metric with its landing rules.
+
+    **Starting State.** A (``grid.start``), column 0, the start cell; the reset draws nothing.
+
+    **Episode End.** Terminated at B / the last column / on landing or at ``T``; truncated at
+    aru's step limit ``max_steps`` (the grid), which is ``spec.max_episode_steps``;
+    ``gym.make(..., max_episode_steps=K)`` sets it (or the mission's budget).
+
+    **Information.** ``state``, ``link_metric``, ``position_m``, ``flight_length_m``,
+    ``flight_time_s``, ``energy_j``, ``action_mask``.
+
+    **Arguments.** ``config``, ``observation``, ``render_mode``, ``max_episode_steps`` (above).
+
+    **Version History.** v0: aru 0.1.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}

@@ -44,6 +44,11 @@ class AruVecEnv(VecEnv, ScenarioAttributes):
             ``VecEnv.seed(seed)`` does).
         max_episode_steps: aru's step limit (``grid.max_steps``, the mission's budget), as
             for :class:`aru.UavEnv`; ``None`` keeps the configuration's.
+        infos: ``"ended"`` (default): ``infos[i]`` holds aru's keys, ``"TimeLimit.truncated"``
+            and ``"terminal_observation"`` only for a copy whose episode ended in this step (what
+            SB3's algorithms and ``VecMonitor`` read), ``{}`` for the others: 5-10x faster at
+            N = 1024 (BENCHMARKS.md). ``"all"``: every copy's dict, exactly as ``DummyVecEnv``
+            over N :class:`aru.UavEnv` gives them.
 
     The scenario's attributes (``optimum()``, ``policy_expected_return()``,
     ``max_steps``, ...: every name of :data:`aru._info.SCENARIO_INFO`) are on the adapter
@@ -64,7 +69,11 @@ class AruVecEnv(VecEnv, ScenarioAttributes):
         observation: str = "index",
         seed: int | None = None,
         max_episode_steps: int | None = None,
+        infos: str = "ended",
     ) -> None:
+        if infos not in ("ended", "all"):
+            raise ValueError(f"infos = {infos!r} is not one of: 'ended', 'all'")
+        self._infos = infos
         self._core = _aru.VecEnv(
             num_envs,
             scenario,
@@ -111,10 +120,19 @@ class AruVecEnv(VecEnv, ScenarioAttributes):
         dones = info["done"]
         final = info["final_obs"]
         time_limit = truncated & ~terminated
-        infos: list[dict[str, Any]] = [_info_at(info, i) for i in range(self.num_envs)]
-        for i in range(self.num_envs):
-            infos[i]["TimeLimit.truncated"] = bool(time_limit[i])
-        for i in np.flatnonzero(dones):
+        ended = np.flatnonzero(dones)
+        if self._infos == "all":
+            infos: list[dict[str, Any]] = [_info_at(info, i) for i in range(self.num_envs)]
+            for i in range(self.num_envs):
+                infos[i]["TimeLimit.truncated"] = bool(time_limit[i])
+        else:
+            # Only the copies whose episode ended carry a dict (what SB3's algorithms and
+            # VecMonitor read); the others an empty one, built cheaply.
+            infos = [{} for _ in range(self.num_envs)]
+            for i in ended:
+                infos[i] = _info_at(info, i)
+                infos[i]["TimeLimit.truncated"] = bool(time_limit[i])
+        for i in ended:
             infos[i]["terminal_observation"] = final[i]
             self.reset_infos[i] = _copy_info(self._start_info)
         return obs, rewards.astype(np.float32), dones, infos

@@ -26,7 +26,10 @@ CONFIG = {**SMALL_GRID, "grid.max_steps": 10}
 def test_equal_to_dummy_vec_env_over_single_envs(scenario, observation):
     n, seed = 4, 21
     config = CONFIG if scenario == "grid" else None
-    native = AruVecEnv(n, scenario, config=config, observation=observation)
+    native = AruVecEnv(n, scenario, config=config, observation=observation, infos="all")
+    ended = AruVecEnv(n, scenario, config=config, observation=observation)  # infos="ended"
+    ended.seed(seed)
+    ended.reset()
     dummy = DummyVecEnv(
         [lambda: aru.UavEnv(scenario, config=config, observation=observation) for _ in range(n)]
     )
@@ -39,6 +42,12 @@ def test_equal_to_dummy_vec_env_over_single_envs(scenario, observation):
         actions = rng.integers(0, native.action_space.n, size=n)
         o1, r1, d1, i1 = native.step(actions)
         o2, r2, d2, i2 = dummy.step(actions)
+        o3, r3, d3, i3 = ended.step(actions)
+        np.testing.assert_array_equal(o3, o1)
+        np.testing.assert_array_equal(r3, r1)
+        # The fast default: the ended copies' dicts only, the same as DummyVecEnv's.
+        for a, c, done in zip(i1, i3, d1):
+            assert (c.keys() == a.keys()) if done else (c == {})
         np.testing.assert_array_equal(o1, o2)
         np.testing.assert_array_equal(r1, r2)
         assert r1.dtype == r2.dtype == np.float32
