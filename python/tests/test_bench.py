@@ -4,9 +4,8 @@ comparison (the real one is `python -m aru.bench compare`, docs/benchmark.md).""
 
 from __future__ import annotations
 
-import itertools
 import json
-import tomllib
+import re
 
 import numpy as np
 import pytest
@@ -15,13 +14,26 @@ import aru
 from aru import bench
 
 
+def _keys(toml_text: str) -> dict[str, set[str]]:
+    """The keys of each section of a TOML file as aru writes it (Python 3.10 has no tomllib)."""
+    out: dict[str, set[str]] = {}
+    section = ""
+    for line in toml_text.splitlines():
+        if m := re.match(r"^\[([\w.]+)\]\s*$", line):
+            section = m.group(1)
+            out.setdefault(section, set())
+        elif m := re.match(r"^(\w+)\s*=", line):
+            out.setdefault(section, set()).add(m.group(1))
+    return out
+
+
 def test_every_task_freezes_every_key_of_the_configuration():
     # A key added to aru later (with its default) would change a task silently: the frozen
     # file must hold every key the configuration has, and load back to itself.
     for t in bench.TASKS.values():
         env = t.make()
-        frozen = tomllib.loads(open(t.config).read())
-        current = tomllib.loads(env.config_toml)
+        frozen = _keys(open(t.config).read())
+        current = _keys(env.config_toml)
         for section, keys in current.items():
             if section == "rl":
                 continue  # the learner's keys; the env sets rl.scenario
