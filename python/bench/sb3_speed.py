@@ -6,7 +6,9 @@ native speed"): env-steps per second at N copies, random actions drawn beforehan
 Measures, in one process pinned to one core unless --threads: ``aru.sb3.AruVecEnv`` with
 ``infos="ended"`` (default) and ``"all"``, SB3's ``DummyVecEnv`` over N ``UavEnv`` (N = 64:
 it is linear in N), and the native ``UavVectorEnv``. Rates are per second of the thread's CPU
-time (``time.thread_time``: waiting for the core on a loaded machine is not counted)."""
+time (``time.thread_time``: waiting for the core on a loaded machine is not counted); with
+``--threads`` (the native env steps N >= 512 copies in chunks on rayon's threads) per second
+of wall time, which counts every thread."""
 
 from __future__ import annotations
 
@@ -20,16 +22,19 @@ import aru
 from aru.sb3 import AruVecEnv
 
 
+CLOCK = time.thread_time
+
+
 def rate(step, n: int, seconds: float, seed: int = 0) -> float:
     rng = np.random.default_rng(seed)
     batches = [rng.integers(0, 4, size=n, dtype=np.int64) for _ in range(32)]
     calls = 0
-    c0, w0 = time.thread_time(), time.perf_counter()
+    c0, w0 = CLOCK(), time.perf_counter()
     while time.perf_counter() - w0 < seconds:
         for a in batches:
             step(a)
         calls += len(batches)
-    return calls * n / (time.thread_time() - c0)
+    return calls * n / (CLOCK() - c0)
 
 
 def main() -> None:
@@ -39,6 +44,9 @@ def main() -> None:
     p.add_argument("--cells", type=int, default=10)
     p.add_argument("--threads", action="store_true", help="do not pin to one core")
     args = p.parse_args()
+    global CLOCK
+    # With threads the work is on rayon's threads too: only wall time counts all of it.
+    CLOCK = time.perf_counter if args.threads else time.thread_time
     if not args.threads and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     config = {"grid.cells_x": args.cells, "grid.cells_y": args.cells}
@@ -60,7 +68,7 @@ def main() -> None:
         u.reset(seed=0)
         rows.append((f"UavVectorEnv, {obs}", n, rate(u.step, n, s)))
     print(f"aru {aru.__version__}, {args.cells} x {args.cells} grid, "
-          f"{'all cores' if args.threads else 'one core'}, {s:g} s each, CPU time, "
+          f"{'all cores' if args.threads else 'one core'}, {s:g} s each, {'wall' if args.threads else 'CPU'} time, "
           f"load average {os.getloadavg()[0]:.1f}\n")
     print("| vector env | N | M env-steps/s | ns per env-step |")
     print("|---|---|---|---|")

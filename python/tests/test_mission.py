@@ -304,7 +304,7 @@ def test_sb3_check_env_and_the_sb3_vec_env_masks():
 
     # Equal to DummyVecEnv over single envs: the infos' masks are of the info's state.
     n, config = 3, {"mission.budget_moves": 6}
-    native = AruVecEnv(n, "mission", config=config, seed=4)
+    native = AruVecEnv(n, "mission", config=config, seed=4, infos="all")
     dummy = DummyVecEnv([lambda: aru.UavEnv("mission", config=config) for _ in range(n)])
     dummy.seed(4)
     np.testing.assert_array_equal(native.reset(), dummy.reset())

@@ -144,3 +144,28 @@ def test_copies_beyond_the_memory_limit_are_refused_before_they_are_built(monkey
     monkeypatch.setenv("ARU_MAX_MEMORY_MB", "4000")
     env = aru.UavVectorEnv(2, config={"grid.cells_x": 20, "grid.cells_y": 20})
     assert env.num_envs == 2
+
+
+def test_many_copies_are_stepped_in_chunks_on_threads_with_the_same_results():
+    # From aru._aru PARALLEL_MIN_ENVS = 512 copies the step runs in one chunk per thread; copy
+    # i is still exactly a single env seeded with 7 + i (checked at the chunks' edges).
+    n = 600
+    envs = aru.UavVectorEnv(n, config=SMALL_GRID)
+    obs, _ = envs.reset(seed=7)
+    picks = [0, 299, 300, 301, 599]
+    singles = {i: aru.UavEnv(config=SMALL_GRID) for i in picks}
+    for i, e in singles.items():
+        o, _ = e.reset(seed=7 + i)
+        assert obs[i] == o
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        a = rng.integers(0, 4, size=n)
+        obs, r, te, tr, info = envs.step(a)
+        for i, e in singles.items():
+            if e._core.ended:
+                o, _ = e.reset()
+                assert obs[i] == o and r[i] == 0.0
+                continue
+            o, ri, tei, tri, inf = e.step(int(a[i]))
+            assert (obs[i], r[i], te[i], tr[i]) == (o, ri, tei, tri)
+            assert info["link_metric"][i] == inf["link_metric"]

@@ -229,9 +229,8 @@ impl ScenarioInfo {
     /// Where no stationary policy attains it, the time-aware observations (`"index-time"`,
     /// `"features-time"`) make it reachable. Computed once per configuration.
     fn optimum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (o, st) = py.detach(|| -> PyResult<_> {
-            Ok((self.model.optimum()?, self.model.stationary()?))
-        })?;
+        let (o, st) =
+            py.detach(|| -> PyResult<_> { Ok((self.model.optimum()?, self.model.stationary()?)) })?;
         let d = Self::optimum_dict(py, &o)?;
         match st {
             Some(st) => {
@@ -340,8 +339,7 @@ impl ScenarioInfo {
                 "time_dependent",
                 format!(
                     "= False: no stationary policy found attains the optimum ({} against {}): call optimal_policy(time_dependent=True), observed through \"index-time\" or \"features-time\"",
-                    st.value,
-                    setup.optimum.value
+                    st.value, setup.optimum.value
                 ),
             )),
             None => Err(arg_error(
@@ -360,13 +358,19 @@ impl ScenarioInfo {
         py: Python<'_>,
         probs: &Bound<'_, PyAny>,
     ) -> PyResult<f64> {
-        let setup = self.model.exact_setup("stochastic_policy_expected_return()")?;
+        let setup = self
+            .model
+            .exact_setup("stochastic_policy_expected_return()")?;
         let (n, na) = (self.model.num_states(), self.model.num_actions());
         let p = float_table(py, probs, "probs", n, na)?;
         let known = &setup.known;
         for s in (0..n).filter(|&s| !known.is_terminal(s)) {
             let row = &p[s * na..(s + 1) * na];
-            if let Some((a, &x)) = row.iter().enumerate().find(|(_, x)| !(**x >= 0.0 && x.is_finite())) {
+            if let Some((a, &x)) = row
+                .iter()
+                .enumerate()
+                .find(|(_, x)| !(**x >= 0.0 && x.is_finite()))
+            {
                 return Err(arg_error(
                     &format!("probs[{s}, {a}]"),
                     format!("= {x} is out of range; allowed 0 to 1"),
@@ -383,7 +387,10 @@ impl ScenarioInfo {
             if let Some(a) = (0..na).find(|&a| row[a] > 0.0 && legal >> a & 1 == 0) {
                 return Err(arg_error(
                     &format!("probs[{s}, {a}]"),
-                    format!("= {} is out of range: action {a} is not legal in state {s}; allowed 0", row[a]),
+                    format!(
+                        "= {} is out of range: action {a} is not legal in state {s}; allowed 0",
+                        row[a]
+                    ),
                 ));
             }
         }

@@ -108,6 +108,113 @@ impl Buffers {
     }
 }
 
+/// A range of copies' slots in [`Buffers`] (slot `i` of the view is its `i`-th copy), so
+/// that chunks of copies can be stepped on different threads.
+struct Out<'a> {
+    obs_index: &'a mut [i64],
+    obs_features: &'a mut [f32],
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    state: &'a mut [i64],
+    metric: &'a mut [f64],
+    position_m: &'a mut [f64],
+    length_m: &'a mut [f64],
+    time_s: &'a mut [f64],
+    energy_j: &'a mut [f64],
+    mask: &'a mut [i8],
+    done: &'a mut [bool],
+    final_index: &'a mut [i64],
+    final_features: &'a mut [f32],
+}
+
+impl Buffers {
+    /// Every slot.
+    fn view(&mut self) -> Out<'_> {
+        Out {
+            obs_index: &mut self.obs_index,
+            obs_features: &mut self.obs_features,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            state: &mut self.state,
+            metric: &mut self.metric,
+            position_m: &mut self.position_m,
+            length_m: &mut self.length_m,
+            time_s: &mut self.time_s,
+            energy_j: &mut self.energy_j,
+            mask: &mut self.mask,
+            done: &mut self.done,
+            final_index: &mut self.final_index,
+            final_features: &mut self.final_features,
+        }
+    }
+}
+
+impl<'a> Out<'a> {
+    /// The first `k` copies' slots and the rest (`fd` features and `na` actions per copy).
+    fn split(self, k: usize, fd: usize, na: usize) -> (Out<'a>, Out<'a>) {
+        fn cut<T>(v: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
+            v.split_at_mut(at.min(v.len()))
+        }
+        let (oi, oi2) = cut(self.obs_index, k);
+        let (of, of2) = cut(self.obs_features, k * fd);
+        let (r, r2) = cut(self.reward, k);
+        let (te, te2) = cut(self.terminated, k);
+        let (tr, tr2) = cut(self.truncated, k);
+        let (st, st2) = cut(self.state, k);
+        let (me, me2) = cut(self.metric, k);
+        let (po, po2) = cut(self.position_m, 3 * k);
+        let (le, le2) = cut(self.length_m, k);
+        let (ti, ti2) = cut(self.time_s, k);
+        let (en, en2) = cut(self.energy_j, k);
+        let (ma, ma2) = cut(self.mask, k * na);
+        let (dn, dn2) = cut(self.done, k);
+        let (fi, fi2) = cut(self.final_index, k);
+        let (ff, ff2) = cut(self.final_features, k * fd);
+        (
+            Out {
+                obs_index: oi,
+                obs_features: of,
+                reward: r,
+                terminated: te,
+                truncated: tr,
+                state: st,
+                metric: me,
+                position_m: po,
+                length_m: le,
+                time_s: ti,
+                energy_j: en,
+                mask: ma,
+                done: dn,
+                final_index: fi,
+                final_features: ff,
+            },
+            Out {
+                obs_index: oi2,
+                obs_features: of2,
+                reward: r2,
+                terminated: te2,
+                truncated: tr2,
+                state: st2,
+                metric: me2,
+                position_m: po2,
+                length_m: le2,
+                time_s: ti2,
+                energy_j: en2,
+                mask: ma2,
+                done: dn2,
+                final_index: fi2,
+                final_features: ff2,
+            },
+        )
+    }
+}
+
+/// Copies at and above which a step runs in chunks on rayon's threads (below, one thread:
+/// the chunks' hand-off would cost more than it saves).
+pub const PARALLEL_MIN_ENVS: usize = 512;
+
 /// N environments.
 #[pyclass(module = "aru._aru", name = "VecEnv")]
 pub struct VecEnv {
@@ -149,7 +256,7 @@ fn write_mask(model: &Model, c: &Copy, mask: &mut [i8], i: usize, s: usize) {
 impl VecEnv {
     /// Starts copy `i`'s episode and records its first observation and info.
     #[inline]
-    fn reset_copy(model: &Model, c: &mut Copy, out: &mut Buffers, i: usize) {
+    fn reset_copy(model: &Model, c: &mut Copy, out: &mut Out<'_>, i: usize) {
         // Guarded by the callers: every copy is seeded before its first reset.
         if let Some(rng) = c.rng.as_mut() {
             c.state = c.world.reset(rng);
@@ -160,7 +267,7 @@ impl VecEnv {
         c.steps = 0;
         c.pending_reset = false;
         c.started = true;
-        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state, c.steps);
+        write_obs(model, out.obs_index, out.obs_features, i, c.state, c.steps);
         out.reward[i] = 0.0;
         out.terminated[i] = false;
         out.truncated[i] = false;
@@ -170,10 +277,12 @@ impl VecEnv {
         out.length_m[i] = 0.0;
         out.time_s[i] = 0.0;
         out.energy_j[i] = 0.0;
-        write_mask(model, c, &mut out.mask, i, c.state);
+        write_mask(model, c, out.mask, i, c.state);
     }
 
-    /// The step loop over every copy: no allocation, no Python.
+    /// The step loop over every copy: no allocation, no Python; from
+    /// [`PARALLEL_MIN_ENVS`] copies on, in one chunk per rayon thread (each copy has its own
+    /// stream, so the results are the same whatever the threads).
     fn step_loop(&mut self) {
         let VecEnv {
             model,
@@ -182,9 +291,46 @@ impl VecEnv {
             actions,
             out,
         } = self;
+        let n = copies.len();
+        let fd = out.obs_features.len() / n.max(1);
+        let na = model.num_actions();
+        let threads = rayon::current_num_threads().max(1);
+        let model: &Model = model;
+        let mode = *mode;
+        if n < PARALLEL_MIN_ENVS || threads == 1 {
+            Self::step_range(model, mode, copies, actions, out.view());
+            return;
+        }
+        let chunk = n.div_ceil(threads);
+        rayon::scope(|scope| {
+            let mut rest = out.view();
+            let mut cs: &mut [Copy] = copies;
+            let mut acts: &[i64] = actions;
+            while !cs.is_empty() {
+                let k = chunk.min(cs.len());
+                let (head, tail) = rest.split(k, fd, na);
+                let (c_head, c_tail) = cs.split_at_mut(k);
+                let (a_head, a_tail) = acts.split_at(k);
+                scope.spawn(move |_| Self::step_range(model, mode, c_head, a_head, head));
+                rest = tail;
+                cs = c_tail;
+                acts = a_tail;
+            }
+        });
+    }
+
+    /// Steps `copies` with `actions` into `out` (slot `i` the `i`-th copy).
+    fn step_range(
+        model: &Model,
+        mode: Autoreset,
+        copies: &mut [Copy],
+        actions: &[i64],
+        mut out: Out<'_>,
+    ) {
+        let out = &mut out;
         for (i, c) in copies.iter_mut().enumerate() {
             out.done[i] = false;
-            if *mode == Autoreset::NextStep && c.pending_reset {
+            if mode == Autoreset::NextStep && c.pending_reset {
                 Self::reset_copy(model, c, out, i);
                 continue;
             }
@@ -205,8 +351,8 @@ impl VecEnv {
             c.steps += 1;
             write_obs(
                 model,
-                &mut out.obs_index,
-                &mut out.obs_features,
+                out.obs_index,
+                out.obs_features,
                 i,
                 st.next_state,
                 c.steps,
@@ -222,17 +368,17 @@ impl VecEnv {
             out.time_s[i] = f.time_s;
             out.energy_j[i] = f.energy_j;
             // The mask of the info's state (the last one in same-step mode, as the info is).
-            write_mask(model, c, &mut out.mask, i, st.next_state);
+            write_mask(model, c, out.mask, i, st.next_state);
             let ended = st.terminated || st.truncated;
-            match *mode {
+            match mode {
                 Autoreset::NextStep => c.pending_reset = ended,
                 Autoreset::SameStep => {
                     if ended {
                         out.done[i] = true;
                         write_obs(
                             model,
-                            &mut out.final_index,
-                            &mut out.final_features,
+                            out.final_index,
+                            out.final_features,
                             i,
                             st.next_state,
                             c.steps,
@@ -242,7 +388,7 @@ impl VecEnv {
                         }
                         c.meter.reset();
                         c.steps = 0;
-                        write_obs(model, &mut out.obs_index, &mut out.obs_features, i, c.state, c.steps);
+                        write_obs(model, out.obs_index, out.obs_features, i, c.state, c.steps);
                     }
                 }
             }
@@ -440,10 +586,11 @@ impl VecEnv {
         let VecEnv {
             model, copies, out, ..
         } = self;
+        let mut view = out.view();
         for (i, c) in copies.iter_mut().enumerate() {
             if mask.as_ref().is_none_or(|m| m[i]) {
-                Self::reset_copy(model, c, out, i);
-                out.done[i] = false;
+                Self::reset_copy(model, c, &mut view, i);
+                view.done[i] = false;
             }
         }
         let t = self.outputs(py)?;

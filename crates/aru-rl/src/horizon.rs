@@ -632,7 +632,11 @@ mod tests {
                 .map(|p| policy_return(&m, p, horizon))
                 .fold(f64::NEG_INFINITY, f64::max);
             let st = stationary_optimum(&m, horizon, opt, u64::MAX).unwrap();
-            assert_eq!(st.attains, best >= opt - 1e-12, "bonus {bonus}, horizon {horizon}");
+            assert_eq!(
+                st.attains,
+                best >= opt - 1e-12,
+                "bonus {bonus}, horizon {horizon}"
+            );
             assert!(st.value <= best + 1e-12);
             // On these the greedy candidates find the best stationary policy.
             assert_eq!(st.value, best, "bonus {bonus}, horizon {horizon}");
@@ -681,7 +685,10 @@ mod tests {
             let pi = time_dependent_policy(&m, horizon);
             assert_eq!(pi.len(), horizon * 3);
             let v = time_dependent_policy_return(&m, &pi, horizon);
-            assert!((v - optimal_value(&m, horizon)).abs() < 1e-12, "{bonus} {horizon}");
+            assert!(
+                (v - optimal_value(&m, horizon)).abs() < 1e-12,
+                "{bonus} {horizon}"
+            );
             // A stationary policy repeated in every row returns what policy_return says.
             for st in all_policies(3, 2) {
                 let rows: Vec<usize> = (0..horizon).flat_map(|_| st.iter().copied()).collect();
