@@ -266,6 +266,66 @@ def table(runs: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+COLOURS = {"random": "#888888", "q-learning": "#1f77b4", "dqn": "#d62728", "ppo": "#2ca02c",
+           "maskable-ppo": "#9467bd"}
+
+
+def curves_svg(runs: list[dict[str, Any]], task_id: str, x: str = "steps") -> str:
+    """The learning curves of a task as an SVG: the normalised score of the exact expected
+    return of each run's greedy policy against env steps (``x="steps"``) or wall seconds
+    (``"wall"``), one line per run, coloured by agent."""
+    rs = [r for r in runs if r["task"] == task_id and r["curve"]]
+    w, h, left, bottom, top, right = 640, 400, 60, 50, 30, 130
+    col = 0 if x == "steps" else 1
+    xmax = max((c[col] for r in rs for c in r["curve"]), default=1.0) or 1.0
+    ymin = min([0.0] + [(c[2] - r["random_return"]) / (r["optimum"] - r["random_return"])
+                        for r in rs for c in r["curve"]])
+    ymin = max(ymin, -1.0)
+
+    def px(v: float) -> float:
+        return left + (w - left - right) * v / xmax
+
+    def py(v: float) -> float:
+        v = max(v, ymin)
+        return top + (h - top - bottom) * (1.0 - (v - ymin) / (1.0 - ymin))
+
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">',
+           f'<rect width="{w}" height="{h}" fill="white"/>',
+           f'<text x="{w / 2}" y="18" text-anchor="middle">{task_id}: normalised score of the greedy policy (exact)</text>',
+           f'<line x1="{left}" y1="{h - bottom}" x2="{w - right}" y2="{h - bottom}" stroke="black"/>',
+           f'<line x1="{left}" y1="{top}" x2="{left}" y2="{h - bottom}" stroke="black"/>']
+    for v in (ymin, 0.0, 0.5, 1.0):
+        out.append(f'<text x="{left - 6}" y="{py(v) + 4:.1f}" text-anchor="end">{v:g}</text>')
+        out.append(f'<line x1="{left}" y1="{py(v):.1f}" x2="{w - right}" y2="{py(v):.1f}" stroke="#dddddd"/>')
+    for k in range(5):
+        v = xmax * k / 4
+        label = f"{v:,.0f}" if x == "steps" else f"{v:.0f}"
+        out.append(f'<text x="{px(v):.1f}" y="{h - bottom + 16}" text-anchor="middle">{label}</text>')
+    out.append(f'<text x="{(left + w - right) / 2}" y="{h - 12}" text-anchor="middle">'
+               f'{"env steps" if x == "steps" else "wall seconds (training, loaded machine)"}</text>')
+    for r in rs:
+        pts = " ".join(
+            f"{px(c[col]):.1f},{py((c[2] - r['random_return']) / (r['optimum'] - r['random_return'])):.1f}"
+            for c in r["curve"])
+        out.append(f'<polyline points="{pts}" fill="none" stroke="{COLOURS.get(r["agent"], "black")}" stroke-width="1.5"/>')
+    for k, a in enumerate(sorted({r["agent"] for r in rs}, key=bench_order)):
+        y = top + 20 * k + 10
+        out.append(f'<line x1="{w - right + 10}" y1="{y}" x2="{w - right + 30}" y2="{y}" stroke="{COLOURS.get(a, "black")}" stroke-width="2"/>')
+        out.append(f'<text x="{w - right + 35}" y="{y + 4}">{a}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
+def write_outputs(out: Path, runs: list[dict[str, Any]], tuned: dict[str, Any]) -> None:
+    """``results.json``, ``results.md`` and the curves ``TASK-steps.svg`` / ``TASK-wall.svg``."""
+    (out / "results.json").write_text(json.dumps(
+        {"runs": runs, "settings": SETTINGS, "tuned": tuned, "tabular": TABULAR}, indent=1))
+    (out / "results.md").write_text(table(runs))
+    for t in sorted({r["task"] for r in runs}):
+        for x in ("steps", "wall"):
+            (out / f"{t}-{x}.svg").write_text(curves_svg(runs, t, x))
+
+
 def bench_order(agent: str) -> int:
     return AGENTS.index(agent) if agent in AGENTS else len(AGENTS)
 
@@ -294,10 +354,7 @@ def run_compare(args: argparse.Namespace) -> int:
                       f"landed {r.get('landing_rate', float('nan')):.0%}, {r['steps_used']} steps, {r['wall_s']:.1f} s",
                       flush=True)
                 if out:
-                    (out / "results.json").write_text(json.dumps({"runs": runs, "settings": SETTINGS, "tuned": tuned, "tabular": TABULAR}, indent=1))
-    md = table(runs)
+                    write_outputs(out, runs, tuned)
     print()
-    print(md)
-    if out:
-        (out / "results.md").write_text(md)
+    print(table(runs))
     return 0

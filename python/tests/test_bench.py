@@ -142,3 +142,5 @@ def test_compare_smoke_at_a_tiny_budget(tmp_path, capsys):
         if r["agent"] in ("dqn", "q-learning"):
             assert r["steps_used"] <= 600
     assert "| grid10-v0 | dqn |" in (tmp_path / "results.md").read_text()
+    svg = (tmp_path / "grid10-v0-steps.svg").read_text()
+    assert svg.startswith("<svg") and svg.count("<polyline") == 3  # q-learning, dqn, maskable-ppo
