@@ -271,3 +271,11 @@ def test_the_text_render_shows_the_no_fly_cells():
             assert (nxt[(west, 2)] == west) == (line[c] == "#"), (r, c)
             checked += 1
     assert checked > blocked
+
+
+@pytest.mark.parametrize("observation", ["index-time", "features-time"])
+def test_gymnasiums_checker_passes_on_the_time_aware_observations(observation):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("aru/UavGrid-v0", config=SMALL_GRID, observation=observation, max_episode_steps=9)
+    check_env(env.unwrapped, skip_render_check=True)
