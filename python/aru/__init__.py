@@ -16,7 +16,9 @@ Each takes one configuration keyword, ``config=``, read exactly as the ``aru`` c
 
 ``gymnasium.make_vec(id, num_envs, vectorization_mode="vector_entry_point")`` returns the
 native vector env :class:`UavVectorEnv`; :mod:`aru.sb3` adapts it to Stable-Baselines3.
-:func:`train` runs ``aru train`` (one seed) and returns its numbers.
+:func:`train` runs ``aru train`` (one seed) and returns its numbers. :mod:`aru.bench` is the
+benchmark protocol (frozen tasks, exact returns of any policy, normalised scores;
+``python -m aru.bench``), :mod:`aru.agents` the agents it compares.
 """
 
 from __future__ import annotations
@@ -61,7 +63,9 @@ def register_envs() -> None:
             entry_point="aru.envs:UavEnv",
             vector_entry_point="aru.vector:UavVectorEnv",
             # aru truncates at its own step limit (grid.max_steps), as `aru train` does; the
-            # mission ends at its budget (mission.budget_moves).
+            # mission ends at its budget (mission.budget_moves). The limit depends on the
+            # configuration, so the registry holds None; the environment's spec holds the
+            # limit, and gym.make(..., max_episode_steps=K) sets it (aru.envs.UavEnv.spec).
             max_episode_steps=None,
             nondeterministic=False,
             kwargs={"scenario": scenario},
