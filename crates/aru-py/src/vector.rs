@@ -281,8 +281,9 @@ impl VecEnv {
     }
 
     /// The step loop over every copy: no allocation, no Python; from
-    /// [`PARALLEL_MIN_ENVS`] copies on, in one chunk per rayon thread (each copy has its own
-    /// stream, so the results are the same whatever the threads).
+    /// [`PARALLEL_MIN_ENVS`] copies on, in about one chunk per rayon thread, split in halves
+    /// by `rayon::join` (each copy has its own stream, so the results are the same whatever
+    /// the threads).
     fn step_loop(&mut self) {
         let VecEnv {
             model,
@@ -301,22 +302,35 @@ impl VecEnv {
             Self::step_range(model, mode, copies, actions, out.view());
             return;
         }
-        let chunk = n.div_ceil(threads);
-        rayon::scope(|scope| {
-            let mut rest = out.view();
-            let mut cs: &mut [Copy] = copies;
-            let mut acts: &[i64] = actions;
-            while !cs.is_empty() {
-                let k = chunk.min(cs.len());
-                let (head, tail) = rest.split(k, fd, na);
-                let (c_head, c_tail) = cs.split_at_mut(k);
-                let (a_head, a_tail) = acts.split_at(k);
-                scope.spawn(move |_| Self::step_range(model, mode, c_head, a_head, head));
-                rest = tail;
-                cs = c_tail;
-                acts = a_tail;
-            }
-        });
+        let chunk = n.div_ceil(threads).max(PARALLEL_MIN_ENVS / 2);
+        Self::step_split(model, mode, copies, actions, out.view(), fd, na, chunk);
+    }
+
+    /// [`VecEnv::step_range`] over halves on rayon's threads (`rayon::join`: no allocation)
+    /// down to `chunk` copies.
+    #[allow(clippy::too_many_arguments)]
+    fn step_split(
+        model: &Model,
+        mode: Autoreset,
+        copies: &mut [Copy],
+        actions: &[i64],
+        out: Out<'_>,
+        fd: usize,
+        na: usize,
+        chunk: usize,
+    ) {
+        if copies.len() <= chunk {
+            Self::step_range(model, mode, copies, actions, out);
+            return;
+        }
+        let k = copies.len() / 2;
+        let (o1, o2) = out.split(k, fd, na);
+        let (c1, c2) = copies.split_at_mut(k);
+        let (a1, a2) = actions.split_at(k);
+        rayon::join(
+            || Self::step_split(model, mode, c1, a1, o1, fd, na, chunk),
+            || Self::step_split(model, mode, c2, a2, o2, fd, na, chunk),
+        );
     }
 
     /// Steps `copies` with `actions` into `out` (slot `i` the `i`-th copy).
