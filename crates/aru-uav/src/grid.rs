@@ -834,8 +834,8 @@ impl GridWorld {
             .filter(|&s| self.is_goal(s) || !reachable[s])
             .collect();
         let mut transitions = Vec::with_capacity(n * self.num_actions);
-        for s in 0..n {
-            if self.is_goal(s) || !reachable[s] {
+        for (s, _) in reachable.iter().enumerate().filter(|(_, r)| **r) {
+            if self.is_goal(s) {
                 continue;
             }
             let d = self.distance_to_goal(s);
