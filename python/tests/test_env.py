@@ -52,7 +52,10 @@ def test_sb3_check_env_passes_without_warning(env_id, observation):
 
 
 def test_spaces_and_types():
-    env = gym.make("aru/UavGrid-v0", config=SMALL_GRID)
+    # The access path loss as the metric, so that the pure-Python formula can check it.
+    env = gym.make(
+        "aru/UavGrid-v0", config={**SMALL_GRID, "grid.metric": "access-pl", "grid.reward": "sigmoid"}
+    )
     u = env.unwrapped
     assert env.observation_space == gym.spaces.Discrete(30)
     assert env.action_space == gym.spaces.Discrete(4)

@@ -13,8 +13,11 @@ from pure_env import PureGridEnv
 @pytest.mark.parametrize("rule", ["markov", "paper"])
 @pytest.mark.parametrize("cells", [5, 8])
 def test_pure_python_grid_equals_the_native_grid(rule, cells):
+    # The pure-Python baseline writes out the paper's reward (the sigmoid of the access path
+    # loss over min-max), with no crash at the step limit.
     config = {"grid.cells_x": cells, "grid.cells_y": cells, "grid.path_loss_table": False,
-              "grid.reward_rule": rule, "grid.landing_bonus": 0.5, "grid.max_steps": 30}
+              "grid.reward_rule": rule, "grid.landing_bonus": 0.5, "grid.max_steps": 30,
+              "grid.metric": "access-pl", "grid.reward": "sigmoid", "grid.crash_penalty": 0.0}
     native = aru.UavEnv(config=config)
     feeder = aru.UavEnv(config=config)  # a twin whose stream supplies the same uniforms
     pure = PureGridEnv(native.grid_parameters(), draw=feeder.aru_rng.random)

@@ -33,12 +33,18 @@ fn backup(mdp: &FiniteMdp, cur: &[f64], next: &mut [f64], policy: Option<&[usize
     }
 }
 
+/// `V_0`: 0 at a terminal state, minus the deadline penalty elsewhere (a flight still running
+/// at the horizon).
+fn at_horizon(mdp: &FiniteMdp) -> Vec<f64> {
+    let c = mdp.deadline_penalty();
+    (0..mdp.num_states())
+        .map(|s| if mdp.is_terminal(s) { 0.0 } else { -c })
+        .collect()
+}
+
 fn values(mdp: &FiniteMdp, horizon: usize, policy: Option<&[usize]>) -> Vec<f64> {
     let n = mdp.num_states();
-    let c = mdp.deadline_penalty();
-    let mut cur: Vec<f64> = (0..n)
-        .map(|s| if mdp.is_terminal(s) { 0.0 } else { -c })
-        .collect();
+    let mut cur = at_horizon(mdp);
     let mut next = vec![0.0; n];
     for _ in 0..horizon {
         backup(mdp, &cur, &mut next, policy);
@@ -324,7 +330,7 @@ pub fn stationary_optimum(
     let tol = 1e-9 * optimum.abs().max(1.0);
     let mut best: Option<Stationary> = None;
     let mut last: Vec<usize> = Vec::new();
-    let mut cur = vec![0.0; n];
+    let mut cur = at_horizon(mdp);
     let mut next = vec![0.0; n];
     for h in 1..=horizon.max(1) {
         backup(mdp, &cur, &mut next, None);
@@ -358,7 +364,7 @@ pub fn stationary_optimum(
 pub fn stochastic_policy_return(mdp: &FiniteMdp, probs: &[f64], horizon: usize) -> f64 {
     let (n, na) = (mdp.num_states(), mdp.num_actions());
     debug_assert_eq!(probs.len(), n * na);
-    let mut cur = vec![0.0; n];
+    let mut cur = at_horizon(mdp);
     let mut next = vec![0.0; n];
     for _ in 0..horizon {
         for (s, v) in next.iter_mut().enumerate() {
@@ -390,7 +396,7 @@ pub fn stochastic_policy_return(mdp: &FiniteMdp, probs: &[f64], horizon: usize) 
 pub fn time_dependent_policy(mdp: &FiniteMdp, horizon: usize) -> Vec<usize> {
     let n = mdp.num_states();
     let mut out = vec![0usize; horizon * n];
-    let mut cur = vec![0.0; n];
+    let mut cur = at_horizon(mdp);
     let mut next = vec![0.0; n];
     let mut fixed = false;
     // Steps left k = 1..=horizon: the action uses V_{k-1} (= cur before the backup).
@@ -419,7 +425,7 @@ pub fn time_dependent_policy_return(mdp: &FiniteMdp, policy: &[usize], horizon: 
     let n = mdp.num_states();
     let na = mdp.num_actions();
     debug_assert_eq!(policy.len(), horizon * n);
-    let mut cur = vec![0.0; n];
+    let mut cur = at_horizon(mdp);
     let mut next = vec![0.0; n];
     for row in (0..horizon).rev() {
         for (s, v) in next.iter_mut().enumerate() {

@@ -270,9 +270,14 @@ pub fn present(
                 let title = greedy_title(&format!("City, {label}:"), m, &r.trajectory);
                 // The flight level of the part (its first point: the start cell's centre).
                 let altitude = setup.world.centre_m(setup.world.start_state())[2];
+                // The map of the metric the flight is rewarded on.
+                let metric = setup
+                    .world
+                    .metric()
+                    .unwrap_or(aru_uav::scene::Metric::AccessPl);
                 let f = trajectory_map(
                     setup.world.scene(),
-                    aru_uav::scene::Metric::AccessPl,
+                    metric,
                     altitude,
                     &title,
                     &r.trajectory,
@@ -615,7 +620,7 @@ pub fn present(
         for i in &city_figs {
             s.push(png_fig(
                 format!(
-                    "{}: access path loss at the flight altitude (the shadows of the buildings under geometric LoS); no-fly zone in red, buildings shaded by height, the tower and the clusters from the file.",
+                    "{}: the reward's link metric at the flight altitude. Under geometric LoS the buildings shadow the links (a link is NLoS where a building's prism cuts it); under the probabilistic model they do not shadow anything, they only block cells. No-fly zone in red, buildings shaded by height, the tower and the clusters from the file.",
                     figs[*i].0
                 ),
                 f(*i),
