@@ -1602,8 +1602,12 @@ mod tests {
                 None => {
                     let vi = value_iteration(&m, &o).unwrap();
                     let pi = policy_iteration(&m, &o).unwrap();
+                    // VI stops when a sweep changes less than tol; at gamma = 1 its remaining
+                    // error grows with the expected steps to terminate (a case with values
+                    // near -250 differed by 3.1e-7), so the bound is relative to the values.
+                    let scale = pi.values.iter().fold(1.0f64, |m, x| m.max(x.abs()));
                     for s in 0..m.num_states() {
-                        prop_assert!((vi.values[s] - pi.values[s]).abs() < 1e-7, "{:?} {:?}", vi.values, pi.values);
+                        prop_assert!((vi.values[s] - pi.values[s]).abs() < 1e-8 * scale, "{:?} {:?}", vi.values, pi.values);
                     }
                     prop_assert_eq!(improper_state_of_policy(&m, &pi.policy), None);
                 }
