@@ -197,15 +197,11 @@ fn scenario_2_goes_to_b_about_as_often_as_the_wind_allows() {
     };
     let optimal = land(&sol.policy);
     // The ceiling: the policy that maximises the landing probability (reward 1 at B only).
-    let mut best = 0.0f64;
     let na = m.num_actions();
     let n = m.num_states();
-    let mut v = vec![0.0; n];
-    for st in (0..n).rev() {
-        if m.is_terminal(st) {
-            v[st] = if goal_row(st) { 1.0 } else { 0.0 };
-        }
-    }
+    let mut v: Vec<f64> = (0..n)
+        .map(|st| if m.is_terminal(st) && goal_row(st) { 1.0 } else { 0.0 })
+        .collect();
     for _ in 0..Scenario::max_steps(&s.world) + 1 {
         for st in 0..n {
             if !m.is_terminal(st) {
@@ -215,7 +211,7 @@ fn scenario_2_goes_to_b_about_as_often_as_the_wind_allows() {
             }
         }
     }
-    best = best.max(v[Scenario::start_state(&s.world)]);
+    let best = v[Scenario::start_state(&s.world)];
     println!("scenario 2: optimal policy ends in B's row {optimal}, ceiling {best}");
     assert!(
         optimal >= 0.9 * best,

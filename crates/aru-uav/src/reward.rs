@@ -104,23 +104,6 @@ impl RewardForm {
         }
     }
 
-    /// Whether this is one of the paper's forms (eq. 14), which reward the metric as it is.
-    pub fn is_paper(self) -> bool {
-        !matches!(self, Self::Linear)
-    }
-
-    /// A label for outputs that use the form: what it rewards for `metric` (a path loss when
-    /// `higher_is_better` is false).
-    pub fn label(self, higher_is_better: bool) -> &'static str {
-        match (self, higher_is_better) {
-            (Self::Linear, _) => "linear: rewards better links",
-            (Self::Sigmoid, false) => "paper sigmoid: rewards high loss",
-            (Self::Sigmoid, true) => "paper sigmoid: rewards better links, floor 1/2",
-            (Self::InverseSigmoid, false) => "paper inverse sigmoid: rewards low loss, floor 0.73",
-            (Self::InverseSigmoid, true) => "paper inverse sigmoid: rewards worse links",
-        }
-    }
-
     /// The reward of a normalised metric value `x~` (the linear form oriented for a metric
     /// where higher is better, weight 1: [`Reward::of`] applies the weight and the sense).
     /// Never NaN for a non-NaN input.
