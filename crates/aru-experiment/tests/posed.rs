@@ -200,7 +200,13 @@ fn scenario_2_goes_to_b_about_as_often_as_the_wind_allows() {
     let na = m.num_actions();
     let n = m.num_states();
     let mut v: Vec<f64> = (0..n)
-        .map(|st| if m.is_terminal(st) && goal_row(st) { 1.0 } else { 0.0 })
+        .map(|st| {
+            if m.is_terminal(st) && goal_row(st) {
+                1.0
+            } else {
+                0.0
+            }
+        })
         .collect();
     for _ in 0..Scenario::max_steps(&s.world) + 1 {
         for st in 0..n {
