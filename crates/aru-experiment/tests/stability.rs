@@ -2,7 +2,8 @@
 //! cannot change results silently. If a change is meant to alter them (a new random stream,
 //! a model fix), update the numbers in the same commit and say why in its message. (Updated
 //! when the default reward rule became `markov`: link reward minus the step's energy cost; and
-//! when the default reward became the linear form of the end-to-end rate with a crash penalty.)
+//! when the default reward became the linear form of the end-to-end rate with a crash penalty;
+//! and when that rate came from the path-loss and rate tables, ~1e-12 off the formula.)
 
 use aru_config::{MethodKind, load};
 use aru_experiment::link::{CapacityParams, capacity};
@@ -75,13 +76,14 @@ fn capacity_estimate() {
 }
 
 const PINNED_GRID_REWARDS: [f64; 6] = [
-    -0.5542351424068528,
-    -0.5366920035592853,
-    -0.5676982045118952,
-    -0.5015023472304879,
-    -0.5364281960050752,
-    -0.6299283324667224,
+    -0.5542351424084521,
+    -0.5366920035593454,
+    -0.5676982045125172,
+    -0.5015023472329441,
+    -0.5364281960050938,
+    -0.629928332469482,
 ];
-const PINNED_Q_RETURNS: [f64; 3] = [-37.877616672007235, -204.4834339543116, -27.78651325681129];
-const PINNED_SARSA_RETURNS: [f64; 3] = [-204.6880003672511, -33.26868352497413, -8.944887436952184];
+const PINNED_Q_RETURNS: [f64; 3] = [-37.87761667386383, -204.48343395609788, -27.786513256921204];
+const PINNED_SARSA_RETURNS: [f64; 3] =
+    [-204.68800036844988, -33.268683528562214, -8.94488743698681];
 const PINNED_CAPACITY: [f64; 3] = [1.663203286320889, 5.5038082744986285, 11.214521902058634];

@@ -5,6 +5,7 @@
 //! * [`table`]: the A2G path loss tabulated over horizontal distance at one height
 //!   difference (piecewise cubic, no transcendental call per evaluation).
 //! * [`budget`]: thermal noise, dB/linear conversions, SINR with interferers, Shannon rate.
+//! * [`rate_table`]: the Shannon rate of an SNR in dB, tabulated (cubic Hermite, 1e-9).
 //! * [`logdistance`]: the log-distance path loss with an NLoS excess, and a user's rate.
 //! * [`fronthaul_map`]: [`FronthaulRateMap`], a fronthaul rate given on a grid of positions
 //!   times altitude levels (aru-mimo computes the nodes), interpolated for per-step queries.
@@ -16,6 +17,7 @@ pub mod budget;
 pub mod fronthaul_map;
 pub mod logdistance;
 pub mod propagation;
+pub mod rate_table;
 pub mod table;
 
 pub use budget::{
@@ -27,4 +29,5 @@ pub use logdistance::{LogDistance, dbm_to_w, user_rate_bps_hz};
 pub use propagation::{
     A2gModel, Environment, EnvironmentName, LosModel, PathLoss, SPEED_OF_LIGHT_MPS,
 };
+pub use rate_table::{RateTable, shannon_rate_of_db};
 pub use table::{PathLossTable, TableError};

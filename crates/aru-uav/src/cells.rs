@@ -267,6 +267,12 @@ pub(crate) struct CellMetric {
     /// With geometric LoS: per (cell, level) the buildings that can block a link from the
     /// served cluster to any position the cell draws (see [`GeoCandidates`]).
     pub(crate) geo: Option<std::sync::Arc<GeoCandidates>>,
+    /// `e2e-rate` with tables on and no fronthaul rate map: the fronthaul path loss to every
+    /// tower, one table per (tower, altitude level) at index `tower * levels + level`; empty
+    /// when any cannot be built (the exact formula is used).
+    pub(crate) fronthaul_tables: std::sync::Arc<[PathLossTable]>,
+    /// The altitude levels (the tables' second index).
+    pub(crate) levels: usize,
 }
 
 /// The per-cell table of geometric LoS: for cell `c` at level `l` (index `c * levels + l`)
@@ -294,7 +300,11 @@ impl CellMetric {
         path_loss_table: bool,
     ) -> Self {
         let mut subregion = Vec::new();
-        if metric == Metric::AccessPl {
+        // The end-to-end rate's fast path needs the access SNR from one path loss (orthogonal
+        // access) and the fronthaul without buildings in the way.
+        let e2e_fast =
+            metric == Metric::E2eRate && scene.orthogonal_access() && !scene.geometric_los();
+        if metric == Metric::AccessPl || e2e_fast {
             let l = &scene.layout;
             for iy in 0..grid.ny {
                 for ix in 0..grid.nx {
@@ -358,13 +368,64 @@ impl CellMetric {
         } else {
             (Vec::new(), Vec::new())
         };
+        let fronthaul_tables = if e2e_fast && path_loss_table && scene.fronthaul_map().is_none() {
+            Self::tabulate_fronthaul(scene, heights_m)
+        } else {
+            Vec::new()
+        };
         Self {
             metric,
             subregion: subregion.into(),
             tabulated: tabulated.into(),
             tables: tables.into(),
             geo,
+            fronthaul_tables: fronthaul_tables.into(),
+            levels: heights_m.len(),
         }
+    }
+
+    /// One fronthaul table per (tower, altitude level), each to the area's farthest corner
+    /// from its tower (plus 1 % and 1 m); empty if one cannot be built (a level at a tower's
+    /// height) or there would be too many.
+    fn tabulate_fronthaul(scene: &Scene, heights_m: &[f64]) -> Vec<PathLossTable> {
+        let l = &scene.layout;
+        if l.towers_m.len() * heights_m.len() > MAX_TABLES {
+            return Vec::new();
+        }
+        let model = *scene.fronthaul_model();
+        let mut out = Vec::with_capacity(l.towers_m.len() * heights_m.len());
+        for t in &l.towers_m {
+            let dx = t[0].abs().max((l.x_m - t[0]).abs());
+            let dy = t[1].abs().max((l.y_m - t[1]).abs());
+            let max_m = (dx * dx + dy * dy).sqrt() * 1.01 + 1.0;
+            for h in heights_m {
+                match PathLossTable::new(&model, h - t[2], max_m) {
+                    Ok(table) => out.push(table),
+                    Err(_) => return Vec::new(),
+                }
+            }
+        }
+        out
+    }
+
+    /// The fronthaul path loss at `position` (altitude level `level`): the lowest over the
+    /// towers, from the tables where there are some.
+    #[inline]
+    fn fronthaul_pl_db(&self, scene: &Scene, level: usize, position: [f64; 3]) -> f64 {
+        if self.fronthaul_tables.is_empty() {
+            return scene.fronthaul(position).1;
+        }
+        let mut best = f64::INFINITY;
+        for (j, t) in scene.layout.towers_m.iter().enumerate() {
+            let dx = position[0] - t[0];
+            let dy = position[1] - t[1];
+            let pl =
+                self.fronthaul_tables[j * self.levels + level].path_loss_db_sq(dx * dx + dy * dy);
+            if pl < best {
+                best = pl;
+            }
+        }
+        best
     }
 
     /// The tables of the fast cells: classes of equal (access model, cluster height), each
@@ -443,6 +504,26 @@ impl CellMetric {
     /// The metric at `position`, drawn in cell `cell = iy * nx + ix` at altitude level `level`.
     #[inline]
     pub fn at(&self, scene: &Scene, cell: usize, level: usize, position: [f64; 3]) -> f64 {
+        if self.metric == Metric::E2eRate {
+            return match self.subregion.get(cell) {
+                Some(&s) if s != NO_SUBREGION => {
+                    let access = self.access_pl_db(scene, cell, level, position);
+                    let fronthaul = match scene.fronthaul_map() {
+                        Some(_) => 0.0,
+                        None => self.fronthaul_pl_db(scene, level, position),
+                    };
+                    scene.e2e_rate_given_pl(position, s, access, fronthaul)
+                }
+                _ => scene.metric(self.metric, position),
+            };
+        }
+        self.access_pl_db(scene, cell, level, position)
+    }
+
+    /// The access path loss at `position` in `cell` (fast where the cell has one
+    /// sub-region), or for a metric other than these two, the scene's metric.
+    #[inline]
+    fn access_pl_db(&self, scene: &Scene, cell: usize, level: usize, position: [f64; 3]) -> f64 {
         if let (Some(g), Some(city), Some(&s)) = (&self.geo, scene.city(), self.subregion.get(cell))
             && s != NO_SUBREGION
         {

@@ -2096,6 +2096,130 @@ pub(crate) mod tests {
         assert_eq!(g.x_at(4, U_MAX), 400f64.next_down());
     }
 
+    /// A scene like [`scene`] with orthogonal access, the given towers and the UAV's power.
+    fn orthogonal_scene(towers_xy_m: Vec<[f64; 2]>, uav_tx_power_dbm: f64) -> Scene {
+        let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
+        Scene::new(
+            &SceneSpec {
+                layout: LayoutSpec {
+                    x_m: 400.0,
+                    y_m: 400.0,
+                    subregion_x_m: 80.0,
+                    subregion_y_m: 80.0,
+                    cluster_offset_m: 30.0,
+                    node_height_m: 1.5,
+                    towers_xy_m,
+                    tower_height_m: 25.0,
+                },
+                access: m,
+                access_by_subregion: vec![],
+                fronthaul: m,
+                bandwidth_hz: 10e6,
+                noise_figure_db: 7.0,
+                node_tx_power_dbm: 20.0,
+                uav_tx_power_dbm,
+                tower_antennas: 100,
+                access_interference: crate::scene::AccessInterference::Orthogonal,
+                objective: crate::scene::ObjectiveForm::Min,
+            },
+            &mut Xoshiro256PlusPlus::seed_from_u64(1),
+        )
+    }
+
+    #[test]
+    fn e2e_rate_fast_path_matches_the_scene_where_either_link_binds() {
+        let mut r = rng();
+        // 0.35 bit/s/Hz per dB at most (high SNR: log2(10) / 10), so the tables' 1e-7 dB
+        // is below 4e-8 bit/s/Hz; rounding adds a few ulps.
+        let tol = 1e-7;
+        for (towers, tx) in [
+            (vec![[0.0, 400.0]], 17.0),
+            (vec![[0.0, 400.0], [400.0, 0.0], [200.0, 200.0]], 0.0),
+            (vec![[0.0, 400.0]], 17.0),
+        ] {
+            let sc = orthogonal_scene(towers, tx);
+            for (nx, levels) in [(10, 1), (5, 3), (7, 1)] {
+                let mut sp = spec(nx);
+                sp.metric = Metric::E2eRate;
+                sp.altitudes_m = [150.0, 60.0, 290.0][..levels].to_vec();
+                let mut w = GridWorld::new(&sc, &sp).unwrap();
+                let fast = w
+                    .cell_metric
+                    .subregion
+                    .iter()
+                    .filter(|&&s| s != NO_SUBREGION)
+                    .count();
+                // 7 x 7: the cells straddling sub-regions take the scene's formula.
+                match nx {
+                    7 => assert!(fast > 0 && fast < 49, "{fast}"),
+                    _ => assert_eq!(fast, nx * nx),
+                }
+                assert_eq!(
+                    w.cell_metric.fronthaul_tables.len(),
+                    sc.layout.towers_m.len() * levels
+                );
+                let (mut fronthaul_binds, mut access_binds) = (0, 0);
+                w.reset(&mut r);
+                for i in 0..3000 {
+                    let st = w.step((i * 7 + i / 3) % w.num_actions(), &mut r);
+                    let p = w.position_m();
+                    let m = sc.metrics(p);
+                    let got = w.last_metric();
+                    assert!((got - m.e2e_rate_bps_hz).abs() <= tol, "{p:?}: {got} {m:?}");
+                    if m.fronthaul_rate_bps_hz < m.access_rate_bps_hz {
+                        fronthaul_binds += 1;
+                    } else {
+                        access_binds += 1;
+                    }
+                    if st.terminated || st.truncated {
+                        w.reset(&mut r);
+                    }
+                }
+                // Both branches of the minimum are exercised except where the power makes
+                // one link the bottleneck everywhere.
+                if tx < 40.0 {
+                    assert!(fronthaul_binds > 0 && access_binds > 0, "{fronthaul_binds}");
+                } else {
+                    assert_eq!(fronthaul_binds, 0);
+                }
+            }
+        }
+        // With a fronthaul rate map: the access link from its table, the map's rate.
+        let mut sc = orthogonal_scene(vec![[0.0, 400.0]], 17.0);
+        sc.set_fronthaul_map(std::sync::Arc::new(crate::scene::tests::map_over(vec![
+            150.0,
+        ])));
+        let mut sp = spec(10);
+        sp.metric = Metric::E2eRate;
+        let mut w = GridWorld::new(&sc, &sp).unwrap();
+        assert!(w.cell_metric.fronthaul_tables.is_empty());
+        assert_eq!(w.cell_metric.tables.len(), 1);
+        w.reset(&mut r);
+        for i in 0..2000 {
+            let st = w.step((i * 7 + i / 3) % w.num_actions(), &mut r);
+            let m = sc.metrics(w.position_m());
+            assert!((w.last_metric() - m.e2e_rate_bps_hz).abs() <= tol);
+            if st.terminated || st.truncated {
+                w.reset(&mut r);
+            }
+        }
+        // Co-channel access has no fast path: the scene's value, bit for bit.
+        let sc = scene();
+        let mut sp = spec(10);
+        sp.metric = Metric::E2eRate;
+        let mut w = GridWorld::new(&sc, &sp).unwrap();
+        assert!(w.cell_metric.subregion.is_empty());
+        w.reset(&mut r);
+        for i in 0..200 {
+            let st = w.step(i % w.num_actions(), &mut r);
+            let want = sc.metric(Metric::E2eRate, w.position_m());
+            assert_eq!(w.last_metric().to_bits(), want.to_bits());
+            if st.terminated || st.truncated {
+                w.reset(&mut r);
+            }
+        }
+    }
+
     #[test]
     fn path_loss_table_keeps_the_draws_and_the_tables_cover_the_cells() {
         let sc = scene();

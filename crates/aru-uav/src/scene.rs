@@ -14,7 +14,7 @@ use crate::layout::{Layout, LayoutSpec};
 use aru_params::{Checks, FieldError, Section};
 use aru_radio::{
     A2gModel, Environment, EnvironmentName, FronthaulRateMap, LosModel, linear_to_db,
-    shannon_rate_bps_hz, thermal_noise_dbm,
+    shannon_rate_bps_hz, shannon_rate_of_db, thermal_noise_dbm,
 };
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -446,6 +446,38 @@ impl Scene {
         (snr_db, rate)
     }
 
+    /// Whether every access link is orthogonal (its SNR depends on its own path loss alone).
+    pub(crate) fn orthogonal_access(&self) -> bool {
+        self.interference == AccessInterference::Orthogonal
+    }
+
+    /// The end-to-end rate `min(access, fronthaul)` at `uav` with orthogonal access, given the
+    /// access path loss from the cluster serving sub-region `subregion` and the fronthaul path
+    /// loss (ignored where a rate map gives the fronthaul rate). As `log2(1 + x)` is
+    /// increasing, the minimum of the two rates is the rate of the smaller SNR, taken from the
+    /// shared [`aru_radio::RateTable`]: no transcendental call. Equal to
+    /// `metrics(uav).e2e_rate_bps_hz` for the same path losses within
+    /// [`aru_radio::RateTable::MAX_ERROR_BPS_HZ`].
+    #[inline]
+    pub(crate) fn e2e_rate_given_pl(
+        &self,
+        uav: [f64; 3],
+        subregion: usize,
+        access_pl_db: f64,
+        fronthaul_pl_db: f64,
+    ) -> f64 {
+        let access_snr_db =
+            self.tx_dbm[self.layout.serving[subregion]] - access_pl_db - self.noise_dbm;
+        match &self.fronthaul_map {
+            Some(m) => shannon_rate_of_db(access_snr_db).min(m.rate_bps_hz(uav)),
+            None => {
+                let fronthaul_snr_db =
+                    self.uav_tx_power_dbm - fronthaul_pl_db - self.noise_dbm + self.array_gain_db;
+                shannon_rate_of_db(access_snr_db.min(fronthaul_snr_db))
+            }
+        }
+    }
+
     /// The fronthaul rate at `uav = [x_m, y_m, h_m]`, bit/s/Hz (see [`Metric::FronthaulRate`]).
     #[inline]
     pub fn fronthaul_rate_bps_hz(&self, uav: [f64; 3]) -> f64 {
@@ -498,7 +530,7 @@ impl Scene {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use aru_radio::{Environment, LosModel};
     use rand::SeedableRng;
@@ -623,7 +655,7 @@ mod tests {
     /// A small map over the test scene: 5 x 5 nodes (100 m) at the given levels, each node's
     /// rate a smooth function of its position that differs from the scalar rate (the map's
     /// Monte Carlo build is aru-mimo's, tested there and in aru-experiment).
-    fn map_over(altitudes_m: Vec<f64>) -> FronthaulRateMap {
+    pub(crate) fn map_over(altitudes_m: Vec<f64>) -> FronthaulRateMap {
         let grid = aru_radio::FronthaulGrid {
             x_m: [0.0, 400.0],
             y_m: [0.0, 400.0],
