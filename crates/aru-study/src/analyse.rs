@@ -9,7 +9,7 @@ use crate::claims::{
 };
 use crate::params::TUNED_TOML;
 use crate::parts::{PARETO_WEIGHTS, Settings};
-use crate::run::{PartRun, Study};
+use crate::run::{DpCase, PartRun, Study};
 use aru_config::{MethodKind, Spec};
 use aru_experiment::map::sample;
 use aru_experiment::scene::build_scene;
@@ -169,6 +169,46 @@ pub struct RadioOut {
     pub beats_fraction: f64,
 }
 
+/// The relay study: the radio scene with a limited fronthaul, where the relay's
+/// `min(access, fronthaul)` binds over part of the area, against the same scene with a
+/// fronthaul that never binds.
+#[derive(Debug, Serialize)]
+pub struct RelayOut {
+    pub description: String,
+    /// The limited and the never-binding fronthaul's transmit power, dBm.
+    pub limited_tx_dbm: f64,
+    pub free_tx_dbm: f64,
+    /// The altitude of the map and the flight, m.
+    pub altitude_m: f64,
+    /// Map points (every `resolution_m`) and the share of them where the limited fronthaul's
+    /// rate is below the access rate (the fronthaul binds), and the same share with the
+    /// never-binding fronthaul.
+    pub map_points: usize,
+    pub binding_fraction: f64,
+    pub free_binding_fraction: f64,
+    /// The DP path of the limited scene.
+    pub optimal: PathOut,
+    /// The DP path of the never-binding scene flown in the limited scene: its return is the
+    /// limited scene's objective, so `optimal - unconstrained` is what ignoring the fronthaul
+    /// costs.
+    pub unconstrained: PathOut,
+    pub cells_differing: usize,
+    /// The mean distance of each path's cells (after A) to the nearest tower, m: the limited
+    /// scene's optimal path, then the unconstrained one.
+    pub mean_tower_distance_m: (f64, f64),
+    /// The cells of each path (after A) where the limited fronthaul binds at the cell centre.
+    pub binding_cells: (usize, usize),
+}
+
+/// The relay study's figure data: the fronthaul rate minus the access rate (bit/s/Hz) over
+/// the area in the limited scene, and both paths.
+#[derive(Debug, Clone)]
+pub struct RelayMap {
+    pub margin: aru_experiment::map::Sampled,
+    pub optimal: Trajectory,
+    pub unconstrained: Trajectory,
+}
+
 /// The exact expected return of every monotone flight (the shortest ones on a grid without
 /// blocked cells) from A to B, on the known model.
 fn monotone_returns(setup: &Setup) -> Vec<f64> {
@@ -250,6 +290,7 @@ pub struct Results {
     pub gamma_and_optimum: Vec<GammaOptimum>,
     pub targets: Vec<Target>,
     pub radio: Option<RadioOut>,
+    pub relay: Option<RelayOut>,
     pub pareto: Vec<ParetoPoint>,
     pub pareto_range: String,
     pub nonconvexity: Nonconvexity,
@@ -262,6 +303,9 @@ pub struct Results {
     /// The radio scene's DP and east-then-north trajectories (for its figures).
     #[serde(skip)]
     pub radio_trajectories: Option<(Trajectory, Trajectory)>,
+    /// The relay study's figure data.
+    #[serde(skip)]
+    pub relay_map: Option<RelayMap>,
 }
 
 /// The spread of `world`'s metric and link reward over its states.
@@ -658,6 +702,102 @@ impl Study {
         )))
     }
 
+    /// The relay study (see [`RelayOut`]), with its figure's data.
+    pub fn relay(&self) -> Result<Option<(RelayOut, RelayMap)>, ExperimentError> {
+        let [limited, free] = &self.relay[..] else {
+            return Ok(None);
+        };
+        let (opt, t_opt) = walk(
+            &limited.setup,
+            "optimal (DP), limited fronthaul",
+            &dp_actions(&limited.setup)?,
+        );
+        let (unc, t_unc) = walk(
+            &limited.setup,
+            "optimal with a never-binding fronthaul, flown with the limited one",
+            &dp_actions(&free.setup)?,
+        );
+        let scene = limited.setup.world.scene();
+        let altitude_m = limited.setup.world.centre_m(0)[2];
+        let res_m = (scene.layout.x_m.min(scene.layout.y_m) / 80.0).max(1.0);
+        let sinr = sample(scene, Metric::Sinr, altitude_m, res_m);
+        let fronthaul = sample(scene, Metric::FronthaulRate, altitude_m, res_m);
+        let margin: Vec<f64> = sinr
+            .values
+            .iter()
+            .zip(&fronthaul.values)
+            .map(|(&s, &f)| f - aru_radio::shannon_rate_bps_hz(aru_radio::db_to_linear(s)))
+            .collect();
+        let share = |scene: &aru_uav::scene::Scene| {
+            let free_sinr = sample(scene, Metric::Sinr, altitude_m, res_m);
+            let free_fh = sample(scene, Metric::FronthaulRate, altitude_m, res_m);
+            let n = free_sinr
+                .values
+                .iter()
+                .zip(&free_fh.values)
+                .filter(|&(&s, &f)| f < aru_radio::shannon_rate_bps_hz(aru_radio::db_to_linear(s)))
+                .count();
+            n as f64 / free_sinr.values.len().max(1) as f64
+        };
+        let binding_fraction =
+            margin.iter().filter(|&&m| m < 0.0).count() as f64 / margin.len().max(1) as f64;
+        let towers = &scene.layout.towers_m;
+        let path_stats = |t: &Trajectory| {
+            let pts = &t.points_m[1..];
+            let d = pts
+                .iter()
+                .map(|p| {
+                    towers
+                        .iter()
+                        .map(|q| (p[0] - q[0]).hypot(p[1] - q[1]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .sum::<f64>()
+                / pts.len().max(1) as f64;
+            let binding = pts
+                .iter()
+                .filter(|&&p| {
+                    let m = scene.metrics(p);
+                    m.fronthaul_rate_bps_hz < m.access_rate_bps_hz
+                })
+                .count();
+            (d, binding)
+        };
+        let (d_opt, b_opt) = path_stats(&t_opt);
+        let (d_unc, b_unc) = path_stats(&t_unc);
+        let differing = opt.cells.iter().filter(|x| !unc.cells.contains(x)).count();
+        let tx = |c: &DpCase| c.setup.world.scene().uav_tx_power_dbm();
+        Ok(Some((
+            RelayOut {
+                description: format!(
+                    "The scene where the radio decides (10 x 10, bottom row highrise-urban, A = (0, 0), B = (9, 9), e2e-rate, linear reward, gamma = 1) with the UAV's fronthaul transmit power at {} dBm, where the relay's min(access, fronthaul) is the fronthaul over part of the area, against {} dBm, where the fronthaul never binds. The fronthaul is the scalar link to the tower with the array's gain (radio.fronthaul_model = scalar); the access links are orthogonal.",
+                    tx(limited),
+                    tx(free)
+                ),
+                limited_tx_dbm: tx(limited),
+                free_tx_dbm: tx(free),
+                altitude_m,
+                map_points: margin.len(),
+                binding_fraction,
+                free_binding_fraction: share(free.setup.world.scene()),
+                cells_differing: differing,
+                mean_tower_distance_m: (d_opt, d_unc),
+                binding_cells: (b_opt, b_unc),
+                optimal: opt,
+                unconstrained: unc,
+            },
+            RelayMap {
+                margin: aru_experiment::map::Sampled {
+                    xs: sinr.xs,
+                    ys: sinr.ys,
+                    values: margin,
+                },
+                optimal: t_opt,
+                unconstrained: t_unc,
+            },
+        )))
+    }
+
     /// The energy-link trade-off: the DP trajectory per energy weight.
     pub fn pareto(&self) -> Result<Vec<ParetoPoint>, ExperimentError> {
         self.pareto
@@ -764,6 +904,7 @@ impl Study {
         let radio = self.radio()?;
         let radio_trajectories = radio.as_ref().map(|(_, a, b)| (a.clone(), b.clone()));
         let pareto = self.pareto()?;
+        let (relay, relay_map) = self.relay()?.unzip();
         let literal = parts
             .iter()
             .find(|p| p.name == "literal")
@@ -841,10 +982,12 @@ impl Study {
             gamma_and_optimum: self.gamma_and_optimum()?,
             targets,
             radio: radio.map(|r| r.0),
+            relay,
             pareto,
             pareto_range: format!(
-                "energy weights {PARETO_WEIGHTS:?}: every one is above {:.3}, the weight below which hovering over the best cell (link reward at most 0.731 for the sigmoid; a hover costs 0.945 of a move) pays more than landing, so every point lands; landing bonus 0",
-                0.731 / 0.945
+                "energy weights {PARETO_WEIGHTS:?}: every one is above {:.3}, the weight below which hovering over the best cell (linear reward of the end-to-end rate, at most grid.link_weight = {} per step; a hover costs 0.945 of a move) would pay more than landing, so every point lands; landing bonus 0",
+                base.grid.link_weight / 0.945,
+                base.grid.link_weight
             ),
             nonconvexity,
             claims,
@@ -856,6 +999,7 @@ impl Study {
                 threads: rayon::current_num_threads(),
             },
             radio_trajectories,
+            relay_map,
         })
     }
 }

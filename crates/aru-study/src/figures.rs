@@ -261,3 +261,53 @@ pub fn map_figure(
     )
     .map_err(StudyError::figure(&title))
 }
+
+/// The relay study's figure: the fronthaul rate minus the access rate over the area
+/// (bit/s/Hz; below zero the fronthaul is the relay's bottleneck), with two paths in colour
+/// (offset a little so that shared cells stay visible) and A and B marked.
+pub fn relay_figure(
+    scene: &Scene,
+    title: &str,
+    margin: &aru_experiment::map::Sampled,
+    paths: &[(&str, &aru_experiment::Trajectory, [u8; 3])],
+    goal_m: [f64; 2],
+) -> Result<Figure, StudyError> {
+    let mut overlays = scene_overlays(scene);
+    let n = paths.len() as f64;
+    let off_m = 0.012 * scene.layout.x_m.min(scene.layout.y_m);
+    for (i, (label, t, rgb)) in paths.iter().enumerate() {
+        let o = (i as f64 - (n - 1.0) / 2.0) * off_m;
+        overlays.paths.push(aru_report::ColouredPath {
+            points_m: t.points_m.iter().map(|p| [p[0] + o, p[1] + o]).collect(),
+            rgb: *rgb,
+            label: (*label).to_string(),
+        });
+    }
+    if let Some((_, t, _)) = paths.first()
+        && let Some(a) = t.points_m.first()
+    {
+        overlays.markers.push(Marker {
+            xy_m: [a[0], a[1]],
+            label: "A".into(),
+        });
+    }
+    overlays.markers.push(Marker {
+        xy_m: goal_m,
+        label: "B".into(),
+    });
+    aru_report::heatmap(
+        &Heatmap {
+            title,
+            x_label: "x (m)",
+            y_label: "y (m)",
+            colorbar_label: "fronthaul - access rate (bit/s/Hz)",
+            xs: &margin.xs,
+            ys: &margin.ys,
+            values: &margin.values,
+            overlays,
+        },
+        900,
+        800,
+    )
+    .map_err(StudyError::figure(title))
+}

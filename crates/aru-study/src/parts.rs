@@ -442,7 +442,7 @@ pub fn dp_cases(base: &Builder) -> Result<(DpCaseDef, Vec<DpCaseDef>), Experimen
     let radio = DpCaseDef {
         label: "radio decides".into(),
         energy_weight: 1.0,
-        base: rb,
+        base: rb.clone(),
     };
     let mut pareto = Vec::new();
     for &w in &PARETO_WEIGHTS {
@@ -457,4 +457,31 @@ pub fn dp_cases(base: &Builder) -> Result<(DpCaseDef, Vec<DpCaseDef>), Experimen
         });
     }
     Ok((radio, pareto))
+}
+
+/// The fronthaul transmit power of the relay study's limited fronthaul, dBm: at 150 m the
+/// fronthaul is the bottleneck over about half of the radio scene.
+pub const RELAY_LIMITED_TX_DBM: f64 = 14.0;
+
+/// The fronthaul transmit power at which the relay study's fronthaul never binds, dBm.
+pub const RELAY_FREE_TX_DBM: f64 = 40.0;
+
+/// The relay study: the radio scene of [`dp_cases`] (A = (0, 0), B = (9, 9)) with the
+/// fronthaul at [`RELAY_LIMITED_TX_DBM`] and at [`RELAY_FREE_TX_DBM`], where it never binds.
+pub fn relay_cases(base: &Builder) -> Result<[DpCaseDef; 2], ExperimentError> {
+    let (radio, _) = dp_cases(base)?;
+    let o = || Origin::other("aru reproduce (relay study)");
+    let case = |tx: f64, label: &str| {
+        let mut b = radio.base.clone();
+        b.set("uav.tx_power_dbm", Value::Float(tx), o());
+        DpCaseDef {
+            label: label.into(),
+            energy_weight: radio.energy_weight,
+            base: b,
+        }
+    };
+    Ok([
+        case(RELAY_LIMITED_TX_DBM, "fronthaul-limited relay"),
+        case(RELAY_FREE_TX_DBM, "fronthaul never binding"),
+    ])
 }

@@ -431,6 +431,34 @@ pub fn present(
         }
     }
 
+    // The relay that binds.
+    let mut relay_fig = None;
+    if let (Some(c), Some(m), Some(r)) = (study.relay.first(), &results.relay_map, &results.relay) {
+        let g = c.setup.world.goal_centre_m();
+        let f = crate::figures::relay_figure(
+            c.setup.world.scene(),
+            &format!(
+                "Relay: DP paths, fronthaul at {} and {} dBm",
+                r.limited_tx_dbm, r.free_tx_dbm
+            ),
+            &m.margin,
+            &[
+                (
+                    &format!("DP, {} dBm", r.limited_tx_dbm),
+                    &m.optimal,
+                    [220, 30, 30],
+                ),
+                (
+                    &format!("DP, {} dBm", r.free_tx_dbm),
+                    &m.unconstrained,
+                    [30, 30, 220],
+                ),
+            ],
+            [g[0], g[1]],
+        )?;
+        relay_fig = Some(save("relay_binds", f)?);
+    }
+
     // The energy-link trade-off.
     let pareto_fig = if results.pareto.is_empty() {
         None
@@ -521,7 +549,7 @@ pub fn present(
         results.seeds
     ));
     rep.push(Block::paragraph(format!(
-        "A UAV carrying an O-RAN radio unit flies from take-off A to landing B over IoT sub-regions. Reward rule: {} (docs/model.md §6). Under the markov rule a step earns the link reward R of its new position (a sigmoid of the normalised link metric) minus its energy over one cell move's, so the cell-state known model is the environment in expectation: dynamic programming on it gives the exact optimum, and every gap below against an 'exact optimum' is exact. Where an optimum is only a lower bound (the paper's rule beyond 16 cells), it says so, and its gaps are gaps against the best found. Returns are undiscounted; a policy's expected return is computed exactly, not sampled. Statistics over seeds: medians with quartiles [q1, q3], means with Student-t 95% intervals, and success counts k/n; outcomes that either reach B or never do are split, never averaged.",
+        "A UAV carrying an O-RAN radio unit flies from take-off A to landing B over IoT sub-regions. Reward rule: {} (docs/model.md §6). Under the markov rule a step earns the link reward R of its new position (by default grid.link_weight times the min-max-normalised end-to-end rate, 0 for the worst link; the paper's sigmoid forms of the access path loss where a part says so) minus its energy over one cell move's, and a flight still in the air at the step limit pays the crash penalty, so the cell-state known model is the environment in expectation (its expected rewards a midpoint quadrature per cell): dynamic programming on it gives the exact optimum, and every gap below against an 'exact optimum' is exact. Where an optimum is only a lower bound (the paper's rule beyond 25 cells), it says so, and its gaps are gaps against the best found. Returns are undiscounted and the default gamma is 1; a method run at Table I's gamma = 0.8 optimises the discounted return, so its gap is also given against the discounted optimum at its gamma ('gap, own objective'). A policy's expected return is computed exactly, not sampled. Statistics over seeds: medians with quartiles [q1, q3], means with Student-t 95% intervals, and success counts k/n; outcomes that either reach B or never do are split, never averaged.",
         results.reward_rule
     )));
 
@@ -642,6 +670,38 @@ pub fn present(
             ));
         }
         s.push(Block::Table(path_table(&[&r.optimal, &r.shortest])));
+    }
+    rep.push(Block::Section(s));
+
+    let mut s = Section::new("The relay that binds");
+    if let Some(r) = &results.relay {
+        s.push(Block::paragraph(r.description.clone()));
+        s.push(Block::paragraph(format!(
+            "At {} m the fronthaul is the bottleneck at {:.1} % of {} map points with {} dBm and at {:.1} % with {} dBm. The optimal path under the limited fronthaul differs from the never-binding one in {} cells; its cells lie {:.0} m from the tower on average against {:.0} m, and the fronthaul binds at {} of its {} cells against {} of {}. Flown with the limited fronthaul, the never-binding optimum returns {} against the optimum's {}: ignoring the fronthaul costs {}.",
+            r.altitude_m,
+            100.0 * r.binding_fraction,
+            r.map_points,
+            r.limited_tx_dbm,
+            100.0 * r.free_binding_fraction,
+            r.free_tx_dbm,
+            r.cells_differing,
+            r.mean_tower_distance_m.0,
+            r.mean_tower_distance_m.1,
+            r.binding_cells.0,
+            r.optimal.steps,
+            r.binding_cells.1,
+            r.unconstrained.steps,
+            f3(r.unconstrained.expected_return),
+            f3(r.optimal.expected_return),
+            f3(r.optimal.expected_return - r.unconstrained.expected_return),
+        )));
+        if let Some(i) = relay_fig {
+            s.push(png_fig(
+                format!("{}: the map is the fronthaul rate minus the access rate at the flight altitude with the limited fronthaul (below 0 the fronthaul binds); red: the optimal path with it, blue: the optimal path if the fronthaul never bound; the tower is marked.", figs[i].0),
+                f(i),
+            ));
+        }
+        s.push(Block::Table(path_table(&[&r.optimal, &r.unconstrained])));
     }
     rep.push(Block::Section(s));
 

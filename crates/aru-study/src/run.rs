@@ -3,7 +3,7 @@
 //! the DP studies' setups.
 
 use crate::params::ReproduceParams;
-use crate::parts::{BuiltinPart, builtin_parts, dp_cases};
+use crate::parts::{BuiltinPart, builtin_parts, dp_cases, relay_cases};
 use aru_config::{Builder, MethodKind, Valid};
 use aru_experiment::sweep::{Plan, RunRecord, check_points, expand};
 use aru_experiment::{ExperimentError, RunOutput, Setup};
@@ -99,6 +99,9 @@ pub struct Study {
     pub radio: Option<DpCase>,
     /// The energy-link trade-off, DP only.
     pub pareto: Vec<DpCase>,
+    /// The relay study, DP only: the radio scene with a limited fronthaul, then with one
+    /// that never binds.
+    pub relay: Vec<DpCase>,
     pub(crate) started: std::time::Instant,
 }
 
@@ -142,6 +145,10 @@ pub fn plan_study(base: &Builder, quick: bool) -> Result<Study, ExperimentError>
         parts,
         radio: Some(dp(radio)?),
         pareto: pareto.into_iter().map(dp).collect::<Result<_, _>>()?,
+        relay: relay_cases(base)?
+            .into_iter()
+            .map(dp)
+            .collect::<Result<_, _>>()?,
         started,
     })
 }

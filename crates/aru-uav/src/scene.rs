@@ -366,6 +366,11 @@ impl Scene {
         self.fronthaul_map.as_deref()
     }
 
+    /// The UAV's fronthaul transmit power, dBm.
+    pub fn uav_tx_power_dbm(&self) -> f64 {
+        self.uav_tx_power_dbm
+    }
+
     /// Thermal noise power, dBm.
     pub fn noise_dbm(&self) -> f64 {
         self.noise_dbm
