@@ -263,6 +263,32 @@ pub fn mean_band_points(curves: &[Vec<(f64, f64)>]) -> Curve {
     (xs, mean, band)
 }
 
+/// Median and interquartile band `[q1, q3]` across curves at each of their common x values
+/// (the shortest curve's length is used; non-finite values are skipped): for outcomes that
+/// are bimodal across seeds (flights that land and flights that crash), where a mean and its
+/// interval would describe neither mode.
+pub fn median_band_points(curves: &[Vec<(f64, f64)>]) -> Curve {
+    let n = curves.iter().map(Vec::len).min().unwrap_or(0);
+    let xs: Vec<f64> = curves
+        .first()
+        .map(|c| c[..n].iter().map(|p| p.0).collect())
+        .unwrap_or_default();
+    let mut median = Vec::with_capacity(n);
+    let mut lo = Vec::with_capacity(n);
+    let mut hi = Vec::with_capacity(n);
+    let mut col = Vec::with_capacity(curves.len());
+    for i in 0..n {
+        col.clear();
+        col.extend(curves.iter().map(|c| c[i].1).filter(|v| v.is_finite()));
+        let s = spread(&col);
+        median.push(s.median);
+        lo.push(s.q1);
+        hi.push(s.q3);
+    }
+    let band = (curves.len() > 1).then_some((lo, hi));
+    (xs, median, band)
+}
+
 /// Mean and Student-t 95% band across runs, per episode, of `field` smoothed by a moving
 /// average of `smooth` episodes. The shortest run's length is used.
 pub fn mean_band(
@@ -436,5 +462,23 @@ mod tests {
         // A constant curve (a fixed policy) converges at its first evaluation.
         assert_eq!(convergence(&[(0, -3.0), (100, -3.0)], Some(-3.0)), Some(0));
         assert_eq!(convergence(&[], None), None);
+    }
+
+    #[test]
+    fn median_band_of_bimodal_curves_is_a_mode_and_its_quartiles() {
+        // 7 curves at -3 (landed) and 13 at -35 (crashed): the mean, -23.8, is neither.
+        let curves: Vec<Vec<(f64, f64)>> = (0..20)
+            .map(|k| vec![(0.0, -35.0), (10.0, if k < 7 { -3.0 } else { -35.0 })])
+            .collect();
+        let (xs, ys, band) = median_band_points(&curves);
+        assert_eq!(xs, vec![0.0, 10.0]);
+        assert_eq!(ys, vec![-35.0, -35.0]);
+        let (lo, hi) = band.unwrap();
+        assert_eq!(lo[1], -35.0);
+        // q3 of 13 x -35 then 7 x -3 (sorted): at 0.75 * 19 = 14.25, between order
+        // statistics 14 and 15 (0-based), both -3: the band spans both modes.
+        assert_eq!(hi[1], -3.0);
+        let (_, mean, _) = mean_band_points(&curves);
+        assert!((mean[1] - -23.8).abs() < 1e-12);
     }
 }

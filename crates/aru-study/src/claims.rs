@@ -722,6 +722,27 @@ fn delta_first(groups: &[Group<'_>], delta: f64) -> Claim {
     }
 }
 
+/// Per learner (not MDP) of `records`: how many greedy policies attain the optimum of the
+/// objective their method optimises (the discounted optimum at its gamma where it has one),
+/// within [`tol`] of it, and how many land, of how many.
+fn own_optimum_counts(records: &[&RunRecord]) -> Vec<(String, usize, usize, usize)> {
+    let mut g: BTreeMap<(usize, &str), (usize, usize, usize)> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.method != "mdp") {
+        let s = &r.summary;
+        let (target, got) = match (s.discounted_optimum, s.policy_discounted_return) {
+            (Some(o), Some(v)) => (o, v),
+            _ => (s.optimum, s.policy_expected_return),
+        };
+        let e = g.entry((rank(&r.method), r.method.as_str())).or_default();
+        e.0 += usize::from(got >= target - tol(target));
+        e.1 += usize::from(s.reached_goal);
+        e.2 += 1;
+    }
+    g.into_iter()
+        .map(|((_, m), (k, l, n))| (m.to_string(), k, l, n))
+        .collect()
+}
+
 fn inverse_sigmoid(groups: &[Group<'_>]) -> Claim {
     let mut results = Vec::new();
     let mut evidence = Vec::new();
@@ -740,17 +761,41 @@ fn inverse_sigmoid(groups: &[Group<'_>]) -> Claim {
         if sg.is_empty() || inv.is_empty() {
             continue;
         }
-        let gs = medians(&sg, |s| Some(s.relative_gap));
-        let gi = medians(&inv, |s| Some(s.relative_gap));
+        let (cs, ci) = (own_optimum_counts(&sg), own_optimum_counts(&inv));
+        if cs.is_empty() {
+            continue;
+        }
+        // Fewer seeds at their own optimum under the inverse sigmoid, for every learner (the
+        // same seeds under both forms, so counts compare directly).
+        results.push(cs.iter().all(|(m, k, _, n)| {
+            ci.iter()
+                .find(|e| &e.0 == m)
+                .is_some_and(|e| e.3 == *n && e.1 < *k)
+        }));
+        let shown = |c: &[(String, usize, usize, usize)], landed: bool| Shown::Each {
+            entries: c
+                .iter()
+                .map(|(m, k, l, n)| {
+                    (
+                        m.clone(),
+                        Shown::Count {
+                            k: if landed { *l } else { *k },
+                            n: *n,
+                        },
+                    )
+                })
+                .collect(),
+        };
         let ar_s = medians(&sg, |s| Some(s.final_avg_reward));
         let ar_i = medians(&inv, |s| Some(s.final_avg_reward));
-        results.push(gs.iter().all(|(m, v)| get(&gi, m) > *v + tol(*v)));
         evidence.push(sentence(
-            "{}: median relative gap, sigmoid {}; inverse sigmoid {}. Raw final average reward, sigmoid {}; inverse sigmoid {}.",
+            "{}: greedy policies at the optimum of their own objective, sigmoid {}; inverse sigmoid {}. Landing, sigmoid {}; inverse sigmoid {}. Raw final average reward (not compared), sigmoid {}; inverse sigmoid {}.",
             vec![
                 text(g.name.clone()),
-                each(&gs, number),
-                each(&gi, number),
+                shown(&cs, false),
+                shown(&ci, false),
+                shown(&cs, true),
+                shown(&ci, true),
                 each(&ar_s, number),
                 each(&ar_i, number),
             ],
@@ -759,16 +804,16 @@ fn inverse_sigmoid(groups: &[Group<'_>]) -> Claim {
     let verdict = verdict_over(&results);
     if verdict == Verdict::NotTestable {
         evidence = untestable(
-            "No group has an axis grid.reward with \"sigmoid\" and \"inverse-sigmoid\".",
+            "No group has an axis grid.reward with \"sigmoid\" and \"inverse-sigmoid\" and a learner.",
         );
     }
     Claim {
         id: "inverse-sigmoid",
         claim: "The average reward deteriorates with the inverse-sigmoid reward (Fig. 5).".into(),
-        rule: "In each group with a grid.reward axis holding both forms, on a scale the two forms share: the relative optimality gap (gap over the optimum's magnitude) of each form's greedy policies. Held if every method's median relative gap is larger under the inverse sigmoid than under the sigmoid. Raw average rewards are not compared: the sigmoid of min-max values lies in [0.5, 0.73], the inverse sigmoid in [0.73, 1].",
+        rule: "In each group with a grid.reward axis holding both forms: per learner, the number of seeds whose greedy policy attains the optimum of the objective the method optimises (the discounted optimum at its gamma; within 1e-6 of its magnitude), a count that no rescaling of the rewards or the energy weight's share of them changes. Held if every learner attains it in fewer seeds under the inverse sigmoid than under the sigmoid. Landing counts are shown beside; raw average rewards are not compared: the sigmoid of min-max values lies in [0.5, 0.73], the inverse sigmoid in [0.73, 1].",
         verdict,
         evidence,
-        confounds: "The two forms define different problems (the inverse sigmoid rewards low loss, the sigmoid high loss): only a scale relative to each problem's own optimum compares them.",
+        confounds: "The two forms define different problems (the inverse sigmoid rewards low loss, the sigmoid high loss), and the energy weight changes both: the count says how often learning solves each problem, not which problem is harder in any absolute unit. MDP is left out, as it solves every problem exactly.",
     }
 }
 

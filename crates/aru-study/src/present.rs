@@ -11,7 +11,7 @@ use crate::parts::builtin_name;
 use crate::render::{OutFile, claim_block, f3, json_bytes, kn, mq, sp};
 use crate::run::{PartRun, Study};
 use aru_config::MethodKind;
-use aru_experiment::stats::{mean_band_points, smoothing};
+use aru_experiment::stats::{median_band_points, smoothing};
 use aru_experiment::sweep::merge_csv;
 use aru_experiment::{RunOutput, Trajectory};
 use aru_report::{Block, Figure, Heatmap, Marker, Report, ReportFigure, Section, Series, Table};
@@ -27,7 +27,9 @@ fn svg_fig(caption: String, f: &Figure) -> Block {
 }
 
 /// The greedy evaluation curves of `runs`: the exact expected return of the greedy policy at
-/// each evaluation, mean and Student-t band over seeds.
+/// each evaluation, median and interquartile band over seeds (policies that land and policies
+/// that crash are two modes a mean would describe neither of), named with how many of the
+/// final greedy flights land.
 fn greedy_series(name: &str, runs: &[&RunOutput]) -> Series {
     let curves: Vec<Vec<(f64, f64)>> = runs
         .iter()
@@ -38,9 +40,10 @@ fn greedy_series(name: &str, runs: &[&RunOutput]) -> Series {
                 .collect()
         })
         .collect();
-    let (xs, ys, band) = mean_band_points(&curves);
+    let (xs, ys, band) = median_band_points(&curves);
+    let landed = runs.iter().filter(|r| r.trajectory.reached_goal).count();
     Series {
-        name: name.into(),
+        name: format!("{name} ({landed}/{} land)", runs.len()),
         xs,
         ys,
         band,
@@ -72,7 +75,7 @@ fn greedy_figure(
     chart(
         title,
         "episode",
-        "expected return of the greedy policy",
+        "expected return of the greedy policy (median, IQR band)",
         s,
         vec![(out.best_expected_return, optimum_label(out))],
         false,
@@ -562,7 +565,7 @@ pub fn present(
     let mut s = Section::new("Fig. 5: average reward per episode, and the greedy policy");
     for (label, b, g) in &fig5 {
         s.push(svg_fig(format!("Behaviour policy (epsilon-greedy, it explores), {label}: average reward G/steps per episode, mean over {} seeds, moving average over {sm} episodes, band: Student-t 95% over seeds. MDP flies its fixed greedy policy.", results.seeds.len()), f(*b)));
-        s.push(svg_fig(format!("Like with like, {label}: the exact expected return of each method's greedy policy every {} episodes (mean, Student-t 95% band), against the optimum.", base_spec.rl.eval_every), f(*g)));
+        s.push(svg_fig(format!("Like with like, {label}: the exact expected return of each method's greedy policy every {} episodes (median over seeds, band: quartiles; policies that land and policies that crash are two modes, so no mean), against the optimum; the legend counts the final greedy flights that land.", base_spec.rl.eval_every), f(*g)));
     }
     for v in &main_out.variants {
         s.push(stats_table(main_out, v));
@@ -613,7 +616,7 @@ pub fn present(
     for (name, bar, curves, gaps) in &size_figs {
         let p = part_out(name).ok_or(StudyError::MissingPart("size"))?;
         s.push(png_fig(format!("{}: relative optimality gap of each method's greedy policy per grid size (bar: median over seeds; whiskers: quartiles).", p.what), f(*bar)));
-        s.push(svg_fig(format!("{}: the greedy policy's exact expected return during learning on the largest grid (mean, Student-t 95% band over seeds).", p.what), f(*curves)));
+        s.push(svg_fig(format!("{}: the greedy policy's exact expected return during learning on the largest grid (median over seeds, band: quartiles; the legend counts the final greedy flights that land).", p.what), f(*curves)));
         s.push(svg_fig(format!("{}: the same as the median relative gap over seeds on a log axis (MDP, exact, is 0 throughout and not drawn; values below 1e-4, including 0, are drawn at 1e-4).", p.what), f(*gaps)));
         for v in &p.variants {
             s.push(stats_table(p, v));
