@@ -836,6 +836,199 @@ impl MultiMission {
     }
 }
 
+/// A sequential single-UAV plan (docs/model.md §12): a feasible joint flight, so a lower
+/// bound on the joint optimum, found by planning one UAV at a time exactly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequentialPlan {
+    /// The order the UAVs were planned in.
+    pub order: Vec<usize>,
+    /// The joint return of the plan, evaluated by flying its joint actions
+    /// ([`MultiMission::fly_actions`]).
+    pub value: f64,
+    /// The last planner's optimal value: the same return, by backward induction.
+    pub planned_value: f64,
+    /// The joint actions, one `[a_0, ..]` per move (a landed UAV's entry is 0).
+    pub actions: Vec<[usize; MAX_UAVS]>,
+    /// The joint codes visited, the start first.
+    pub codes: Vec<[usize; MAX_UAVS]>,
+    /// Moves evaluated by the `N` single-UAV planners.
+    pub evaluations: u64,
+}
+
+/// The size of one sequential plan (one order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SequentialSize {
+    /// Bytes of one planner's value table, `(T + 1) (cells + 1) x 8` (reused by the next).
+    pub value_bytes: u64,
+    /// Bytes of the fixed joint path the later planners fly around (codes and actions per
+    /// move, `2 (T + 1) x MAX_UAVS x 8`).
+    pub occupancy_bytes: u64,
+    /// Moves evaluated, `N x T (cells + 1) x A` at most.
+    pub evaluations: u64,
+}
+
+impl MultiMission {
+    /// The team of the UAVs `order` (in that order) alone, the mission's tables shared.
+    fn subteam(&self, order: &[usize]) -> Self {
+        let mut w = self.clone();
+        w.uavs = order.len();
+        for (m, &i) in order.iter().enumerate() {
+            w.starts[m] = self.starts[i];
+            w.landings[m] = self.landings[i];
+        }
+        w.codes = w.start_codes();
+        w
+    }
+
+    /// The size of one sequential plan (for the estimate before it runs).
+    pub fn sequential_size(&self) -> SequentialSize {
+        let per_uav = (self.budget as u64) * (self.cells as u64 + 1) * self.num_actions as u64;
+        SequentialSize {
+            value_bytes: (self.budget as u64 + 1) * (self.cells as u64 + 1) * 8,
+            occupancy_bytes: 2 * (self.budget as u64 + 1) * (MAX_UAVS as u64) * 8,
+            evaluations: per_uav * self.uavs as u64,
+        }
+    }
+
+    /// The sequential single-UAV plan in `order` (a permutation of the UAVs): the first UAV
+    /// planned exactly alone by backward induction over (its code, moves made); each next
+    /// UAV planned exactly over its own (code, moves made) given the joint path of the ones
+    /// before it, which stays fixed: a move of its that would send one of them back
+    /// (separation, swap) is not taken, and its reward is the team reward of the UAVs
+    /// planned so far (the users they already serve best count, their energy too). The
+    /// joint plan is then flown ([`Self::fly_actions`]): its return is exact. `None` when
+    /// `order` is not a permutation or a later UAV has no move that leaves the fixed path
+    /// as it is. The caller checks [`Self::sequential_size`] first.
+    pub fn sequential_plan(&self, order: &[usize]) -> Option<SequentialPlan> {
+        let k_all = self.uavs;
+        let mut seen = [false; MAX_UAVS];
+        if order.len() != k_all
+            || order
+                .iter()
+                .any(|&i| i >= k_all || std::mem::replace(&mut seen[i], true))
+        {
+            return None;
+        }
+        let t_max = self.budget;
+        let n1 = self.cells + 1;
+        let mut v = vec![0.0f64; (t_max + 1) * n1];
+        // The fixed joint path in planning order: codes before every move, actions of every
+        // move (the flight of the UAVs planned so far).
+        let mut fixed_codes: Vec<[usize; MAX_UAVS]> =
+            vec![[landed_code(self.cells); MAX_UAVS]; t_max + 1];
+        let mut fixed_actions: Vec<[usize; MAX_UAVS]> = vec![[0; MAX_UAVS]; t_max];
+        let mut evaluations = 0u64;
+        let mut planned_value = f64::NEG_INFINITY;
+        for m in 0..k_all {
+            let sub = self.subteam(&order[..=m]);
+            let actions_of = |c: usize| -> u64 { if c < self.cells { self.legal[c] } else { 1 } };
+            // Backward induction over (moves made, UAV m's code).
+            for t in (0..t_max).rev() {
+                for c in 0..n1 {
+                    let mut best = f64::NEG_INFINITY;
+                    let mask = actions_of(c);
+                    for a in 0..self.num_actions.max(1) {
+                        if mask >> a & 1 == 0 {
+                            continue;
+                        }
+                        evaluations += 1;
+                        if let Some(o) = sub.step_around(&fixed_codes, &fixed_actions, m, t, c, a) {
+                            let g = o.reward
+                                + if o.end {
+                                    0.0
+                                } else {
+                                    v[(t + 1) * n1 + o.codes[m]]
+                                };
+                            if g > best {
+                                best = g;
+                            }
+                        }
+                    }
+                    v[t * n1 + c] = best;
+                }
+            }
+            let start = sub.starts[m];
+            planned_value = v[start];
+            if !planned_value.is_finite() {
+                return None;
+            }
+            // UAV m's path: the first best action at every move; the fixed path extended.
+            let mut c = start;
+            fixed_codes[0][m] = c;
+            for t in 0..t_max {
+                let mask = actions_of(c);
+                let mut best: Option<(f64, usize, JointOutcome)> = None;
+                for a in 0..self.num_actions.max(1) {
+                    if mask >> a & 1 == 0 {
+                        continue;
+                    }
+                    if let Some(o) = sub.step_around(&fixed_codes, &fixed_actions, m, t, c, a) {
+                        let g = o.reward
+                            + if o.end {
+                                0.0
+                            } else {
+                                v[(t + 1) * n1 + o.codes[m]]
+                            };
+                        if best.as_ref().is_none_or(|b| g > b.0) {
+                            best = Some((g, a, o));
+                        }
+                    }
+                }
+                let (_, a, o) = best?;
+                fixed_actions[t][m] = if c < self.cells { a } else { 0 };
+                c = o.codes[m];
+                fixed_codes[t + 1][m] = c;
+                if o.end {
+                    for later in fixed_codes.iter_mut().skip(t + 2) {
+                        later[m] = landed_code(self.cells);
+                    }
+                    break;
+                }
+            }
+        }
+        // Back to the team's UAV indices, cut where the flight ends, and flown.
+        let mut actions = Vec::with_capacity(t_max);
+        for fa in &fixed_actions {
+            let mut a = [0usize; MAX_UAVS];
+            for (m, &i) in order.iter().enumerate() {
+                a[i] = fa[m];
+            }
+            actions.push(a);
+        }
+        let (value, codes) = self.fly_actions(&actions);
+        actions.truncate(codes.len() - 1);
+        Some(SequentialPlan {
+            order: order.to_vec(),
+            value,
+            planned_value,
+            actions,
+            codes,
+            evaluations,
+        })
+    }
+
+    /// The outcome of UAV `m`'s action `a` at code `c` after `t` moves with the UAVs before
+    /// it on their fixed path; `None` when it would change their path (send one back).
+    #[inline]
+    fn step_around(
+        &self,
+        fixed_codes: &[[usize; MAX_UAVS]],
+        fixed_actions: &[[usize; MAX_UAVS]],
+        m: usize,
+        t: usize,
+        c: usize,
+        a: usize,
+    ) -> Option<JointOutcome> {
+        let mut codes = fixed_codes[t];
+        codes[m] = c;
+        let mut acts = fixed_actions[t];
+        acts[m] = a;
+        let o = self.outcome(&codes, t, &acts);
+        let kept = (0..m).all(|j| o.codes[j] == fixed_codes[t + 1][j]);
+        (kept && !o.refused).then_some(o)
+    }
+}
+
 /// Chebyshev distance in cells between two cells.
 #[inline]
 fn cheb(nx: usize, a: usize, b: usize) -> usize {

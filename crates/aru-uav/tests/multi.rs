@@ -346,3 +346,158 @@ fn keys_that_do_not_fit_are_named() {
     assert!(errs[0].message.contains("4 moves"), "{errs:?}");
     let _ = EAST;
 }
+
+/// The best joint return over every action sequence of the last planned UAV (`order`'s
+/// last) with the others' actions those of `plan`, among the flights that leave the others'
+/// codes as the plan has them: what planning that UAV exactly given the fixed path means.
+fn brute_last(w: &MultiMission, plan: &aru_uav::multi::SequentialPlan) -> f64 {
+    let t_max = w.budget();
+    let last = *plan.order.last().unwrap();
+    let pad = |p: &[[usize; MAX_UAVS]]| -> Vec<[usize; MAX_UAVS]> {
+        let mut p = p.to_vec();
+        while p.len() < t_max + 1 {
+            p.push(*p.last().unwrap());
+        }
+        p
+    };
+    let fixed = pad(&plan.codes);
+    let na = w.num_actions();
+    let mut best = f64::NEG_INFINITY;
+    for mut j in 0..na.pow(t_max as u32) {
+        let mut acts = Vec::with_capacity(t_max);
+        for t in 0..t_max {
+            let mut a = plan.actions.get(t).copied().unwrap_or([0; MAX_UAVS]);
+            a[last] = j % na;
+            j /= na;
+            acts.push(a);
+        }
+        let (g, path) = w.fly_actions(&acts);
+        let path = pad(&path);
+        let kept = (0..w.uavs())
+            .filter(|&i| i != last)
+            .all(|i| (0..=t_max).all(|t| path[t][i] == fixed[t][i]));
+        if kept && g.is_finite() {
+            best = best.max(g);
+        }
+    }
+    best
+}
+
+#[test]
+fn the_sequential_plan_is_exact_per_uav_and_below_the_joint_optimum() {
+    type Case = (bool, usize, f64, &'static str, Vec<[i64; 2]>, Vec<[i64; 2]>);
+    let cases: Vec<Case> = vec![
+        (
+            false,
+            1,
+            0.0,
+            "min-rate",
+            vec![[0, 0], [2, 0]],
+            vec![[0, 0], [2, 0]],
+        ),
+        (
+            true,
+            1,
+            20.0,
+            "sum-rate",
+            vec![[0, 0], [2, 0]],
+            vec![[2, 2], [0, 0]],
+        ),
+        (
+            true,
+            2,
+            1.0,
+            "mean-rate",
+            vec![[0, 0], [2, 2]],
+            vec![[2, 0], [0, 2]],
+        ),
+        (
+            true,
+            1,
+            5.0,
+            "min-rate",
+            vec![[0, 0], [2, 0], [1, 2]],
+            vec![[0, 0], [2, 0], [1, 2]],
+        ),
+    ];
+    let mut below = 0;
+    for (hover, sep, cost, metric, starts, landings) in cases {
+        let m = mission(|p| {
+            p.hover = hover;
+            p.energy_cost_per_kj = cost;
+            p.metric = serde_json::from_value(serde_json::json!(metric)).unwrap();
+            p.landing_bonus = 0.5;
+            p.budget_moves = if starts.len() == 3 { 3 } else { 4 };
+        });
+        let w = team(&m, |p| {
+            p.uavs = starts.len();
+            p.min_separation_cells = sep;
+            p.starts = starts.clone();
+            p.landings = landings.clone();
+        });
+        let opt = w.joint_optimum().value;
+        let orders: Vec<Vec<usize>> = if w.uavs() == 2 {
+            vec![vec![0, 1], vec![1, 0]]
+        } else {
+            vec![vec![0, 1, 2], vec![2, 0, 1], vec![1, 2, 0]]
+        };
+        let mut planned = 0;
+        for order in orders {
+            let tag = format!("{hover} sep {sep} {metric} order {order:?}");
+            let Some(plan) = w.sequential_plan(&order) else {
+                println!("{tag}: no sequential plan");
+                continue;
+            };
+            planned += 1;
+            let tol = 1e-9 * opt.abs().max(1.0);
+            assert!(plan.value <= opt + tol, "{tag}: {} > {opt}", plan.value);
+            if plan.value < opt - tol {
+                below += 1;
+            }
+            // The planner's value is the flown joint return of its plan.
+            assert!(
+                (plan.value - plan.planned_value).abs() <= tol,
+                "{tag}: {} {}",
+                plan.value,
+                plan.planned_value
+            );
+            // The first UAV is planned alone, exactly.
+            let first = w.alone(order[0]);
+            let p1 = first.sequential_plan(&[0]).unwrap();
+            let o1 = first.joint_optimum().value;
+            assert!((p1.value - o1).abs() <= tol, "{tag}: {} {o1}", p1.value);
+            // The last UAV is planned exactly given the others' fixed path.
+            let b = brute_last(&w, &plan);
+            assert!(
+                (plan.value - b).abs() <= tol,
+                "{tag}: plan {} brute {b}",
+                plan.value
+            );
+            // The plan starts at the starts and keeps separation (it flies the model).
+            assert_eq!(plan.codes[0], w.start_codes());
+        }
+        if sep == 2 {
+            // Crossing corners with 2 cells of separation on 3 x 3: the first UAV planned
+            // alone takes the centre, which leaves the second no cell, in either order; the
+            // joint flight exists (the bound is a heuristic, the caller falls back).
+            assert_eq!(planned, 0);
+            assert!(opt.is_finite() && opt > -1.0e3, "{opt}");
+        } else {
+            assert!(planned > 0, "no order planned");
+        }
+    }
+    // A lower bound, not the optimum: on some case the order costs something.
+    assert!(
+        below > 0,
+        "every order reached the optimum: the test shows no bound"
+    );
+    assert!(w_refuses_bad_orders());
+}
+
+fn w_refuses_bad_orders() -> bool {
+    let m = mission(|_| {});
+    let w = team(&m, |_| {});
+    w.sequential_plan(&[0, 0]).is_none()
+        && w.sequential_plan(&[0]).is_none()
+        && w.sequential_plan(&[0, 2]).is_none()
+}
