@@ -14,7 +14,7 @@ use crate::limits::MemoryEstimate;
 use crate::rng::{Stream, stream_rng};
 use aru_config::Valid;
 use aru_uav::mission::Mission;
-use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams};
+use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams, SequentialPlan};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 
@@ -124,6 +124,92 @@ pub fn check_joint(team: &MultiMission, limit_bytes: u64) -> Result<(), Experime
         });
     }
     Ok(())
+}
+
+/// The memory of the sequential single-UAV plan: one planner's value table over (its code,
+/// moves made), reused by the next, and the fixed joint path (time-indexed occupancy).
+pub fn sequential_memory(team: &MultiMission) -> MemoryEstimate {
+    let s = team.sequential_size();
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!(
+            "the sequential plan's values ({} moves + 1 x {} codes x 8 B)",
+            team.budget(),
+            team.cells() + 1
+        ),
+        s.value_bytes,
+    );
+    e.push(
+        "the fixed joint path (codes and actions per move)",
+        s.occupancy_bytes,
+    );
+    e
+}
+
+/// Every order of `k` UAVs, the identity first.
+fn orders(k: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![(0..k).collect::<Vec<_>>()];
+    if k > 1 {
+        let mut rest = Vec::new();
+        for first in 0..k {
+            let others: Vec<usize> = (0..k).filter(|&i| i != first).collect();
+            for tail in orders(k - 1) {
+                let mut o = vec![first];
+                o.extend(tail.iter().map(|&j| others[j]));
+                if o != out[0] {
+                    rest.push(o);
+                }
+            }
+        }
+        out.extend(rest);
+    }
+    out
+}
+
+/// The best sequential single-UAV plan over the orders of the UAVs (every order while their
+/// moves fit [`MAX_JOINT_EVALUATIONS`], else the UAVs' own order): a feasible joint flight,
+/// its return exact, so a lower bound on the joint optimum. Refused before any work beyond
+/// `limit_bytes` or the time limit; `Ok(None)` when no order yields a plan (a later UAV
+/// boxed in by the fixed path of the earlier ones).
+pub fn sequential_bound(
+    team: &MultiMission,
+    limit_bytes: u64,
+) -> Result<Option<SequentialPlan>, ExperimentError> {
+    let hint = Some(
+        "fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)"
+            .to_string(),
+    );
+    if let Err(m) = sequential_memory(team).check(limit_bytes) {
+        return Err(ExperimentError::Param {
+            name: "the sequential plan".into(),
+            message: m,
+            hint,
+        });
+    }
+    let one = team.sequential_size().evaluations;
+    if one > MAX_JOINT_EVALUATIONS {
+        return Err(ExperimentError::Param {
+            name: "the sequential plan".into(),
+            message: format!(
+                "would evaluate up to {one} moves (about {} s); the limit is {MAX_JOINT_EVALUATIONS}",
+                one.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000
+            ),
+            hint,
+        });
+    }
+    let mut all = orders(team.uavs());
+    if one.saturating_mul(all.len() as u64) > MAX_JOINT_EVALUATIONS {
+        all.truncate(1);
+    }
+    let mut best: Option<SequentialPlan> = None;
+    for o in &all {
+        if let Some(p) = team.sequential_plan(o)
+            && best.as_ref().is_none_or(|b| p.value > b.value)
+        {
+            best = Some(p);
+        }
+    }
+    Ok(best)
 }
 
 /// The learners.
@@ -430,7 +516,42 @@ pub fn joint_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
     finish(team, Learner::JointQ, seed, returns, curve, acts)
 }
 
-/// One team's study: the joint optimum, each UAV alone, and the learners over seeds.
+/// What a team's learners are measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reference {
+    /// The exact joint optimum.
+    ExactOptimum,
+    /// The joint optimum was refused: the sequential single-UAV plan, a lower bound.
+    SequentialPlan,
+    /// The joint optimum was refused: the best learner's greedy flight, a lower bound.
+    BestLearner,
+}
+
+impl Reference {
+    /// The reference's label, as printed.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::ExactOptimum => "exact joint optimum",
+            Self::SequentialPlan => "lower bound (sequential plan)",
+            Self::BestLearner => "lower bound (best learner's greedy flight)",
+        }
+    }
+    /// The label of a gap to it.
+    pub fn gap_label(self) -> &'static str {
+        match self {
+            Self::ExactOptimum => "gap to optimum",
+            _ => "gap to lower bound",
+        }
+    }
+    /// Whether it is the exact optimum.
+    pub fn is_exact(self) -> bool {
+        self == Self::ExactOptimum
+    }
+}
+
+/// One team's study: the joint optimum (or, where it is refused, a labelled lower bound),
+/// the sequential plan, each UAV alone, and the learners over seeds.
 #[derive(Debug, Clone, Serialize)]
 pub struct TeamStudy {
     /// UAVs.
@@ -439,15 +560,30 @@ pub struct TeamStudy {
     pub cells: [usize; 2],
     /// The budget in moves.
     pub budget_moves: usize,
-    /// The joint optimum's return.
-    pub optimum: f64,
+    /// The joint optimum's return (`None`: refused, see `joint_refused`).
+    pub optimum: Option<f64>,
+    /// Why the joint optimum was refused (its memory or time estimate against the limit).
+    pub joint_refused: Option<String>,
+    /// What the gaps are to: the exact optimum, else the larger lower bound.
+    pub reference: Reference,
+    /// Its return.
+    pub reference_value: f64,
     /// Its joint actions.
-    pub optimal_actions: Vec<[usize; MAX_UAVS]>,
-    /// Every UAV's cells along the optimal flight (`[ix, iy]`), the start first.
-    pub optimal_cells: Vec<Vec<[usize; 2]>>,
-    /// Joint states of the backward induction.
+    pub reference_actions: Vec<[usize; MAX_UAVS]>,
+    /// Every UAV's cells along its flight (`[ix, iy]`), the start first.
+    pub reference_cells: Vec<Vec<[usize; 2]>>,
+    /// The best sequential single-UAV plan's exact joint return (`None`: see
+    /// `sequential_note`).
+    pub sequential: Option<f64>,
+    /// The order of its UAVs.
+    pub sequential_order: Vec<usize>,
+    /// Its joint actions.
+    pub sequential_actions: Vec<[usize; MAX_UAVS]>,
+    /// Why there is no sequential plan.
+    pub sequential_note: Option<String>,
+    /// Joint states of the backward induction (its size, refused or not).
     pub joint_states: u64,
-    /// Joint moves it evaluated.
+    /// Joint moves it evaluated (0 when refused).
     pub joint_evaluations: u64,
     /// Its wall time, s (not a result: varies run to run).
     pub optimum_wall_time_s: f64,
@@ -460,8 +596,8 @@ pub struct TeamStudy {
 }
 
 impl TeamStudy {
-    /// The mean final greedy return of a learner over its seeds and its gap to the optimum
-    /// (`None` when it did not run).
+    /// The mean final greedy return of a learner over its seeds and its gap to the
+    /// reference (`None` when it did not run).
     pub fn learner_mean(&self, l: Learner) -> Option<(f64, f64)> {
         let g: Vec<f64> = self
             .runs
@@ -473,13 +609,24 @@ impl TeamStudy {
             return None;
         }
         let m = g.iter().sum::<f64>() / g.len() as f64;
-        Some((m, self.optimum - m))
+        Some((m, self.reference_value - m))
     }
 }
 
-/// The study of one team: the joint optimum (refused beyond `limit_bytes` or the time limit),
-/// each UAV alone, and `learners` over `params.seeds` seeds from `seed` (joint-action
-/// Q-learning skipped, with the reason, when its table exceeds the limit).
+/// Every UAV's cells (`[ix, iy]`) along the codes of a flight.
+fn cells_xy(team: &MultiMission, codes: &[[usize; MAX_UAVS]]) -> Vec<Vec<[usize; 2]>> {
+    let nx = team.shape().0;
+    team.cells_along(codes)
+        .into_iter()
+        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
+        .collect()
+}
+
+/// The study of one team: the joint optimum where it fits `limit_bytes` and the time limit;
+/// beyond, its refusal as a note and a labelled lower bound instead, the larger of the best
+/// sequential plan and the best learner's greedy flight. Then each UAV alone, and `learners`
+/// over `params.seeds` seeds from `seed` (joint-action Q-learning skipped, with the reason,
+/// when its table exceeds the limit). Fails only when there is no reference at all.
 pub fn study_team(
     team: &MultiMission,
     params: &MultiParams,
@@ -488,14 +635,19 @@ pub fn study_team(
     limit_bytes: u64,
 ) -> Result<TeamStudy, ExperimentError> {
     let clock = std::time::Instant::now();
-    let opt = joint_optimum(team, limit_bytes)?;
+    let (opt, joint_refused) = match joint_optimum(team, limit_bytes) {
+        Ok(o) => (Some(o), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
     let wall = clock.elapsed().as_secs_f64();
-    let nx = team.shape().0;
-    let optimal_cells = team
-        .cells_along(&opt.codes)
-        .into_iter()
-        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
-        .collect();
+    let (sequential, sequential_note) = match sequential_bound(team, limit_bytes) {
+        Ok(Some(p)) => (Some(p), None),
+        Ok(None) => (
+            None,
+            Some("no order of the UAVs yields a sequential plan (a later UAV is boxed in by the earlier ones' fixed path)".to_string()),
+        ),
+        Err(e) => (None, Some(e.to_string())),
+    };
     let alone = (0..team.uavs())
         .map(|i| team.alone(i).joint_optimum().value)
         .collect();
@@ -513,22 +665,57 @@ pub fn study_team(
         }
     }
     use rayon::prelude::*;
-    let runs = jobs
+    let runs: Vec<LearnerRun> = jobs
         .par_iter()
         .map(|&(l, s)| match l {
             Learner::IndependentQ => independent_q(team, params, s),
             Learner::JointQ => joint_q(team, params, s),
         })
         .collect();
+    // The reference: the optimum, else the larger lower bound (the plan on a tie).
+    let best_run = runs.iter().fold(None::<&LearnerRun>, |b, r| match b {
+        Some(b) if b.greedy_return >= r.greedy_return => Some(b),
+        _ => Some(r),
+    });
+    let (reference, reference_value, reference_actions) = match (&opt, &sequential, best_run) {
+        (Some(o), _, _) => (Reference::ExactOptimum, o.value, o.actions.clone()),
+        (None, Some(p), r) if r.is_none_or(|r| r.greedy_return <= p.value) => {
+            (Reference::SequentialPlan, p.value, p.actions.clone())
+        }
+        (None, _, Some(r)) => (
+            Reference::BestLearner,
+            r.greedy_return,
+            r.greedy_actions.clone(),
+        ),
+        (None, _, None) => {
+            return Err(ExperimentError::Param {
+                name: "the joint optimum".into(),
+                message: format!(
+                    "{}; and no lower bound: {}",
+                    joint_refused.unwrap_or_default(),
+                    sequential_note.unwrap_or_default()
+                ),
+                hint: None,
+            });
+        }
+    };
+    let reference_cells = cells_xy(team, &team.fly_actions(&reference_actions).1);
     Ok(TeamStudy {
         uavs: team.uavs(),
         cells: [team.shape().0, team.shape().1],
         budget_moves: team.budget(),
-        optimum: opt.value,
-        optimal_actions: opt.actions,
-        optimal_cells,
-        joint_states: opt.states,
-        joint_evaluations: opt.evaluations,
+        optimum: opt.as_ref().map(|o| o.value),
+        joint_refused,
+        reference,
+        reference_value,
+        reference_actions,
+        reference_cells,
+        sequential: sequential.as_ref().map(|p| p.value),
+        sequential_order: sequential.as_ref().map_or(Vec::new(), |p| p.order.clone()),
+        sequential_actions: sequential.map_or(Vec::new(), |p| p.actions),
+        sequential_note,
+        joint_states: team.joint_size().states,
+        joint_evaluations: opt.as_ref().map_or(0, |o| o.evaluations),
         optimum_wall_time_s: wall,
         alone,
         runs,

@@ -11,7 +11,7 @@ use crate::render::{OutFile, json_bytes};
 use aru_config::Builder;
 use aru_experiment::World;
 use aru_experiment::map::scenario_map;
-use aru_experiment::multi::{Learner, TeamStudy, small_team, study_team, team};
+use aru_experiment::multi::{Learner, Reference, TeamStudy, small_team, study_team, team};
 use aru_report::{ColouredPath, Figure, Heatmap, Series};
 use aru_uav::mission::Mission;
 use aru_uav::multi::{MultiMission, MultiParams};
@@ -45,13 +45,16 @@ pub struct GapRow {
     pub cells: usize,
     /// Budget in moves.
     pub budget_moves: usize,
-    /// The joint optimum.
-    pub optimum: f64,
+    /// What the gap is to: the exact joint optimum where it fits the limit, else a
+    /// labelled lower bound.
+    pub reference: Reference,
+    /// Its return.
+    pub reference_value: f64,
     /// Independent Q-learning's mean final greedy return over the seeds.
     pub independent_q: f64,
-    /// Its gap to the optimum.
+    /// Its gap to the reference.
     pub gap: f64,
-    /// The gap as a percentage of |optimum|.
+    /// The gap as a percentage of |reference|.
     pub gap_percent: f64,
     /// Joint-action Q-learning's mean, where it ran.
     pub joint_q: Option<f64>,
@@ -86,7 +89,8 @@ pub const GAP_UAVS: [usize; 2] = [2, 3];
 
 /// Runs `aru multi` on `builder`'s configuration: `quick` runs a quarter of the episodes with
 /// two seeds. `limit_bytes` bounds the joint optimum and the joint Q table (a learner beyond
-/// it is skipped with the reason; the optimum beyond it is refused).
+/// it is skipped with the reason; the optimum beyond it is refused, as a note, and a
+/// labelled lower bound takes its place).
 pub fn run(
     name: &str,
     builder: &Builder,
@@ -125,10 +129,11 @@ pub fn run(
             uavs: n,
             cells: GAP_GRID.0,
             budget_moves: GAP_GRID.1,
-            optimum: s.optimum,
+            reference: s.reference,
+            reference_value: s.reference_value,
             independent_q: iq,
             gap,
-            gap_percent: 100.0 * gap / s.optimum.abs(),
+            gap_percent: 100.0 * gap / s.reference_value.abs(),
             joint_q: s.learner_mean(Learner::JointQ).map(|m| m.0),
         });
     }
@@ -277,13 +282,21 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
         team.mission(),
         run.altitude_m,
         &format!(
-            "{}: the exact joint optimum of {} UAVs, {:.2}",
-            run.name, m.uavs, m.optimum
+            "{}: the {} of {} UAVs, {:.2}",
+            run.name,
+            m.reference.label(),
+            m.uavs,
+            m.reference_value
         ),
-        &m.optimal_cells,
+        &m.reference_cells,
     )?;
     files.push(OutFile {
-        path: "trajectories_optimum.png".into(),
+        path: if m.reference.is_exact() {
+            "trajectories_optimum.png"
+        } else {
+            "trajectories_lower_bound.png"
+        }
+        .into(),
         bytes: fig.png,
     });
     for l in [Learner::IndependentQ, Learner::JointQ] {
@@ -325,7 +338,7 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
             dashed: false,
         });
     }
-    let mut hlines = vec![(m.optimum, "exact joint optimum".to_string())];
+    let mut hlines = vec![(m.reference_value, m.reference.label().to_string())];
     if let Some(a) = m.alone.first() {
         hlines.push((*a, "UAV 0 alone (optimum)".to_string()));
     }
@@ -336,7 +349,7 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
         .flat_map(|s| s.ys.iter().copied())
         .chain(hlines.iter().map(|h| h.0))
         .fold(f64::INFINITY, f64::min);
-    let hi = m.optimum.max(lo + 1.0);
+    let hi = m.reference_value.max(lo + 1.0);
     let title = format!("{}: greedy return while learning", run.name);
     let fig = aru_report::line_chart_with(
         &aru_report::LineChart {

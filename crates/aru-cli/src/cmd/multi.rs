@@ -5,7 +5,7 @@
 
 use crate::cmd::train::spinner;
 use crate::output::{OutputSet, write_atomic};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use aru_experiment::multi::Learner;
 use aru_study::multi::{present, run as run_multi, shipped_builder};
 use std::path::PathBuf;
@@ -40,13 +40,11 @@ pub fn run(
         }
         None => ("twosites".to_string(), shipped_builder(sets)),
     };
-    // Checked, and the joint optimum estimated, before the output directory is claimed.
+    // Checked before the output directory is claimed. The joint optimum is estimated before
+    // any work: beyond the limit it is refused as a note, and a labelled lower bound printed.
     let valid = builder.build()?;
     let params = builder.section::<aru_uav::multi::MultiParams>("multi")?;
     let team = aru_experiment::multi::team(&valid, &params)?;
-    aru_experiment::multi::check_joint(&team, crate::limits::limit_bytes())
-        .map_err(anyhow::Error::from)
-        .context("aru multi (--max-memory-mb)")?;
     let out = args
         .out
         .clone()
@@ -79,11 +77,37 @@ pub fn run(
         r.params.min_separation_cells,
         team.mission().spec().params.metric.name()
     );
-    println!(
-        "exact joint optimum: {:.6} (backward induction over {} joint states, {} joint moves, {:.2} s)",
-        m.optimum, m.joint_states, m.joint_evaluations, m.optimum_wall_time_s
-    );
-    for (i, cells) in m.optimal_cells.iter().enumerate() {
+    let gap_label = m.reference.gap_label();
+    match (m.optimum, &m.joint_refused) {
+        (Some(o), _) => println!(
+            "exact joint optimum: {o:.6} (backward induction over {} joint states, {} joint moves, {:.2} s)",
+            m.joint_states, m.joint_evaluations, m.optimum_wall_time_s
+        ),
+        (None, Some(why)) => println!("note: no exact joint optimum: {why}"),
+        (None, None) => {}
+    }
+    match (m.sequential, &m.sequential_note) {
+        (Some(v), _) if m.reference.is_exact() => println!(
+            "lower bound (sequential plan, UAVs planned in the order {:?}): {v:.6}; {gap_label} {:.6}",
+            m.sequential_order,
+            m.reference_value - v
+        ),
+        (Some(v), _) => println!(
+            "lower bound (sequential plan, UAVs planned in the order {:?}): {v:.6}",
+            m.sequential_order
+        ),
+        (None, Some(why)) => println!("no sequential plan: {why}"),
+        (None, None) => {}
+    }
+    if !m.reference.is_exact() {
+        println!(
+            "reference: {} {:.6} (the larger of the sequential plan and the best learner's greedy flight; every gap below is a gap to lower bound, never to the optimum)",
+            m.reference.label(),
+            m.reference_value
+        );
+    }
+    println!("the reference's joint path:");
+    for (i, cells) in m.reference_cells.iter().enumerate() {
         let p: Vec<String> = cells
             .iter()
             .map(|c| format!("({},{})", c[0], c[1]))
@@ -92,37 +116,44 @@ pub fn run(
     }
     for (i, a) in m.alone.iter().enumerate() {
         println!(
-            "UAV {i} alone (its own exact optimum): {a:.6}; the team buys {:.6} ({:+.2}%)",
-            m.optimum - a,
-            100.0 * (m.optimum - a) / a.abs()
+            "UAV {i} alone (its own exact optimum): {a:.6}; the team buys {}{:.6} ({:+.2}%)",
+            if m.reference.is_exact() {
+                ""
+            } else {
+                "at least "
+            },
+            m.reference_value - a,
+            100.0 * (m.reference_value - a) / a.abs()
         );
     }
     println!();
     println!(
-        "{:<16} {:>6} {:>14} {:>12} {:>8}  conflicts",
-        "learner", "seeds", "mean greedy", "gap", "gap %"
+        "{:<16} {:>6} {:>14} {:>18} {:>8}  conflicts",
+        "learner", "seeds", "mean greedy", gap_label, "gap %"
     );
     for l in [Learner::IndependentQ, Learner::JointQ] {
         if let Some((mean, gap)) = m.learner_mean(l) {
             let runs: Vec<_> = m.runs.iter().filter(|x| x.learner == l).collect();
             let conflicts: usize = runs.iter().map(|x| x.greedy_conflicts).sum();
             println!(
-                "{:<16} {:>6} {:>14.6} {:>12.6} {:>8.3}  {conflicts}",
+                "{:<16} {:>6} {:>14.6} {:>18.6} {:>8.3}  {conflicts}",
                 l.name(),
                 runs.len(),
                 mean,
                 gap,
-                100.0 * gap / m.optimum.abs()
+                100.0 * gap / m.reference_value.abs()
             );
         }
     }
     for (l, why) in &m.skipped {
         println!("{:<16} skipped: {why}", l.name());
     }
-    println!(
-        "{:<16} {:>6} {:>14.6} {:>12.6} {:>8.3}",
-        "dp (exact)", 1, m.optimum, 0.0, 0.0
-    );
+    if let Some(o) = m.optimum {
+        println!(
+            "{:<16} {:>6} {:>14.6} {:>18.6} {:>8.3}",
+            "dp (exact)", 1, o, 0.0, 0.0
+        );
+    }
     println!();
     println!(
         "independent Q-learning's gap against the number of UAVs ({} x {} cells, {} moves, {} episodes x {} seeds):",
@@ -133,14 +164,22 @@ pub fn run(
         r.params.seeds
     );
     println!(
-        "{:>5} {:>14} {:>14} {:>12} {:>8} {:>14}",
-        "uavs", "optimum", "independent-q", "gap", "gap %", "joint-q"
+        "{:>5} {:>30} {:>14} {:>12} {:>8} {:>14}",
+        "uavs", "reference", "independent-q", "gap", "gap %", "joint-q"
     );
     for g in &r.gap_by_uavs {
         println!(
-            "{:>5} {:>14.6} {:>14.6} {:>12.6} {:>8.3} {:>14}",
+            "{:>5} {:>30} {:>14.6} {:>12.6} {:>8.3} {:>14}",
             g.uavs,
-            g.optimum,
+            format!(
+                "{:.6} {}",
+                g.reference_value,
+                if g.reference.is_exact() {
+                    "(exact)"
+                } else {
+                    "(lower bound)"
+                }
+            ),
             g.independent_q,
             g.gap,
             g.gap_percent,

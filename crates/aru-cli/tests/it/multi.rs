@@ -1,7 +1,8 @@
 //! `aru multi`: two UAVs on the shipped two-site scene from one command (the exact joint
 //! optimum, the learners' gaps, each UAV alone; figures and numbers written), no learned
-//! joint flight above the optimum, and the refusals: a team that does not fit its mission,
-//! and a joint optimum beyond the memory or the time limit, before any work.
+//! joint flight above the optimum, the refusal of a team that does not fit its mission, and a
+//! joint optimum beyond the memory or the time limit refused before any work as a note, with
+//! a labelled lower bound (the sequential plan or the best learner) printed instead.
 
 use super::common::*;
 
@@ -42,6 +43,12 @@ fn two_uavs_fly_the_shipped_scene_from_one_command() {
         out.contains(&format!("exact joint optimum: {opt:.6}")),
         "{out}"
     );
+    assert_eq!(main["reference"], "exact-optimum");
+    assert_eq!(main["reference_value"].as_f64().unwrap(), opt);
+    // The sequential plan is a feasible joint flight: at most the optimum.
+    let seq = main["sequential"].as_f64().unwrap();
+    assert!(seq <= opt + 1e-9 * opt.abs(), "{seq} {opt}");
+    assert!(out.contains("lower bound (sequential plan"), "{out}");
     // Two UAVs do at least as well as either alone here (and the split is worth something).
     for a in main["alone"].as_array().unwrap() {
         assert!(opt > a.as_f64().unwrap(), "{opt} {a}");
@@ -59,7 +66,7 @@ fn two_uavs_fly_the_shipped_scene_from_one_command() {
         assert!(g["gap"].as_f64().unwrap() >= -1e-9, "{g}");
     }
     // The optimal path starts at the starts and ends at the landings.
-    let cells = main["optimal_cells"].as_array().unwrap();
+    let cells = main["reference_cells"].as_array().unwrap();
     assert_eq!(cells[0][0], serde_json::json!([0, 0]));
     assert_eq!(cells[1][0], serde_json::json!([1, 0]));
     assert_eq!(
@@ -71,7 +78,7 @@ fn two_uavs_fly_the_shipped_scene_from_one_command() {
 }
 
 #[test]
-fn a_team_that_does_not_fit_or_is_too_large_is_refused_before_work() {
+fn a_team_that_does_not_fit_is_refused_and_one_too_large_gets_a_labelled_lower_bound() {
     let d = tmp();
     let p = d.path();
     let e = fails(p, &["multi", "--set", "multi.uavs=3", "--out", "m"]);
@@ -103,13 +110,63 @@ fn a_team_that_does_not_fit_or_is_too_large_is_refused_before_work() {
         "multi.landings=[[0, 0], [1, 0], [2, 0]]",
     ];
     let mut a = big.to_vec();
-    a.extend(["--max-memory-mb", "100"]);
-    let e = fails(p, &a);
+    a.extend([
+        "--quick",
+        "--set",
+        "multi.episodes=2000",
+        "--out",
+        "big",
+        "--max-memory-mb",
+        "100",
+    ]);
+    // Beyond the memory limit: the joint optimum refused (a note, before any work) and a
+    // labelled lower bound printed instead, its gaps labelled as such.
+    let out = ok(p, &a);
     assert!(
-        e.contains("the joint optimum would need about 338 MB"),
-        "{e}"
+        out.contains("note: no exact joint optimum: the joint optimum would need about 338 MB"),
+        "{out}"
     );
-    let e = fails(p, &big);
-    assert!(e.contains("the joint optimum would evaluate up to"), "{e}");
-    assert!(!p.join("out").exists(), "nothing written");
+    assert!(out.contains("reference: lower bound ("), "{out}");
+    assert!(out.contains("gap to lower bound"), "{out}");
+    assert!(!out.contains("gap to optimum"), "{out}");
+    assert!(!out.contains("\nexact joint optimum:"), "{out}");
+    assert!(
+        out.contains("joint-q          skipped: would need about 42.2 GB"),
+        "{out}"
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p.join("big/multi.json")).unwrap()).unwrap();
+    let main = &j["main"];
+    assert!(main["optimum"].is_null());
+    assert_eq!(main["joint_evaluations"], 0, "refused before any work");
+    let reference = main["reference_value"].as_f64().unwrap();
+    let seq = main["sequential"].as_f64().unwrap();
+    // The reference is the larger of the plan and the best learner's flight.
+    let best_run = main["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["greedy_return"].as_f64().unwrap())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(reference, seq.max(best_run));
+    assert_eq!(
+        main["reference"],
+        if seq >= best_run {
+            "sequential-plan"
+        } else {
+            "best-learner"
+        }
+    );
+    assert!(p.join("big/trajectories_lower_bound.png").is_file());
+    assert!(!p.join("big/trajectories_optimum.png").exists());
+    // Beyond the time limit (the default memory limit): the same, the time estimate noted.
+    let mut a = big.to_vec();
+    a.extend(["--quick", "--set", "multi.episodes=400", "--out", "big2"]);
+    let out = ok(p, &a);
+    assert!(
+        out.contains("note: no exact joint optimum: the joint optimum would evaluate up to"),
+        "{out}"
+    );
+    assert!(out.contains("reference: lower bound ("), "{out}");
+    assert!(!p.join("out").exists(), "nothing written but --out");
 }
