@@ -11,10 +11,12 @@
 
 use crate::error::ExperimentError;
 use crate::limits::MemoryEstimate;
-use crate::rng::{Stream, stream_rng};
+use crate::rng::{ExpRng, Stream, stream_rng};
 use aru_config::Valid;
 use aru_uav::mission::Mission;
-use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams, SequentialPlan};
+use aru_uav::multi::{
+    JointOptimum, JointOutcome, MAX_UAVS, MultiMission, MultiParams, SequentialPlan,
+};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 
@@ -294,77 +296,152 @@ fn max_legal(q: &[f64], mask: u64) -> f64 {
         .fold(f64::NEG_INFINITY, |m, (_, &v)| m.max(v))
 }
 
-/// Independent Q-learning: `uavs` tables over `(t, own cell)`, one episode after another.
-pub fn independent_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
-    let (k, n, na, t_max) = (team.uavs(), team.cells(), team.num_actions(), team.budget());
-    let per = (t_max + 1) * n * na;
-    let mut q = vec![p.q_init; k * per];
-    let idx = |i: usize, t: usize, c: usize| i * per + (t * n + c) * na;
+/// A tabular learner of the team: how it picks a joint action and how it learns from a move.
+/// [`train`] flies the episodes and the greedy flights of both learners.
+trait TeamLearner {
+    /// The joint action at `codes` (the cursor of `env`), exploring with probability `eps`.
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS];
+    /// Learns from the move `a` made from `codes` (joint state `s`, after `t` moves) with
+    /// outcome `out`; `env` has made the move.
+    #[allow(clippy::too_many_arguments)]
+    fn learn(
+        &mut self,
+        env: &MultiMission,
+        t: usize,
+        s: usize,
+        codes: &[usize; MAX_UAVS],
+        a: &[usize; MAX_UAVS],
+        out: &JointOutcome,
+        alpha: f64,
+    );
+}
+
+/// The greedy flight of `l` from the start (no exploration, so no draw), as joint actions.
+fn greedy_flight(team: &MultiMission, l: &mut impl TeamLearner) -> Vec<[usize; MAX_UAVS]> {
+    let mut w = team.clone();
+    let mut codes = w.reset();
+    let mut acts = Vec::new();
+    let mut unused = stream_rng(0, Stream::Evaluation);
+    while !w.is_done() {
+        let a = l.act(&w, &codes, 0.0, &mut unused);
+        acts.push(a);
+        codes = w.step(&a).expect("a flight in progress").codes;
+    }
+    acts
+}
+
+/// `p.episodes` epsilon-greedy episodes of `l` on its seeded stream, a greedy evaluation
+/// every `p.eval_every` and at the end.
+fn train(
+    team: &MultiMission,
+    p: &MultiParams,
+    seed: u64,
+    learner: Learner,
+    l: &mut impl TeamLearner,
+) -> LearnerRun {
     let mut rng = stream_rng(seed, Stream::Learning);
     let mut env = team.clone();
     let mut returns = Vec::with_capacity(p.episodes);
     let mut curve = Vec::new();
-    let greedy = |q: &[f64]| -> Vec<[usize; MAX_UAVS]> {
-        let mut w = team.clone();
-        let mut codes = w.reset();
-        let mut acts = Vec::new();
-        let mut unused = stream_rng(0, Stream::Evaluation);
-        while !w.is_done() {
-            let mut a = [0usize; MAX_UAVS];
-            for (i, ai) in a.iter_mut().enumerate().take(k) {
-                if w.airborne(&codes, i) {
-                    let o = idx(i, w.steps(), codes[i]);
-                    *ai = choose(&q[o..o + na], w.legal_at(codes[i]), 0.0, &mut unused);
-                }
-            }
-            acts.push(a);
-            codes = w.step(&a).expect("a flight in progress").codes;
-        }
-        acts
-    };
     for e in 0..p.episodes {
         let eps = epsilon(p, e);
         let mut codes = env.reset();
         let mut g = 0.0;
         while !env.is_done() {
-            let t = env.steps();
-            let mut a = [0usize; MAX_UAVS];
-            for (i, ai) in a.iter_mut().enumerate().take(k) {
-                if env.airborne(&codes, i) {
-                    let o = idx(i, t, codes[i]);
-                    *ai = choose(&q[o..o + na], env.legal_at(codes[i]), eps, &mut rng);
-                }
-            }
+            let (t, s) = (env.steps(), env.state());
+            let a = l.act(&env, &codes, eps, &mut rng);
             let out = env.step(&a).expect("a flight in progress");
             g += out.reward;
-            for i in 0..k {
-                if !env.airborne(&codes, i) {
-                    continue;
-                }
-                let target = if out.end || !env.airborne(&out.codes, i) {
-                    out.reward
-                } else {
-                    let o2 = idx(i, t + 1, out.codes[i]);
-                    out.reward + max_legal(&q[o2..o2 + na], env.legal_at(out.codes[i]))
-                };
-                let cell = &mut q[idx(i, t, codes[i]) + a[i]];
-                *cell += p.alpha * (target - *cell);
-            }
+            l.learn(&env, t, s, &codes, &a, &out, p.alpha);
             codes = out.codes;
         }
         returns.push(g);
         if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
-            curve.push((e + 1, team.fly_actions(&greedy(&q)).0));
+            curve.push((e + 1, team.fly_actions(&greedy_flight(team, l)).0));
         }
     }
-    finish(
-        team,
-        Learner::IndependentQ,
-        seed,
-        returns,
-        curve,
-        greedy(&q),
-    )
+    let acts = greedy_flight(team, l);
+    finish(team, learner, seed, returns, curve, acts)
+}
+
+/// Independent Q-learning's tables: one per UAV over `(t, own cell)`.
+struct Independent {
+    q: Vec<f64>,
+    per: usize,
+    cells: usize,
+    actions: usize,
+}
+
+impl Independent {
+    #[inline]
+    fn idx(&self, i: usize, t: usize, c: usize) -> usize {
+        i * self.per + (t * self.cells + c) * self.actions
+    }
+}
+
+impl TeamLearner for Independent {
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS] {
+        let na = self.actions;
+        let mut a = [0usize; MAX_UAVS];
+        for (i, ai) in a.iter_mut().enumerate().take(env.uavs()) {
+            if env.airborne(codes, i) {
+                let o = self.idx(i, env.steps(), codes[i]);
+                *ai = choose(&self.q[o..o + na], env.legal_at(codes[i]), eps, rng);
+            }
+        }
+        a
+    }
+    fn learn(
+        &mut self,
+        env: &MultiMission,
+        t: usize,
+        _s: usize,
+        codes: &[usize; MAX_UAVS],
+        a: &[usize; MAX_UAVS],
+        out: &JointOutcome,
+        alpha: f64,
+    ) {
+        let na = self.actions;
+        for i in 0..env.uavs() {
+            if !env.airborne(codes, i) {
+                continue;
+            }
+            let target = if out.end || !env.airborne(&out.codes, i) {
+                out.reward
+            } else {
+                let o2 = self.idx(i, t + 1, out.codes[i]);
+                out.reward + max_legal(&self.q[o2..o2 + na], env.legal_at(out.codes[i]))
+            };
+            let o = self.idx(i, t, codes[i]) + a[i];
+            let cell = &mut self.q[o];
+            *cell += alpha * (target - *cell);
+        }
+    }
+}
+
+/// Independent Q-learning: `uavs` tables over `(t, own cell)`, one episode after another.
+pub fn independent_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
+    let (k, n, na, t_max) = (team.uavs(), team.cells(), team.num_actions(), team.budget());
+    let per = (t_max + 1) * n * na;
+    let mut l = Independent {
+        q: vec![p.q_init; k * per],
+        per,
+        cells: n,
+        actions: na,
+    };
+    train(team, p, seed, Learner::IndependentQ, &mut l)
 }
 
 fn finish(
@@ -430,90 +507,95 @@ fn actions_of(j: usize, k: usize, na: usize) -> [usize; MAX_UAVS] {
     a
 }
 
+/// The lowest legal joint action of `mask` with the largest `q`, or a uniformly random
+/// legal one with probability `eps`.
+#[inline]
+fn pick(q: &[f64], mask: &[bool], eps: f64, rng: &mut ExpRng) -> usize {
+    if eps > 0.0 && rng.random::<f64>() < eps {
+        let n = mask.iter().filter(|&&m| m).count();
+        let mut r = rng.random_range(0..n);
+        for (j, &m) in mask.iter().enumerate() {
+            if m {
+                if r == 0 {
+                    return j;
+                }
+                r -= 1;
+            }
+        }
+    }
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (j, (&v, &m)) in q.iter().zip(mask).enumerate() {
+        if m && v > best.0 {
+            best = (v, j);
+        }
+    }
+    best.1
+}
+
+/// Joint-action Q-learning's table over (joint state, joint action) and its mask buffers.
+struct Joint {
+    q: Vec<f64>,
+    joint_actions: usize,
+    mask: Vec<bool>,
+    mask2: Vec<bool>,
+}
+
+impl TeamLearner for Joint {
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS] {
+        let (k, na, ja) = (env.uavs(), env.num_actions(), self.joint_actions);
+        let s = env.state();
+        joint_mask(env, codes, &mut self.mask);
+        let j = pick(&self.q[s * ja..(s + 1) * ja], &self.mask, eps, rng);
+        let a = actions_of(j, k, na);
+        debug_assert_eq!(joint_action_index(&a, k, na), j);
+        a
+    }
+    fn learn(
+        &mut self,
+        env: &MultiMission,
+        _t: usize,
+        s: usize,
+        _codes: &[usize; MAX_UAVS],
+        a: &[usize; MAX_UAVS],
+        out: &JointOutcome,
+        alpha: f64,
+    ) {
+        let ja = self.joint_actions;
+        let target = if out.end {
+            out.reward
+        } else {
+            let s2 = env.state();
+            joint_mask(env, &out.codes, &mut self.mask2);
+            out.reward
+                + self.q[s2 * ja..(s2 + 1) * ja]
+                    .iter()
+                    .zip(&self.mask2)
+                    .filter(|(_, m)| **m)
+                    .fold(f64::NEG_INFINITY, |m, (&v, _)| m.max(v))
+        };
+        let cell = &mut self.q[s * ja + joint_action_index(a, env.uavs(), env.num_actions())];
+        *cell += alpha * (target - *cell);
+    }
+}
+
 /// Joint-action Q-learning: one table over (joint state, joint action). The caller checks
 /// [`joint_q_memory`] first.
 pub fn joint_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
-    let (k, na) = (team.uavs(), team.num_actions());
-    let ja = na.pow(k as u32);
+    let ja = team.num_actions().pow(team.uavs() as u32);
     let states = team.num_states() - 1;
-    let mut q = vec![p.q_init; states * ja];
-    let mut rng = stream_rng(seed, Stream::Learning);
-    let mut env = team.clone();
-    let mut mask = vec![false; ja];
-    let mut mask2 = vec![false; ja];
-    let mut returns = Vec::with_capacity(p.episodes);
-    let mut curve = Vec::new();
-    let pick = |q: &[f64], mask: &[bool], eps: f64, rng: &mut crate::rng::ExpRng| -> usize {
-        if eps > 0.0 && rng.random::<f64>() < eps {
-            let n = mask.iter().filter(|&&m| m).count();
-            let mut r = rng.random_range(0..n);
-            for (j, &m) in mask.iter().enumerate() {
-                if m {
-                    if r == 0 {
-                        return j;
-                    }
-                    r -= 1;
-                }
-            }
-        }
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (j, (&v, &m)) in q.iter().zip(mask).enumerate() {
-            if m && v > best.0 {
-                best = (v, j);
-            }
-        }
-        best.1
+    let mut l = Joint {
+        q: vec![p.q_init; states * ja],
+        joint_actions: ja,
+        mask: vec![false; ja],
+        mask2: vec![false; ja],
     };
-    let greedy = |q: &[f64], mask: &mut [bool]| -> Vec<[usize; MAX_UAVS]> {
-        let mut w = team.clone();
-        let mut codes = w.reset();
-        let mut acts = Vec::new();
-        let mut dummy = stream_rng(0, Stream::Evaluation);
-        while !w.is_done() {
-            joint_mask(team, &codes, mask);
-            let s = w.state();
-            let j = pick(&q[s * ja..(s + 1) * ja], mask, 0.0, &mut dummy);
-            let a = actions_of(j, k, na);
-            acts.push(a);
-            codes = w.step(&a).expect("a flight in progress").codes;
-        }
-        acts
-    };
-    for e in 0..p.episodes {
-        let eps = epsilon(p, e);
-        let mut codes = env.reset();
-        let mut g = 0.0;
-        while !env.is_done() {
-            let s = env.state();
-            joint_mask(team, &codes, &mut mask);
-            let j = pick(&q[s * ja..(s + 1) * ja], &mask, eps, &mut rng);
-            let a = actions_of(j, k, na);
-            debug_assert_eq!(joint_action_index(&a, k, na), j);
-            let out = env.step(&a).expect("a flight in progress");
-            g += out.reward;
-            let target = if out.end {
-                out.reward
-            } else {
-                let s2 = env.state();
-                joint_mask(team, &out.codes, &mut mask2);
-                out.reward
-                    + q[s2 * ja..(s2 + 1) * ja]
-                        .iter()
-                        .zip(&mask2)
-                        .filter(|(_, m)| **m)
-                        .fold(f64::NEG_INFINITY, |m, (&v, _)| m.max(v))
-            };
-            let cell = &mut q[s * ja + j];
-            *cell += p.alpha * (target - *cell);
-            codes = out.codes;
-        }
-        returns.push(g);
-        if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
-            curve.push((e + 1, team.fly_actions(&greedy(&q, &mut mask2)).0));
-        }
-    }
-    let acts = greedy(&q, &mut mask2);
-    finish(team, Learner::JointQ, seed, returns, curve, acts)
+    train(team, p, seed, Learner::JointQ, &mut l)
 }
 
 /// What a team's learners are measured against.

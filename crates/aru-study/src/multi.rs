@@ -97,6 +97,17 @@ pub fn run(
     quick: bool,
     limit_bytes: u64,
 ) -> Result<MultiRun, StudyError> {
+    run_with(name, builder, quick, limit_bytes, true)
+}
+
+/// [`run`], the gap-against-N study only with `gap_study`.
+pub fn run_with(
+    name: &str,
+    builder: &Builder,
+    quick: bool,
+    limit_bytes: u64,
+    gap_study: bool,
+) -> Result<MultiRun, StudyError> {
     let valid = builder.build()?;
     let mut params = builder.section::<MultiParams>("multi")?;
     if quick {
@@ -114,7 +125,7 @@ pub fn run(
         limit_bytes,
     )?;
     let mut gap_by_uavs = Vec::new();
-    for &n in &GAP_UAVS {
+    for &n in GAP_UAVS.iter().filter(|_| gap_study) {
         let (small, p) = small_team(&valid, &params, GAP_GRID.0, GAP_GRID.1, n)?;
         let learners: &[Learner] = if n == 2 {
             &[Learner::IndependentQ, Learner::JointQ]
@@ -320,6 +331,27 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
             });
         }
     }
+    let fig = greedy_curves_figure(run)?;
+    files.push(OutFile {
+        path: "greedy_curves.png".into(),
+        bytes: fig.png,
+    });
+    let mut csv = String::from("learner,seed,episode,return\n");
+    for r in &m.runs {
+        for (e, g) in r.episode_returns.iter().enumerate() {
+            csv.push_str(&format!("{},{},{},{g}\n", r.learner.name(), r.seed, e + 1));
+        }
+    }
+    files.push(OutFile {
+        path: "episodes.csv".into(),
+        bytes: csv.into_bytes(),
+    });
+    Ok(files)
+}
+
+/// The learners' mean greedy return while learning against the reference (and UAV 0 alone).
+pub fn greedy_curves_figure(run: &MultiRun) -> Result<Figure, StudyError> {
+    let m = &run.main;
     let mut series = Vec::new();
     for l in [Learner::IndependentQ, Learner::JointQ] {
         let runs: Vec<_> = m.runs.iter().filter(|r| r.learner == l).collect();
@@ -351,7 +383,7 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
         .fold(f64::INFINITY, f64::min);
     let hi = m.reference_value.max(lo + 1.0);
     let title = format!("{}: greedy return while learning", run.name);
-    let fig = aru_report::line_chart_with(
+    aru_report::line_chart_with(
         &aru_report::LineChart {
             title: &title,
             x_label: "episodes",
@@ -368,20 +400,185 @@ pub fn present(run: &MultiRun) -> Result<Vec<OutFile>, StudyError> {
         1000,
         600,
     )
-    .map_err(StudyError::figure("greedy curves"))?;
-    files.push(OutFile {
-        path: "greedy_curves.png".into(),
-        bytes: fig.png,
-    });
-    let mut csv = String::from("learner,seed,episode,return\n");
-    for r in &m.runs {
-        for (e, g) in r.episode_returns.iter().enumerate() {
-            csv.push_str(&format!("{},{},{},{g}\n", r.learner.name(), r.seed, e + 1));
+    .map_err(StudyError::figure("greedy curves"))
+}
+
+/// `aru reproduce`'s section on several UAVs: two UAVs on the shipped two-site scene (as
+/// `aru multi` flies it, without the gap-against-N study: `aru multi` has it), the exact joint
+/// optimum, each learner's gap, each UAV alone (what the second UAV buys) and the sequential
+/// plan; its files under `multi/` (`twosites.json` with every number, the figures) and one
+/// report section. `quick` as `aru multi --quick`.
+pub fn reproduce_section(
+    quick: bool,
+    limit_bytes: u64,
+) -> Result<(Vec<OutFile>, aru_report::Section), StudyError> {
+    use aru_report::{Block, ReportFigure, Table};
+    let run = run_with("twosites", &shipped_builder(&[]), quick, limit_bytes, false)?;
+    let team = run
+        .team
+        .as_ref()
+        .ok_or_else(|| StudyError::Other("no team".into()))?;
+    let world = run
+        .world
+        .as_ref()
+        .ok_or_else(|| StudyError::Other("no scene".into()))?;
+    let m = &run.main;
+    let r = m.reference;
+    let mut files = vec![OutFile::new("multi/twosites.json", json_bytes(&run))];
+    let mut blocks = Vec::new();
+    let best_alone = m.alone.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let opt_text = match m.optimum {
+        Some(o) => format!(
+            "the exact joint optimum is {o:.3} (backward induction over {} joint states, {} joint moves)",
+            m.joint_states, m.joint_evaluations
+        ),
+        None => format!(
+            "the exact joint optimum was refused ({}); the reference is the {} {:.3}",
+            m.joint_refused.clone().unwrap_or_default(),
+            r.label(),
+            m.reference_value
+        ),
+    };
+    blocks.push(Block::Paragraph(format!(
+        "Two UAVs on the shipped two-site scene (examples/scenes/twosites: {} x {} cells, {} moves, the users in two groups, separation {} cell, the team's {} minus the energy; docs/model.md §12): {opt_text}. Each UAV alone reaches at most {} (its own exact optimum), so the second UAV buys {}{:.3} ({:+.2}% over the better single UAV). The sequential plan (one UAV planned exactly at a time around the fixed path of the ones before) reaches {}.",
+        m.cells[0],
+        m.cells[1],
+        m.budget_moves,
+        run.params.min_separation_cells,
+        team.mission().spec().params.metric.name(),
+        m.alone
+            .iter()
+            .enumerate()
+            .map(|(i, a)| format!("{a:.3} (UAV {i})"))
+            .collect::<Vec<_>>()
+            .join(" and "),
+        if r.is_exact() { "" } else { "at least " },
+        m.reference_value - best_alone,
+        100.0 * (m.reference_value - best_alone) / best_alone.abs(),
+        m.sequential.map_or_else(
+            || m.sequential_note.clone().unwrap_or_default(),
+            |v| format!(
+                "{v:.3}, {:.3} below the {} (UAVs planned in the order {:?})",
+                m.reference_value - v,
+                r.label(),
+                m.sequential_order
+            )
+        ),
+    )));
+    let mut add = |name: &str, caption: String, f: Figure, blocks: &mut Vec<Block>| {
+        files.push(OutFile::new(format!("multi/{name}.png"), f.png.clone()));
+        files.push(OutFile::new(
+            format!("multi/{name}.svg"),
+            f.svg.clone().into_bytes(),
+        ));
+        blocks.push(Block::Figure(ReportFigure::png(caption, &f)));
+    };
+    let f = joint_trajectory_figure(
+        world,
+        team.mission(),
+        run.altitude_m,
+        &format!(
+            "twosites: the {} of {} UAVs, {:.2}",
+            r.label(),
+            m.uavs,
+            m.reference_value
+        ),
+        &m.reference_cells,
+    )?;
+    add(
+        if r.is_exact() {
+            "trajectories_optimum"
+        } else {
+            "trajectories_lower_bound"
+        },
+        format!(
+            "The {}'s joint flight over one UAV's rate map (one colour per UAV, the users, the zones): each UAV takes one group of users.",
+            r.label()
+        ),
+        f,
+        &mut blocks,
+    );
+    let gap_head = r.gap_label();
+    let mut rows = Vec::new();
+    let row = |what: String, v: f64, how: &str| {
+        vec![
+            what,
+            format!("{v:.3}"),
+            format!("{:.3}", m.reference_value - v),
+            format!(
+                "{:.2}",
+                100.0 * (m.reference_value - v) / m.reference_value.abs()
+            ),
+            how.to_string(),
+        ]
+    };
+    if let Some(o) = m.optimum {
+        rows.push(row(
+            "exact joint optimum".into(),
+            o,
+            "backward induction over (joint cells, moves made)",
+        ));
+    }
+    if let Some(v) = m.sequential {
+        rows.push(row(
+            "sequential plan".into(),
+            v,
+            "each UAV exact given the ones before (a lower bound)",
+        ));
+    }
+    for l in [Learner::IndependentQ, Learner::JointQ] {
+        if let Some((mean, _)) = m.learner_mean(l) {
+            let n = m.runs.iter().filter(|x| x.learner == l).count();
+            rows.push(row(
+                format!("{} (mean of {n} seeds)", l.name()),
+                mean,
+                &format!("{} episodes, greedy flight", run.params.episodes),
+            ));
         }
     }
-    files.push(OutFile {
-        path: "episodes.csv".into(),
-        bytes: csv.into_bytes(),
-    });
-    Ok(files)
+    for (l, why) in &m.skipped {
+        rows.push(vec![
+            l.name().to_string(),
+            "-".into(),
+            "-".into(),
+            "-".into(),
+            format!("skipped: {why}"),
+        ]);
+    }
+    for (i, a) in m.alone.iter().enumerate() {
+        rows.push(row(
+            format!("UAV {i} alone"),
+            *a,
+            "its own exact optimum (one UAV serves every user)",
+        ));
+    }
+    blocks.push(Block::Table(Table {
+        caption: Some(format!(
+            "The team's return by method, its {gap_head} and the single-UAV optima (what the second UAV buys). `aru multi` reruns it, with the independent learners' gap against the number of UAVs."
+        )),
+        header: vec![
+            "policy".into(),
+            "return".into(),
+            gap_head.into(),
+            format!("{gap_head} (%)"),
+            "how".into(),
+        ],
+        rows,
+    }));
+    add(
+        "greedy_curves",
+        format!(
+            "The learners' greedy return while learning (mean over the seeds) against the {}.",
+            r.label()
+        ),
+        greedy_curves_figure(&run)?,
+        &mut blocks,
+    );
+    Ok((
+        files,
+        aru_report::Section {
+            title: "Several UAVs: two UAVs on the two-site scene".into(),
+            blocks,
+        },
+    ))
 }

@@ -66,6 +66,12 @@ pub fn run(args: &ReproduceArgs, base: Builder) -> Result<()> {
         published_files.extend(files);
         sections.push(section);
     }
+    let sp = spinner("several UAVs: two on the two-site scene");
+    let (files, section) =
+        aru_study::multi::reproduce_section(args.quick, crate::limits::limit_bytes())?;
+    sp.finish_and_clear();
+    published_files.extend(files);
+    sections.push(section);
     for f in present(&study, &results, &objective, sections)?
         .into_iter()
         .chain(published_files)
