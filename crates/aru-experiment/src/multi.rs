@@ -307,19 +307,22 @@ trait TeamLearner {
         eps: f64,
         rng: &mut ExpRng,
     ) -> [usize; MAX_UAVS];
-    /// Learns from the move `a` made from `codes` (joint state `s`, after `t` moves) with
-    /// outcome `out`; `env` has made the move.
-    #[allow(clippy::too_many_arguments)]
-    fn learn(
-        &mut self,
-        env: &MultiMission,
-        t: usize,
-        s: usize,
-        codes: &[usize; MAX_UAVS],
-        a: &[usize; MAX_UAVS],
-        out: &JointOutcome,
-        alpha: f64,
-    );
+    /// Learns from move `m`; `env` has made it.
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64);
+}
+
+/// One move of an episode, for [`TeamLearner::learn`].
+struct Move<'a> {
+    /// Moves made before it.
+    t: usize,
+    /// The joint state it was made from.
+    s: usize,
+    /// The codes it was made from.
+    codes: &'a [usize; MAX_UAVS],
+    /// The joint action.
+    a: &'a [usize; MAX_UAVS],
+    /// Its outcome.
+    out: &'a JointOutcome,
 }
 
 /// The greedy flight of `l` from the start (no exploration, so no draw), as joint actions.
@@ -358,7 +361,14 @@ fn train(
             let a = l.act(&env, &codes, eps, &mut rng);
             let out = env.step(&a).expect("a flight in progress");
             g += out.reward;
-            l.learn(&env, t, s, &codes, &a, &out, p.alpha);
+            let m = Move {
+                t,
+                s,
+                codes: &codes,
+                a: &a,
+                out: &out,
+            };
+            l.learn(&env, &m, p.alpha);
             codes = out.codes;
         }
         returns.push(g);
@@ -403,17 +413,8 @@ impl TeamLearner for Independent {
         }
         a
     }
-    fn learn(
-        &mut self,
-        env: &MultiMission,
-        t: usize,
-        _s: usize,
-        codes: &[usize; MAX_UAVS],
-        a: &[usize; MAX_UAVS],
-        out: &JointOutcome,
-        alpha: f64,
-    ) {
-        let na = self.actions;
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64) {
+        let (na, t, codes, a, out) = (self.actions, m.t, m.codes, m.a, m.out);
         for i in 0..env.uavs() {
             if !env.airborne(codes, i) {
                 continue;
@@ -556,17 +557,8 @@ impl TeamLearner for Joint {
         debug_assert_eq!(joint_action_index(&a, k, na), j);
         a
     }
-    fn learn(
-        &mut self,
-        env: &MultiMission,
-        _t: usize,
-        s: usize,
-        _codes: &[usize; MAX_UAVS],
-        a: &[usize; MAX_UAVS],
-        out: &JointOutcome,
-        alpha: f64,
-    ) {
-        let ja = self.joint_actions;
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64) {
+        let (ja, s, a, out) = (self.joint_actions, m.s, m.a, m.out);
         let target = if out.end {
             out.reward
         } else {
