@@ -100,30 +100,41 @@ pub fn joint_optimum(
 /// `Ok` when the joint optimum fits the memory limit and the time limit.
 pub fn check_joint(team: &MultiMission, limit_bytes: u64) -> Result<(), ExperimentError> {
     let s = team.joint_size();
-    let hint = Some(
-        "fewer UAVs (multi.uavs), fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)"
-            .to_string(),
-    );
-    if let Err(m) = joint_optimum_memory(team).check(limit_bytes) {
-        return Err(ExperimentError::Param {
-            name: "the joint optimum".into(),
-            message: m,
-            hint,
-        });
-    }
-    if s.evaluations > MAX_JOINT_EVALUATIONS {
-        return Err(ExperimentError::Param {
-            name: "the joint optimum".into(),
-            message: format!(
-                "would evaluate up to {} joint moves ({} joint states x {} joint actions, about {} s); the limit is {MAX_JOINT_EVALUATIONS} (about {} s)",
-                s.evaluations,
-                s.states,
-                s.joint_actions,
-                s.evaluations.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000,
-                MAX_JOINT_EVALUATIONS * NS_PER_JOINT_EVALUATION / 1_000_000_000
-            ),
-            hint,
-        });
+    check_limits(
+        "the joint optimum",
+        &joint_optimum_memory(team),
+        limit_bytes,
+        s.evaluations,
+        &format!(
+            "{} joint states x {} joint actions",
+            s.states, s.joint_actions
+        ),
+        "fewer UAVs (multi.uavs), fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)",
+    )
+}
+
+/// `Ok` when `memory` fits `limit_bytes` and `evaluations` (joint moves, `detail` says of
+/// what) fit [`MAX_JOINT_EVALUATIONS`]; else the estimate against the limit, for `what`.
+fn check_limits(
+    what: &str,
+    memory: &MemoryEstimate,
+    limit_bytes: u64,
+    evaluations: u64,
+    detail: &str,
+    hint: &str,
+) -> Result<(), ExperimentError> {
+    let refuse = |message: String| ExperimentError::Param {
+        name: what.into(),
+        message,
+        hint: Some(hint.into()),
+    };
+    memory.check(limit_bytes).map_err(refuse)?;
+    if evaluations > MAX_JOINT_EVALUATIONS {
+        return Err(refuse(format!(
+            "would evaluate up to {evaluations} joint moves ({detail}, about {} s); the limit is {MAX_JOINT_EVALUATIONS} (about {} s)",
+            evaluations.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000,
+            MAX_JOINT_EVALUATIONS * NS_PER_JOINT_EVALUATION / 1_000_000_000
+        )));
     }
     Ok(())
 }
@@ -177,28 +188,21 @@ pub fn sequential_bound(
     team: &MultiMission,
     limit_bytes: u64,
 ) -> Result<Option<SequentialPlan>, ExperimentError> {
-    let hint = Some(
-        "fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)"
-            .to_string(),
-    );
-    if let Err(m) = sequential_memory(team).check(limit_bytes) {
-        return Err(ExperimentError::Param {
-            name: "the sequential plan".into(),
-            message: m,
-            hint,
-        });
-    }
     let one = team.sequential_size().evaluations;
-    if one > MAX_JOINT_EVALUATIONS {
-        return Err(ExperimentError::Param {
-            name: "the sequential plan".into(),
-            message: format!(
-                "would evaluate up to {one} moves (about {} s); the limit is {MAX_JOINT_EVALUATIONS}",
-                one.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000
-            ),
-            hint,
-        });
-    }
+    check_limits(
+        "the sequential plan",
+        &sequential_memory(team),
+        limit_bytes,
+        one,
+        &format!(
+            "{} UAVs x {} moves x {} codes x {} actions",
+            team.uavs(),
+            team.budget(),
+            team.cells() + 1,
+            team.num_actions()
+        ),
+        "fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)",
+    )?;
     let mut all = orders(team.uavs());
     if one.saturating_mul(all.len() as u64) > MAX_JOINT_EVALUATIONS {
         all.truncate(1);
