@@ -627,6 +627,11 @@ fn reproduce_quick_writes_the_report_and_every_number() {
     }
     let html = std::fs::read_to_string(r.join("report.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("data:image/png;base64,"));
+    // The section on several UAVs: its numbers and figures beside the report's.
+    assert!(html.contains("Several UAVs: two UAVs on the two-site scene"));
+    for f in ["twosites.json", "trajectories_optimum.png", "greedy_curves.svg"] {
+        assert!(r.join("multi").join(f).is_file(), "multi/{f}");
+    }
     for c in res["claims"].as_array().unwrap() {
         assert!(
             ["held", "did not hold", "not testable here"].contains(&c["verdict"].as_str().unwrap())
