@@ -1,5 +1,6 @@
 //! Several UAVs (docs/model.md §12): the team of a configuration, the joint optimum with its
-//! memory and time estimated and refused beyond the limit, and the two learners, independent
+//! memory and time estimated and refused beyond the limit, the sequential single-UAV plan
+//! (the lower bound a study uses in its place, labelled), and the two learners, independent
 //! Q-learning (each UAV its own table over its own cell and the moves made: the common,
 //! non-stationary baseline) and joint-action Q-learning over the joint state (where its table
 //! fits), with their per-episode returns, greedy evaluation curves and gaps to the optimum.

@@ -13,7 +13,8 @@
 //!   exact optimum (`aru scenario`, and a section of `aru reproduce`);
 //! * [`figures`]: the figures the commands and the Python `render()` share;
 //! * [`params`]: `[reproduce]`, the study's settings (outside the run configuration).
-//! * [`multi`]: several UAVs on a shipped scene against their exact joint optimum (`aru multi`).
+//! * [`multi`]: several UAVs on a shipped scene against their exact joint optimum, or a
+//!   labelled lower bound beyond the limit (`aru multi`, and a section of `aru reproduce`).
 //!
 //! This crate does no file or terminal I/O.
 

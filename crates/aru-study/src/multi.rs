@@ -3,7 +3,9 @@
 //! joint optimum: the optimum and its joint path, each learner's gap, each UAV alone (what the
 //! second UAV buys), and how the independent learners' gap grows with the number of UAVs on a
 //! smaller grid of the same scene. The figures: the joint trajectories over the rate map (one
-//! colour per UAV) and the learners' greedy curves against the optimum.
+//! colour per UAV) and the learners' greedy curves against the optimum. Beyond the memory or
+//! time limit the reference is a labelled lower bound (`aru_experiment::multi::Reference`).
+//! [`reproduce_section`] is `aru reproduce`'s section on the same two UAVs.
 
 use crate::error::StudyError;
 use crate::figures::scene_overlays;

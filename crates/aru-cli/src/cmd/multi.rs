@@ -1,7 +1,9 @@
 //! `aru multi`: several UAVs in one airspace (`aru_study::multi`, docs/model.md §12). Flies the
 //! team of `[multi]` on the shipped two-site scene (or on `--config`'s scene), prints the exact
-//! joint optimum and its joint path, each learner's gap, each UAV alone, and the independent
-//! learners' gap against the number of UAVs; writes the figures and the numbers.
+//! joint optimum and its joint path (beyond the limit: the refusal as a note and a labelled
+//! lower bound, the sequential plan or the best learner), each learner's gap, each UAV alone,
+//! and the independent learners' gap against the number of UAVs; writes the figures and the
+//! numbers.
 
 use crate::cmd::train::spinner;
 use crate::output::{OutputSet, write_atomic};
