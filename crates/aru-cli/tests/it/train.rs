@@ -629,7 +629,11 @@ fn reproduce_quick_writes_the_report_and_every_number() {
     assert!(html.contains("<svg") && html.contains("data:image/png;base64,"));
     // The section on several UAVs: its numbers and figures beside the report's.
     assert!(html.contains("Several UAVs: two UAVs on the two-site scene"));
-    for f in ["twosites.json", "trajectories_optimum.png", "greedy_curves.svg"] {
+    for f in [
+        "twosites.json",
+        "trajectories_optimum.png",
+        "greedy_curves.svg",
+    ] {
         assert!(r.join("multi").join(f).is_file(), "multi/{f}");
     }
     for c in res["claims"].as_array().unwrap() {
