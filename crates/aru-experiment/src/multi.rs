@@ -660,6 +660,8 @@ pub struct TeamStudy {
     pub sequential_actions: Vec<[usize; MAX_UAVS]>,
     /// Why there is no sequential plan.
     pub sequential_note: Option<String>,
+    /// The best learner's final greedy flight: which learner, its seed and its return.
+    pub best_learner: Option<(Learner, u64, f64)>,
     /// Joint states of the backward induction (its size, refused or not).
     pub joint_states: u64,
     /// Joint moves it evaluated (0 when refused).
@@ -793,6 +795,7 @@ pub fn study_team(
         sequential_order: sequential.as_ref().map_or(Vec::new(), |p| p.order.clone()),
         sequential_actions: sequential.map_or(Vec::new(), |p| p.actions),
         sequential_note,
+        best_learner: best_run.map(|r| (r.learner, r.seed, r.greedy_return)),
         joint_states: team.joint_size().states,
         joint_evaluations: opt.as_ref().map_or(0, |o| o.evaluations),
         optimum_wall_time_s: wall,

@@ -101,6 +101,12 @@ pub fn run(
         (None, Some(why)) => println!("no sequential plan: {why}"),
         (None, None) => {}
     }
+    if let (false, Some((l, seed, g))) = (m.reference.is_exact(), m.best_learner) {
+        println!(
+            "lower bound (best learner's greedy flight, {} seed {seed}): {g:.6}",
+            l.name()
+        );
+    }
     if !m.reference.is_exact() {
         println!(
             "reference: {} {:.6} (the larger of the sequential plan and the best learner's greedy flight; every gap below is a gap to lower bound, never to the optimum)",
