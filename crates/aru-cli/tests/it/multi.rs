@@ -127,6 +127,10 @@ fn a_team_that_does_not_fit_is_refused_and_one_too_large_gets_a_labelled_lower_b
         "{out}"
     );
     assert!(out.contains("reference: lower bound ("), "{out}");
+    assert!(
+        out.contains("lower bound (best learner's greedy flight, independent-q seed "),
+        "{out}"
+    );
     assert!(out.contains("gap to lower bound"), "{out}");
     assert!(!out.contains("gap to optimum"), "{out}");
     assert!(!out.contains("\nexact joint optimum:"), "{out}");
