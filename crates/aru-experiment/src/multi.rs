@@ -1,5 +1,6 @@
 //! Several UAVs (docs/model.md §12): the team of a configuration, the joint optimum with its
-//! memory and time estimated and refused beyond the limit, and the two learners, independent
+//! memory and time estimated and refused beyond the limit, the sequential single-UAV plan
+//! (the lower bound a study uses in its place, labelled), and the two learners, independent
 //! Q-learning (each UAV its own table over its own cell and the moves made: the common,
 //! non-stationary baseline) and joint-action Q-learning over the joint state (where its table
 //! fits), with their per-episode returns, greedy evaluation curves and gaps to the optimum.
@@ -11,10 +12,12 @@
 
 use crate::error::ExperimentError;
 use crate::limits::MemoryEstimate;
-use crate::rng::{Stream, stream_rng};
+use crate::rng::{ExpRng, Stream, stream_rng};
 use aru_config::Valid;
 use aru_uav::mission::Mission;
-use aru_uav::multi::{JointOptimum, MAX_UAVS, MultiMission, MultiParams};
+use aru_uav::multi::{
+    JointOptimum, JointOutcome, MAX_UAVS, MultiMission, MultiParams, SequentialPlan,
+};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 
@@ -98,32 +101,122 @@ pub fn joint_optimum(
 /// `Ok` when the joint optimum fits the memory limit and the time limit.
 pub fn check_joint(team: &MultiMission, limit_bytes: u64) -> Result<(), ExperimentError> {
     let s = team.joint_size();
-    let hint = Some(
-        "fewer UAVs (multi.uavs), fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)"
-            .to_string(),
-    );
-    if let Err(m) = joint_optimum_memory(team).check(limit_bytes) {
-        return Err(ExperimentError::Param {
-            name: "the joint optimum".into(),
-            message: m,
-            hint,
-        });
-    }
-    if s.evaluations > MAX_JOINT_EVALUATIONS {
-        return Err(ExperimentError::Param {
-            name: "the joint optimum".into(),
-            message: format!(
-                "would evaluate up to {} joint moves ({} joint states x {} joint actions, about {} s); the limit is {MAX_JOINT_EVALUATIONS} (about {} s)",
-                s.evaluations,
-                s.states,
-                s.joint_actions,
-                s.evaluations.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000,
-                MAX_JOINT_EVALUATIONS * NS_PER_JOINT_EVALUATION / 1_000_000_000
-            ),
-            hint,
-        });
+    check_limits(
+        "the joint optimum",
+        &joint_optimum_memory(team),
+        limit_bytes,
+        s.evaluations,
+        &format!(
+            "{} joint states x {} joint actions",
+            s.states, s.joint_actions
+        ),
+        "fewer UAVs (multi.uavs), fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)",
+    )
+}
+
+/// `Ok` when `memory` fits `limit_bytes` and `evaluations` (joint moves, `detail` says of
+/// what) fit [`MAX_JOINT_EVALUATIONS`]; else the estimate against the limit, for `what`.
+fn check_limits(
+    what: &str,
+    memory: &MemoryEstimate,
+    limit_bytes: u64,
+    evaluations: u64,
+    detail: &str,
+    hint: &str,
+) -> Result<(), ExperimentError> {
+    let refuse = |message: String| ExperimentError::Param {
+        name: what.into(),
+        message,
+        hint: Some(hint.into()),
+    };
+    memory.check(limit_bytes).map_err(refuse)?;
+    if evaluations > MAX_JOINT_EVALUATIONS {
+        return Err(refuse(format!(
+            "would evaluate up to {evaluations} joint moves ({detail}, about {} s); the limit is {MAX_JOINT_EVALUATIONS} (about {} s)",
+            evaluations.saturating_mul(NS_PER_JOINT_EVALUATION) / 1_000_000_000,
+            MAX_JOINT_EVALUATIONS * NS_PER_JOINT_EVALUATION / 1_000_000_000
+        )));
     }
     Ok(())
+}
+
+/// The memory of the sequential single-UAV plan: one planner's value table over (its code,
+/// moves made), reused by the next, and the fixed joint path (time-indexed occupancy).
+pub fn sequential_memory(team: &MultiMission) -> MemoryEstimate {
+    let s = team.sequential_size();
+    let mut e = MemoryEstimate::default();
+    e.push(
+        format!(
+            "the sequential plan's values ({} moves + 1 x {} codes x 8 B)",
+            team.budget(),
+            team.cells() + 1
+        ),
+        s.value_bytes,
+    );
+    e.push(
+        "the fixed joint path (codes and actions per move)",
+        s.occupancy_bytes,
+    );
+    e
+}
+
+/// Every order of `k` UAVs, the identity first.
+fn orders(k: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![(0..k).collect::<Vec<_>>()];
+    if k > 1 {
+        let mut rest = Vec::new();
+        for first in 0..k {
+            let others: Vec<usize> = (0..k).filter(|&i| i != first).collect();
+            for tail in orders(k - 1) {
+                let mut o = vec![first];
+                o.extend(tail.iter().map(|&j| others[j]));
+                if o != out[0] {
+                    rest.push(o);
+                }
+            }
+        }
+        out.extend(rest);
+    }
+    out
+}
+
+/// The best sequential single-UAV plan over the orders of the UAVs (every order while their
+/// moves fit [`MAX_JOINT_EVALUATIONS`], else the UAVs' own order): a feasible joint flight,
+/// its return exact, so a lower bound on the joint optimum. Refused before any work beyond
+/// `limit_bytes` or the time limit; `Ok(None)` when no order yields a plan (a later UAV
+/// boxed in by the fixed path of the earlier ones).
+pub fn sequential_bound(
+    team: &MultiMission,
+    limit_bytes: u64,
+) -> Result<Option<SequentialPlan>, ExperimentError> {
+    let one = team.sequential_size().evaluations;
+    check_limits(
+        "the sequential plan",
+        &sequential_memory(team),
+        limit_bytes,
+        one,
+        &format!(
+            "{} UAVs x {} moves x {} codes x {} actions",
+            team.uavs(),
+            team.budget(),
+            team.cells() + 1,
+            team.num_actions()
+        ),
+        "fewer cells (mission.cells_x, cells_y) or a shorter budget (mission.budget_moves)",
+    )?;
+    let mut all = orders(team.uavs());
+    if one.saturating_mul(all.len() as u64) > MAX_JOINT_EVALUATIONS {
+        all.truncate(1);
+    }
+    let mut best: Option<SequentialPlan> = None;
+    for o in &all {
+        if let Some(p) = team.sequential_plan(o)
+            && best.as_ref().is_none_or(|b| p.value > b.value)
+        {
+            best = Some(p);
+        }
+    }
+    Ok(best)
 }
 
 /// The learners.
@@ -208,77 +301,153 @@ fn max_legal(q: &[f64], mask: u64) -> f64 {
         .fold(f64::NEG_INFINITY, |m, (_, &v)| m.max(v))
 }
 
-/// Independent Q-learning: `uavs` tables over `(t, own cell)`, one episode after another.
-pub fn independent_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
-    let (k, n, na, t_max) = (team.uavs(), team.cells(), team.num_actions(), team.budget());
-    let per = (t_max + 1) * n * na;
-    let mut q = vec![p.q_init; k * per];
-    let idx = |i: usize, t: usize, c: usize| i * per + (t * n + c) * na;
+/// A tabular learner of the team: how it picks a joint action and how it learns from a move.
+/// [`train`] flies the episodes and the greedy flights of both learners.
+trait TeamLearner {
+    /// The joint action at `codes` (the cursor of `env`), exploring with probability `eps`.
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS];
+    /// Learns from move `m`; `env` has made it.
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64);
+}
+
+/// One move of an episode, for [`TeamLearner::learn`].
+struct Move<'a> {
+    /// Moves made before it.
+    t: usize,
+    /// The joint state it was made from.
+    s: usize,
+    /// The codes it was made from.
+    codes: &'a [usize; MAX_UAVS],
+    /// The joint action.
+    a: &'a [usize; MAX_UAVS],
+    /// Its outcome.
+    out: &'a JointOutcome,
+}
+
+/// The greedy flight of `l` from the start (no exploration, so no draw), as joint actions.
+fn greedy_flight(team: &MultiMission, l: &mut impl TeamLearner) -> Vec<[usize; MAX_UAVS]> {
+    let mut w = team.clone();
+    let mut codes = w.reset();
+    let mut acts = Vec::new();
+    let mut unused = stream_rng(0, Stream::Evaluation);
+    while !w.is_done() {
+        let a = l.act(&w, &codes, 0.0, &mut unused);
+        acts.push(a);
+        codes = w.step(&a).expect("a flight in progress").codes;
+    }
+    acts
+}
+
+/// `p.episodes` epsilon-greedy episodes of `l` on its seeded stream, a greedy evaluation
+/// every `p.eval_every` and at the end.
+fn train(
+    team: &MultiMission,
+    p: &MultiParams,
+    seed: u64,
+    learner: Learner,
+    l: &mut impl TeamLearner,
+) -> LearnerRun {
     let mut rng = stream_rng(seed, Stream::Learning);
     let mut env = team.clone();
     let mut returns = Vec::with_capacity(p.episodes);
     let mut curve = Vec::new();
-    let greedy = |q: &[f64]| -> Vec<[usize; MAX_UAVS]> {
-        let mut w = team.clone();
-        let mut codes = w.reset();
-        let mut acts = Vec::new();
-        let mut unused = stream_rng(0, Stream::Evaluation);
-        while !w.is_done() {
-            let mut a = [0usize; MAX_UAVS];
-            for (i, ai) in a.iter_mut().enumerate().take(k) {
-                if w.airborne(&codes, i) {
-                    let o = idx(i, w.steps(), codes[i]);
-                    *ai = choose(&q[o..o + na], w.legal_at(codes[i]), 0.0, &mut unused);
-                }
-            }
-            acts.push(a);
-            codes = w.step(&a).expect("a flight in progress").codes;
-        }
-        acts
-    };
     for e in 0..p.episodes {
         let eps = epsilon(p, e);
         let mut codes = env.reset();
         let mut g = 0.0;
         while !env.is_done() {
-            let t = env.steps();
-            let mut a = [0usize; MAX_UAVS];
-            for (i, ai) in a.iter_mut().enumerate().take(k) {
-                if env.airborne(&codes, i) {
-                    let o = idx(i, t, codes[i]);
-                    *ai = choose(&q[o..o + na], env.legal_at(codes[i]), eps, &mut rng);
-                }
-            }
+            let (t, s) = (env.steps(), env.state());
+            let a = l.act(&env, &codes, eps, &mut rng);
             let out = env.step(&a).expect("a flight in progress");
             g += out.reward;
-            for i in 0..k {
-                if !env.airborne(&codes, i) {
-                    continue;
-                }
-                let target = if out.end || !env.airborne(&out.codes, i) {
-                    out.reward
-                } else {
-                    let o2 = idx(i, t + 1, out.codes[i]);
-                    out.reward + max_legal(&q[o2..o2 + na], env.legal_at(out.codes[i]))
-                };
-                let cell = &mut q[idx(i, t, codes[i]) + a[i]];
-                *cell += p.alpha * (target - *cell);
-            }
+            let m = Move {
+                t,
+                s,
+                codes: &codes,
+                a: &a,
+                out: &out,
+            };
+            l.learn(&env, &m, p.alpha);
             codes = out.codes;
         }
         returns.push(g);
         if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
-            curve.push((e + 1, team.fly_actions(&greedy(&q)).0));
+            curve.push((e + 1, team.fly_actions(&greedy_flight(team, l)).0));
         }
     }
-    finish(
-        team,
-        Learner::IndependentQ,
-        seed,
-        returns,
-        curve,
-        greedy(&q),
-    )
+    let acts = greedy_flight(team, l);
+    finish(team, learner, seed, returns, curve, acts)
+}
+
+/// Independent Q-learning's tables: one per UAV over `(t, own cell)`.
+struct Independent {
+    q: Vec<f64>,
+    per: usize,
+    cells: usize,
+    actions: usize,
+}
+
+impl Independent {
+    #[inline]
+    fn idx(&self, i: usize, t: usize, c: usize) -> usize {
+        i * self.per + (t * self.cells + c) * self.actions
+    }
+}
+
+impl TeamLearner for Independent {
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS] {
+        let na = self.actions;
+        let mut a = [0usize; MAX_UAVS];
+        for (i, ai) in a.iter_mut().enumerate().take(env.uavs()) {
+            if env.airborne(codes, i) {
+                let o = self.idx(i, env.steps(), codes[i]);
+                *ai = choose(&self.q[o..o + na], env.legal_at(codes[i]), eps, rng);
+            }
+        }
+        a
+    }
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64) {
+        let (na, t, codes, a, out) = (self.actions, m.t, m.codes, m.a, m.out);
+        for i in 0..env.uavs() {
+            if !env.airborne(codes, i) {
+                continue;
+            }
+            let target = if out.end || !env.airborne(&out.codes, i) {
+                out.reward
+            } else {
+                let o2 = self.idx(i, t + 1, out.codes[i]);
+                out.reward + max_legal(&self.q[o2..o2 + na], env.legal_at(out.codes[i]))
+            };
+            let o = self.idx(i, t, codes[i]) + a[i];
+            let cell = &mut self.q[o];
+            *cell += alpha * (target - *cell);
+        }
+    }
+}
+
+/// Independent Q-learning: `uavs` tables over `(t, own cell)`, one episode after another.
+pub fn independent_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
+    let (k, n, na, t_max) = (team.uavs(), team.cells(), team.num_actions(), team.budget());
+    let per = (t_max + 1) * n * na;
+    let mut l = Independent {
+        q: vec![p.q_init; k * per],
+        per,
+        cells: n,
+        actions: na,
+    };
+    train(team, p, seed, Learner::IndependentQ, &mut l)
 }
 
 fn finish(
@@ -344,93 +513,124 @@ fn actions_of(j: usize, k: usize, na: usize) -> [usize; MAX_UAVS] {
     a
 }
 
+/// The lowest legal joint action of `mask` with the largest `q`, or a uniformly random
+/// legal one with probability `eps`.
+#[inline]
+fn pick(q: &[f64], mask: &[bool], eps: f64, rng: &mut ExpRng) -> usize {
+    if eps > 0.0 && rng.random::<f64>() < eps {
+        let n = mask.iter().filter(|&&m| m).count();
+        let mut r = rng.random_range(0..n);
+        for (j, &m) in mask.iter().enumerate() {
+            if m {
+                if r == 0 {
+                    return j;
+                }
+                r -= 1;
+            }
+        }
+    }
+    let mut best = (f64::NEG_INFINITY, 0);
+    for (j, (&v, &m)) in q.iter().zip(mask).enumerate() {
+        if m && v > best.0 {
+            best = (v, j);
+        }
+    }
+    best.1
+}
+
+/// Joint-action Q-learning's table over (joint state, joint action) and its mask buffers.
+struct Joint {
+    q: Vec<f64>,
+    joint_actions: usize,
+    mask: Vec<bool>,
+    mask2: Vec<bool>,
+}
+
+impl TeamLearner for Joint {
+    fn act(
+        &mut self,
+        env: &MultiMission,
+        codes: &[usize; MAX_UAVS],
+        eps: f64,
+        rng: &mut ExpRng,
+    ) -> [usize; MAX_UAVS] {
+        let (k, na, ja) = (env.uavs(), env.num_actions(), self.joint_actions);
+        let s = env.state();
+        joint_mask(env, codes, &mut self.mask);
+        let j = pick(&self.q[s * ja..(s + 1) * ja], &self.mask, eps, rng);
+        let a = actions_of(j, k, na);
+        debug_assert_eq!(joint_action_index(&a, k, na), j);
+        a
+    }
+    fn learn(&mut self, env: &MultiMission, m: &Move, alpha: f64) {
+        let (ja, s, a, out) = (self.joint_actions, m.s, m.a, m.out);
+        let target = if out.end {
+            out.reward
+        } else {
+            let s2 = env.state();
+            joint_mask(env, &out.codes, &mut self.mask2);
+            out.reward
+                + self.q[s2 * ja..(s2 + 1) * ja]
+                    .iter()
+                    .zip(&self.mask2)
+                    .filter(|(_, m)| **m)
+                    .fold(f64::NEG_INFINITY, |m, (&v, _)| m.max(v))
+        };
+        let cell = &mut self.q[s * ja + joint_action_index(a, env.uavs(), env.num_actions())];
+        *cell += alpha * (target - *cell);
+    }
+}
+
 /// Joint-action Q-learning: one table over (joint state, joint action). The caller checks
 /// [`joint_q_memory`] first.
 pub fn joint_q(team: &MultiMission, p: &MultiParams, seed: u64) -> LearnerRun {
-    let (k, na) = (team.uavs(), team.num_actions());
-    let ja = na.pow(k as u32);
+    let ja = team.num_actions().pow(team.uavs() as u32);
     let states = team.num_states() - 1;
-    let mut q = vec![p.q_init; states * ja];
-    let mut rng = stream_rng(seed, Stream::Learning);
-    let mut env = team.clone();
-    let mut mask = vec![false; ja];
-    let mut mask2 = vec![false; ja];
-    let mut returns = Vec::with_capacity(p.episodes);
-    let mut curve = Vec::new();
-    let pick = |q: &[f64], mask: &[bool], eps: f64, rng: &mut crate::rng::ExpRng| -> usize {
-        if eps > 0.0 && rng.random::<f64>() < eps {
-            let n = mask.iter().filter(|&&m| m).count();
-            let mut r = rng.random_range(0..n);
-            for (j, &m) in mask.iter().enumerate() {
-                if m {
-                    if r == 0 {
-                        return j;
-                    }
-                    r -= 1;
-                }
-            }
-        }
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (j, (&v, &m)) in q.iter().zip(mask).enumerate() {
-            if m && v > best.0 {
-                best = (v, j);
-            }
-        }
-        best.1
+    let mut l = Joint {
+        q: vec![p.q_init; states * ja],
+        joint_actions: ja,
+        mask: vec![false; ja],
+        mask2: vec![false; ja],
     };
-    let greedy = |q: &[f64], mask: &mut [bool]| -> Vec<[usize; MAX_UAVS]> {
-        let mut w = team.clone();
-        let mut codes = w.reset();
-        let mut acts = Vec::new();
-        let mut dummy = stream_rng(0, Stream::Evaluation);
-        while !w.is_done() {
-            joint_mask(team, &codes, mask);
-            let s = w.state();
-            let j = pick(&q[s * ja..(s + 1) * ja], mask, 0.0, &mut dummy);
-            let a = actions_of(j, k, na);
-            acts.push(a);
-            codes = w.step(&a).expect("a flight in progress").codes;
-        }
-        acts
-    };
-    for e in 0..p.episodes {
-        let eps = epsilon(p, e);
-        let mut codes = env.reset();
-        let mut g = 0.0;
-        while !env.is_done() {
-            let s = env.state();
-            joint_mask(team, &codes, &mut mask);
-            let j = pick(&q[s * ja..(s + 1) * ja], &mask, eps, &mut rng);
-            let a = actions_of(j, k, na);
-            debug_assert_eq!(joint_action_index(&a, k, na), j);
-            let out = env.step(&a).expect("a flight in progress");
-            g += out.reward;
-            let target = if out.end {
-                out.reward
-            } else {
-                let s2 = env.state();
-                joint_mask(team, &out.codes, &mut mask2);
-                out.reward
-                    + q[s2 * ja..(s2 + 1) * ja]
-                        .iter()
-                        .zip(&mask2)
-                        .filter(|(_, m)| **m)
-                        .fold(f64::NEG_INFINITY, |m, (&v, _)| m.max(v))
-            };
-            let cell = &mut q[s * ja + j];
-            *cell += p.alpha * (target - *cell);
-            codes = out.codes;
-        }
-        returns.push(g);
-        if (e + 1) % p.eval_every == 0 || e + 1 == p.episodes {
-            curve.push((e + 1, team.fly_actions(&greedy(&q, &mut mask2)).0));
-        }
-    }
-    let acts = greedy(&q, &mut mask2);
-    finish(team, Learner::JointQ, seed, returns, curve, acts)
+    train(team, p, seed, Learner::JointQ, &mut l)
 }
 
-/// One team's study: the joint optimum, each UAV alone, and the learners over seeds.
+/// What a team's learners are measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reference {
+    /// The exact joint optimum.
+    ExactOptimum,
+    /// The joint optimum was refused: the sequential single-UAV plan, a lower bound.
+    SequentialPlan,
+    /// The joint optimum was refused: the best learner's greedy flight, a lower bound.
+    BestLearner,
+}
+
+impl Reference {
+    /// The reference's label, as printed.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::ExactOptimum => "exact joint optimum",
+            Self::SequentialPlan => "lower bound (sequential plan)",
+            Self::BestLearner => "lower bound (best learner's greedy flight)",
+        }
+    }
+    /// The label of a gap to it.
+    pub fn gap_label(self) -> &'static str {
+        match self {
+            Self::ExactOptimum => "gap to optimum",
+            _ => "gap to lower bound",
+        }
+    }
+    /// Whether it is the exact optimum.
+    pub fn is_exact(self) -> bool {
+        self == Self::ExactOptimum
+    }
+}
+
+/// One team's study: the joint optimum (or, where it is refused, a labelled lower bound),
+/// the sequential plan, each UAV alone, and the learners over seeds.
 #[derive(Debug, Clone, Serialize)]
 pub struct TeamStudy {
     /// UAVs.
@@ -439,15 +639,32 @@ pub struct TeamStudy {
     pub cells: [usize; 2],
     /// The budget in moves.
     pub budget_moves: usize,
-    /// The joint optimum's return.
-    pub optimum: f64,
+    /// The joint optimum's return (`None`: refused, see `joint_refused`).
+    pub optimum: Option<f64>,
+    /// Why the joint optimum was refused (its memory or time estimate against the limit).
+    pub joint_refused: Option<String>,
+    /// What the gaps are to: the exact optimum, else the larger lower bound.
+    pub reference: Reference,
+    /// Its return.
+    pub reference_value: f64,
     /// Its joint actions.
-    pub optimal_actions: Vec<[usize; MAX_UAVS]>,
-    /// Every UAV's cells along the optimal flight (`[ix, iy]`), the start first.
-    pub optimal_cells: Vec<Vec<[usize; 2]>>,
-    /// Joint states of the backward induction.
+    pub reference_actions: Vec<[usize; MAX_UAVS]>,
+    /// Every UAV's cells along its flight (`[ix, iy]`), the start first.
+    pub reference_cells: Vec<Vec<[usize; 2]>>,
+    /// The best sequential single-UAV plan's exact joint return (`None`: see
+    /// `sequential_note`).
+    pub sequential: Option<f64>,
+    /// The order of its UAVs.
+    pub sequential_order: Vec<usize>,
+    /// Its joint actions.
+    pub sequential_actions: Vec<[usize; MAX_UAVS]>,
+    /// Why there is no sequential plan.
+    pub sequential_note: Option<String>,
+    /// The best learner's final greedy flight: which learner, its seed and its return.
+    pub best_learner: Option<(Learner, u64, f64)>,
+    /// Joint states of the backward induction (its size, refused or not).
     pub joint_states: u64,
-    /// Joint moves it evaluated.
+    /// Joint moves it evaluated (0 when refused).
     pub joint_evaluations: u64,
     /// Its wall time, s (not a result: varies run to run).
     pub optimum_wall_time_s: f64,
@@ -460,8 +677,8 @@ pub struct TeamStudy {
 }
 
 impl TeamStudy {
-    /// The mean final greedy return of a learner over its seeds and its gap to the optimum
-    /// (`None` when it did not run).
+    /// The mean final greedy return of a learner over its seeds and its gap to the
+    /// reference (`None` when it did not run).
     pub fn learner_mean(&self, l: Learner) -> Option<(f64, f64)> {
         let g: Vec<f64> = self
             .runs
@@ -473,13 +690,24 @@ impl TeamStudy {
             return None;
         }
         let m = g.iter().sum::<f64>() / g.len() as f64;
-        Some((m, self.optimum - m))
+        Some((m, self.reference_value - m))
     }
 }
 
-/// The study of one team: the joint optimum (refused beyond `limit_bytes` or the time limit),
-/// each UAV alone, and `learners` over `params.seeds` seeds from `seed` (joint-action
-/// Q-learning skipped, with the reason, when its table exceeds the limit).
+/// Every UAV's cells (`[ix, iy]`) along the codes of a flight.
+fn cells_xy(team: &MultiMission, codes: &[[usize; MAX_UAVS]]) -> Vec<Vec<[usize; 2]>> {
+    let nx = team.shape().0;
+    team.cells_along(codes)
+        .into_iter()
+        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
+        .collect()
+}
+
+/// The study of one team: the joint optimum where it fits `limit_bytes` and the time limit;
+/// beyond, its refusal as a note and a labelled lower bound instead, the larger of the best
+/// sequential plan and the best learner's greedy flight. Then each UAV alone, and `learners`
+/// over `params.seeds` seeds from `seed` (joint-action Q-learning skipped, with the reason,
+/// when its table exceeds the limit). Fails only when there is no reference at all.
 pub fn study_team(
     team: &MultiMission,
     params: &MultiParams,
@@ -488,14 +716,19 @@ pub fn study_team(
     limit_bytes: u64,
 ) -> Result<TeamStudy, ExperimentError> {
     let clock = std::time::Instant::now();
-    let opt = joint_optimum(team, limit_bytes)?;
+    let (opt, joint_refused) = match joint_optimum(team, limit_bytes) {
+        Ok(o) => (Some(o), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
     let wall = clock.elapsed().as_secs_f64();
-    let nx = team.shape().0;
-    let optimal_cells = team
-        .cells_along(&opt.codes)
-        .into_iter()
-        .map(|cs| cs.into_iter().map(|c| [c % nx, c / nx]).collect())
-        .collect();
+    let (sequential, sequential_note) = match sequential_bound(team, limit_bytes) {
+        Ok(Some(p)) => (Some(p), None),
+        Ok(None) => (
+            None,
+            Some("no order of the UAVs yields a sequential plan (a later UAV is boxed in by the earlier ones' fixed path)".to_string()),
+        ),
+        Err(e) => (None, Some(e.to_string())),
+    };
     let alone = (0..team.uavs())
         .map(|i| team.alone(i).joint_optimum().value)
         .collect();
@@ -513,22 +746,58 @@ pub fn study_team(
         }
     }
     use rayon::prelude::*;
-    let runs = jobs
+    let runs: Vec<LearnerRun> = jobs
         .par_iter()
         .map(|&(l, s)| match l {
             Learner::IndependentQ => independent_q(team, params, s),
             Learner::JointQ => joint_q(team, params, s),
         })
         .collect();
+    // The reference: the optimum, else the larger lower bound (the plan on a tie).
+    let best_run = runs.iter().fold(None::<&LearnerRun>, |b, r| match b {
+        Some(b) if b.greedy_return >= r.greedy_return => Some(b),
+        _ => Some(r),
+    });
+    let (reference, reference_value, reference_actions) = match (&opt, &sequential, best_run) {
+        (Some(o), _, _) => (Reference::ExactOptimum, o.value, o.actions.clone()),
+        (None, Some(p), r) if r.is_none_or(|r| r.greedy_return <= p.value) => {
+            (Reference::SequentialPlan, p.value, p.actions.clone())
+        }
+        (None, _, Some(r)) => (
+            Reference::BestLearner,
+            r.greedy_return,
+            r.greedy_actions.clone(),
+        ),
+        (None, _, None) => {
+            return Err(ExperimentError::Param {
+                name: "the joint optimum".into(),
+                message: format!(
+                    "{}; and no lower bound: {}",
+                    joint_refused.unwrap_or_default(),
+                    sequential_note.unwrap_or_default()
+                ),
+                hint: None,
+            });
+        }
+    };
+    let reference_cells = cells_xy(team, &team.fly_actions(&reference_actions).1);
     Ok(TeamStudy {
         uavs: team.uavs(),
         cells: [team.shape().0, team.shape().1],
         budget_moves: team.budget(),
-        optimum: opt.value,
-        optimal_actions: opt.actions,
-        optimal_cells,
-        joint_states: opt.states,
-        joint_evaluations: opt.evaluations,
+        optimum: opt.as_ref().map(|o| o.value),
+        joint_refused,
+        reference,
+        reference_value,
+        reference_actions,
+        reference_cells,
+        sequential: sequential.as_ref().map(|p| p.value),
+        sequential_order: sequential.as_ref().map_or(Vec::new(), |p| p.order.clone()),
+        sequential_actions: sequential.map_or(Vec::new(), |p| p.actions),
+        sequential_note,
+        best_learner: best_run.map(|r| (r.learner, r.seed, r.greedy_return)),
+        joint_states: team.joint_size().states,
+        joint_evaluations: opt.as_ref().map_or(0, |o| o.evaluations),
         optimum_wall_time_s: wall,
         alone,
         runs,
