@@ -30,7 +30,7 @@ import numpy as np
 from . import bench
 from ._aru import train
 
-__all__ = ["SETTINGS", "TABULAR", "AGENTS", "run_one", "run_compare", "add_arguments"]
+__all__ = ["SETTINGS", "TUNE_GRID", "TABULAR", "AGENTS", "run_one", "run_compare", "add_arguments"]
 
 #: aru's tuned tabular settings (configs/tuned.toml's [rl]).
 TABULAR = {
@@ -49,8 +49,7 @@ TABULAR = {
 #: (``train_freq=1``: one per 4 transitions; the old example's ``train_freq=4`` with 8 copies
 #: was one per 32, which never landed, issue 25), a target update every 1,000 steps,
 #: exploration over the first 30% of the budget. PPO: 8 copies, 256 steps each per update,
-#: entropy 0.01. The tuning search (``--tune``) tries ``learning_rate`` in {3e-4, 1e-3} for
-#: each on the first task and seed 0 and keeps the better normalised score.
+#: entropy 0.01. The tuning search (``--tune``) is :data:`TUNE_GRID`.
 SETTINGS: dict[str, dict[str, Any]] = {
     "dqn": {
         "n_envs": 4,
@@ -78,6 +77,23 @@ SETTINGS: dict[str, dict[str, Any]] = {
     },
 }
 SETTINGS["maskable-ppo"] = dict(SETTINGS["ppo"])
+
+#: The stated tuning search of ``--tune``: for each agent, the changes to :data:`SETTINGS`
+#: tried (the first, no change, is the default), each trained once on the tuning task
+#: (``--tune-task``, default the first task) with seed 0 and the task's budget; the setting
+#: with the best exact normalised score is then used for every task and seed. DQN: one factor
+#: at a time from the default (learning rate, exploration fraction, target update interval;
+#: ``train_freq=1`` is fixed, it is what made DQN land at all). PPO: the learning rate.
+TUNE_GRID: dict[str, list[dict[str, Any]]] = {
+    "dqn": [
+        {},
+        {"learning_rate": 3e-4},
+        {"exploration_fraction": 0.6},
+        {"target_update_interval": 250},
+    ],
+    "ppo": [{}, {"learning_rate": 1e-3}],
+    "maskable-ppo": [{}, {"learning_rate": 1e-3}],
+}
 
 AGENTS = ("random", "q-learning", "dqn", "ppo", "maskable-ppo")
 
@@ -230,19 +246,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", type=int, default=0, help="env-step budget for every task (overrides the scale)")
     p.add_argument("--flights", type=int, default=100)
     p.add_argument("--curve-points", type=int, default=5)
-    p.add_argument("--tune", action="store_true", help="the small learning-rate search first (see aru.agents.SETTINGS)")
+    p.add_argument("--tune", nargs="?", const="all", default="",
+                   help="the stated search first (aru.agents.TUNE_GRID), for every deep agent or a comma-separated list")
+    p.add_argument("--tune-task", default="", help="the task the search trains on (default: the first task)")
     p.add_argument("--out", default="", help="directory for results.json and results.md")
 
 
-def _tune(task: bench.Task, agent: str, budget: int, flights: int) -> dict[str, Any]:
+def _tune(task: bench.Task, agent: str, budget: int, flights: int) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The best of :data:`TUNE_GRID`'s settings for ``agent`` (seed 0 on ``task``) and every
+    trial's run (each with its ``change``)."""
     best, best_score = SETTINGS[agent], -np.inf
-    for lr in (3e-4, 1e-3):
-        s = {**SETTINGS[agent], "learning_rate": lr}
-        r = run_one(task, agent, 0, budget, flights=flights, curve_points=1, settings=s)
-        print(f"tune {agent} lr={lr}: normalised score {r['normalised_score']:.4f}", flush=True)
+    trials: list[dict[str, Any]] = []
+    for change in TUNE_GRID[agent]:
+        s = {**SETTINGS[agent], **change}
+        r = run_one(task, agent, 0, budget, flights=flights, curve_points=5, settings=s)
+        r["change"] = change
+        trials.append(r)
+        print(f"tune {agent} on {task.id} {change or 'default'}: normalised score {r['normalised_score']:.4f}, "
+              f"landed {r.get('landing_rate', float('nan')):.0%}, {r['wall_s']:.1f} s", flush=True)
         if r["normalised_score"] > best_score:
             best, best_score = s, r["normalised_score"]
-    return best
+    return best, trials
 
 
 def table(runs: list[dict[str, Any]]) -> str:
@@ -316,10 +340,13 @@ def curves_svg(runs: list[dict[str, Any]], task_id: str, x: str = "steps") -> st
     return "\n".join(out) + "\n"
 
 
-def write_outputs(out: Path, runs: list[dict[str, Any]], tuned: dict[str, Any]) -> None:
-    """``results.json``, ``results.md`` and the curves ``TASK-steps.svg`` / ``TASK-wall.svg``."""
+def write_outputs(out: Path, runs: list[dict[str, Any]], tuned: dict[str, Any],
+                  trials: list[dict[str, Any]] | None = None) -> None:
+    """``results.json`` (with the tuning ``trials``), ``results.md`` and the curves
+    ``TASK-steps.svg`` / ``TASK-wall.svg``."""
     (out / "results.json").write_text(json.dumps(
-        {"runs": runs, "settings": SETTINGS, "tuned": tuned, "tabular": TABULAR}, indent=1))
+        {"runs": runs, "settings": SETTINGS, "tuned": tuned, "tune_grid": TUNE_GRID,
+         "tune_trials": trials or [], "tabular": TABULAR}, indent=1))
     (out / "results.md").write_text(table(runs))
     for t in sorted({r["task"] for r in runs}):
         for x in ("steps", "wall"):
@@ -336,25 +363,45 @@ def run_compare(args: argparse.Namespace) -> int:
     for a in agents:
         if a not in AGENTS:
             raise SystemExit(f"error: agent {a!r} is not one of: {', '.join(AGENTS)}")
+    tune = [a for a in agents if a in TUNE_GRID] if args.tune == "all" else [a for a in args.tune.split(",") if a]
+    for a in tune:
+        if a not in TUNE_GRID:
+            raise SystemExit(f"error: --tune agent {a!r} is not one of: {', '.join(TUNE_GRID)}")
     out = Path(args.out) if args.out else None
     if out:
         out.mkdir(parents=True, exist_ok=True)
     tuned: dict[str, Any] = {}
+    trials: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
+    # The search first, on its task, with that task's budget.
+    if tune and tasks:
+        tt = bench.task(args.tune_task) if args.tune_task else tasks[0]
+        tbudget = args.budget or max(1, int(tt.budget_steps * args.budget_scale))
+        for a in tune:
+            tuned[a], ts = _tune(tt, a, tbudget, args.flights)
+            trials.extend(ts)
+            if out:
+                write_outputs(out, runs, tuned, trials)
     for t in tasks:
         budget = args.budget or max(1, int(t.budget_steps * args.budget_scale))
         for a in agents:
-            if args.tune and a in SETTINGS and a not in tuned:
-                tuned[a] = _tune(t, a, budget, args.flights)
             for seed in range(args.seeds):
-                r = run_one(t, a, seed, budget, flights=args.flights,
-                            curve_points=args.curve_points, settings=tuned.get(a))
+                # Seed 0 of the tuning task with the chosen setting was a trial: reuse it (runs
+                # are deterministic; that seed is the one the setting was selected on).
+                same = [r for r in trials if r["task"] == t.id and r["agent"] == a and r["seed"] == seed
+                        and r["budget_steps"] == budget and {**SETTINGS[a], **r["change"]} == tuned.get(a)]
+                if same:
+                    r = {k: v for k, v in same[0].items() if k != "change"}
+                    r["tuning_trial"] = True
+                else:
+                    r = run_one(t, a, seed, budget, flights=args.flights,
+                                curve_points=args.curve_points, settings=tuned.get(a))
                 runs.append(r)
                 print(f"{t.id} {a} seed {seed}: gap {r['gap']:.4f}, normalised {r['normalised_score']:.4f}, "
                       f"landed {r.get('landing_rate', float('nan')):.0%}, {r['steps_used']} steps, {r['wall_s']:.1f} s",
                       flush=True)
                 if out:
-                    write_outputs(out, runs, tuned)
+                    write_outputs(out, runs, tuned, trials)
     print()
     print(table(runs))
     return 0

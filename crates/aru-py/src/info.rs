@@ -484,6 +484,8 @@ impl ScenarioInfo {
         d.set_item("normaliser_scale", r.normaliser.scale)?;
         d.set_item("minmax_floor", aru_uav::reward::MINMAX_FLOOR)?;
         d.set_item("path_loss_table", spec.path_loss_table)?;
+        // The hover action's number (grid.hover_action), None without it.
+        d.set_item("hover_action", g.hover_action())?;
         Ok(d)
     }
 

@@ -10,6 +10,11 @@
 //!   and with several altitude levels (the 3-D option) [`UP`] = 4, [`DOWN`] = 5. A move into
 //!   the boundary, into a blocked cell (or an action number out of range) leaves the UAV in
 //!   place: a bump.
+//! * **Hover** (`grid.hover_action = true`): one more action, [`GridWorld::hover_action`]
+//!   (4 in 2-D, 6 in 3-D), that stays in place at the bump's cost (the hover energy of one
+//!   step); the moves that would bump are then masked ([`Env::legal_actions`]: not offered),
+//!   so hovering is an explicit, always legal choice in every cell, not only at an edge. A
+//!   masked bump stepped anyway is that same hover. Off by default (the paper's action set).
 //! * **Blocked cells** (a scene file, [`Scene::city`]): a cell is blocked at a level when its
 //!   centre lies outside the area, in a no-fly zone, or in a building at least as high as the
 //!   level ([`aru_scene::Scene::blocked_cells`]). A and B must be free and B reachable from A.
@@ -69,6 +74,11 @@ pub const UP: usize = 4;
 pub const DOWN: usize = 5;
 /// Action names, indexed by action number.
 pub const ACTION_NAMES: [&str; 6] = ["north", "south", "east", "west", "up", "down"];
+/// Action names with `grid.hover_action` in 2-D (hover = 4).
+pub const ACTION_NAMES_HOVER_2D: [&str; 5] = ["north", "south", "east", "west", "hover"];
+/// Action names with `grid.hover_action` in 3-D (hover = 6).
+pub const ACTION_NAMES_HOVER_3D: [&str; 7] =
+    ["north", "south", "east", "west", "up", "down", "hover"];
 
 /// `[grid]`: scenario 1 as configured (A and B may count from the far edge). Its
 /// [`Section::check`] gives the [`GridChecked`] that [`GridSpec::new`] builds from.
@@ -108,6 +118,8 @@ pub struct GridParams {
     pub quadrature: usize,
     /// Per-step `access-pl` through a path-loss table.
     pub path_loss_table: bool,
+    /// An explicit hover action (bumps then masked).
+    pub hover_action: bool,
 }
 
 /// What a flight that reaches the step limit without landing is charged (the `markov` rule):
@@ -345,14 +357,20 @@ pub struct GridSpec {
     /// `access-pl` per step through a [`PathLossTable`] (within
     /// [`PathLossTable::MAX_ERROR_DB`] of the exact value) instead of the exact formula.
     pub path_loss_table: bool,
+    /// An explicit hover action after the moves; the moves that would bump are masked.
+    pub hover_action: bool,
 }
 
 impl GridSpec {
-    /// States and actions: cells times levels, and 4 moves (6 in 3-D).
+    /// States and actions: cells times levels, and 4 moves (6 in 3-D), plus hover.
     pub fn states_actions(&self) -> (u64, u64) {
         let levels = self.altitudes_m.len().max(1) as u64;
         let cells = (self.cells_x as u64).saturating_mul(self.cells_y as u64);
-        (cells.saturating_mul(levels), if levels > 1 { 6 } else { 4 })
+        let moves = if levels > 1 { 6 } else { 4 };
+        (
+            cells.saturating_mul(levels),
+            moves + u64::from(self.hover_action),
+        )
     }
 
     /// The gridworld of a checked `[grid]` flown by `uav`: 2-D at `uav.altitude_m` without
@@ -395,6 +413,7 @@ impl GridSpec {
             serve_offset_m: uav.serve_offset_m,
             quadrature: auto_quadrature(g.quadrature, g.cells_x, g.cells_y),
             path_loss_table: g.path_loss_table,
+            hover_action: g.hover_action,
         }
     }
 }
@@ -566,7 +585,7 @@ impl GridWorld {
             grid,
             cell_metric,
             levels,
-            num_actions: if levels > 1 { 6 } else { 4 },
+            num_actions: if levels > 1 { 6 } else { 4 } + usize::from(spec.hover_action),
             reward,
             max_steps,
             crash: 0.0,
@@ -633,6 +652,11 @@ impl GridWorld {
             }
         }
         None
+    }
+
+    /// The hover action's number (`grid.hover_action`: the last action), `None` without it.
+    pub fn hover_action(&self) -> Option<usize> {
+        self.spec.hover_action.then(|| self.num_actions - 1)
     }
 
     /// Whether a state's cell may not be entered (scene file).
@@ -1357,6 +1381,20 @@ impl Env for GridWorld {
         self.reset_at(self.start)
     }
 
+    /// Every action without `grid.hover_action`; with it, the moves that go somewhere and
+    /// hover (the moves that would bump are masked).
+    fn legal_actions(&self, state: usize) -> u64 {
+        let full = (1u64 << self.num_actions) - 1;
+        if !self.spec.hover_action {
+            return full;
+        }
+        let s = state % self.visited.len();
+        let hover = self.num_actions - 1;
+        (0..hover)
+            .filter(|&a| self.next_state(s, a) != s)
+            .fold(1u64 << hover, |m, a| m | 1 << a)
+    }
+
     #[inline]
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R) -> Step {
         let (ix, iy, l) = self.moved(self.ix, self.iy, self.level, action);
@@ -1424,7 +1462,11 @@ impl crate::scenario::Scenario for GridWorld {
         Some(self.spec.metric)
     }
     fn action_names(&self) -> &'static [&'static str] {
-        &ACTION_NAMES[..self.num_actions]
+        match (self.spec.hover_action, self.levels > 1) {
+            (false, _) => &ACTION_NAMES[..self.num_actions],
+            (true, false) => &ACTION_NAMES_HOVER_2D,
+            (true, true) => &ACTION_NAMES_HOVER_3D,
+        }
     }
     fn known_model(&self) -> KnownModel {
         GridWorld::known_model(self)
