@@ -212,9 +212,10 @@ class UavEnv(gym.Env, ScenarioAttributes):
     ``aru/UavMission-v0``: a flight with a budget of ``T`` moves over ground users, back to a
     landing cell (§11). Each has an exact optimum, ``optimum()``.
 
-    **Action Space.** ``Discrete(4)`` north, south, east, west (6 with up, down in 3-D);
-    ``Discrete(2)`` up, down; the mission's ``LegalDiscrete(5)`` with hover, its illegal moves
-    masked (``info["action_mask"]``, ``action_masks()``).
+    **Action Space.** ``Discrete(4)`` north, south, east, west (6 with up, down in 3-D), with
+    ``grid.hover_action`` ``LegalDiscrete(5)`` (7) with hover and the moves that would bump
+    masked; ``Discrete(2)`` up, down; the mission's ``LegalDiscrete(5)`` with hover, its illegal
+    moves masked (``info["action_mask"]``, ``action_masks()``).
 
     **Observation Space.** ``"index"`` ``Discrete(num_states)``; ``"features"`` ``Box(7,)``
     (the mission's 8 with ``moves_left``); ``"index-time"`` ``Discrete(num_states * (max_steps

@@ -1,7 +1,8 @@
 """Speed of aru's Stable-Baselines3 adapter and native vector env (BENCHMARKS.md, "Python at
 native speed"): env-steps per second at N copies, random actions drawn beforehand.
 
-    python python/bench/sb3_speed.py [--seconds 2] [--envs 1024] [--cells 10]
+    python python/bench/sb3_speed.py [--seconds 2] [--envs 1024] [--cells 10] [--metric access-pl]
+        [--native-only] [--threads]
 
 Measures, in one process pinned to one core unless --threads: ``aru.sb3.AruVecEnv`` with
 ``infos="ended"`` (default) and ``"all"``, SB3's ``DummyVecEnv`` over N ``UavEnv`` (N = 64:
@@ -43,6 +44,8 @@ def main() -> None:
     p.add_argument("--envs", type=int, default=1024)
     p.add_argument("--cells", type=int, default=10)
     p.add_argument("--threads", action="store_true", help="do not pin to one core")
+    p.add_argument("--metric", default="", help="grid.metric (default: the configuration's)")
+    p.add_argument("--native-only", action="store_true", help="only the native UavVectorEnv")
     args = p.parse_args()
     global CLOCK
     # With threads the work is on rayon's threads too: only wall time counts all of it.
@@ -50,24 +53,28 @@ def main() -> None:
     if not args.threads and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     config = {"grid.cells_x": args.cells, "grid.cells_y": args.cells}
+    if args.metric:
+        config["grid.metric"] = args.metric
     n, s = args.envs, args.seconds
     rows = []
-    for infos in ("ended", "all"):
+    for infos in () if args.native_only else ("ended", "all"):
         v = AruVecEnv(n, config=config, observation="features", seed=0, infos=infos)
         v.reset()
         rows.append((f"AruVecEnv(infos={infos!r}), features", n, rate(v.step, n, s)))
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    if not args.native_only:
+        from stable_baselines3.common.vec_env import DummyVecEnv
 
-    m = 64
-    d = DummyVecEnv([lambda: aru.UavEnv(config=config, observation="features") for _ in range(m)])
-    d.seed(0)
-    d.reset()
-    rows.append(("DummyVecEnv over UavEnv, features", m, rate(d.step, m, s)))
+        m = 64
+        d = DummyVecEnv([lambda: aru.UavEnv(config=config, observation="features") for _ in range(m)])
+        d.seed(0)
+        d.reset()
+        rows.append(("DummyVecEnv over UavEnv, features", m, rate(d.step, m, s)))
     for obs in ("index", "features"):
         u = aru.UavVectorEnv(n, config=config, observation=obs)
         u.reset(seed=0)
         rows.append((f"UavVectorEnv, {obs}", n, rate(u.step, n, s)))
-    print(f"aru {aru.__version__}, {args.cells} x {args.cells} grid, "
+    metric = aru.UavEnv(config=config).unwrapped.config["grid"]["metric"]
+    print(f"aru {aru.__version__}, {args.cells} x {args.cells} grid, grid.metric = {metric!r}, "
           f"{'all cores' if args.threads else 'one core'}, {s:g} s each, {'wall' if args.threads else 'CPU'} time, "
           f"load average {os.getloadavg()[0]:.1f}\n")
     print("| vector env | N | M env-steps/s | ns per env-step |")

@@ -14,6 +14,15 @@
 //!
 //! The step loop writes into buffers allocated once; each call then copies them into fresh
 //! numpy arrays (so a caller may keep what it was given).
+//!
+//! **Shared worlds.** A gridworld under the `markov` rule reads nothing of an episode but its
+//! state and step count, so its copies hold no world of their own: each chunk of copies is
+//! stepped by one scratch world resumed at every copy's episode in turn
+//! ([`aru_uav::grid::GridWorld::resume_at`]), and a copy is its stream, state, step count and
+//! flight meter (about 0.5 KB, contiguous). N = 16,384 copies then read the same few worlds
+//! instead of 16,384 boxed worlds (each with its own visit stamps, a few KB apart), which is
+//! what made a step 3x dearer there than at N = 1024. Other scenarios (and the `paper` rule,
+//! which reads the cells visited) keep one world per copy. The draws are the same either way.
 
 use crate::config;
 use crate::convert::{from_word, word};
@@ -47,7 +56,8 @@ enum Autoreset {
 /// Per-copy episode state.
 #[derive(Clone)]
 struct Copy {
-    world: World,
+    /// The copy's own world, or `None` where the copies share the scratch worlds.
+    world: Option<World>,
     rng: Option<ExpRng>,
     state: usize,
     /// The episode's flight so far along the cell centres.
@@ -220,6 +230,10 @@ pub const PARALLEL_MIN_ENVS: usize = 512;
 pub struct VecEnv {
     model: Arc<Model>,
     copies: Vec<Copy>,
+    /// The worlds that step the copies without one of their own: one per chunk of copies
+    /// (at least two per rayon thread, a power of two, so every chunk of
+    /// [`VecEnv::step_split`] has one).
+    scratch: Vec<World>,
     mode: Autoreset,
     actions: Vec<i64>,
     out: Buffers,
@@ -248,20 +262,54 @@ fn write_obs(model: &Model, index: &mut [i64], features: &mut [f32], i: usize, s
 fn write_mask(model: &Model, c: &Copy, mask: &mut [i8], i: usize, s: usize) {
     let na = model.num_actions();
     Model::write_mask(
-        model.legal_mask(&c.world, s),
+        model.legal_mask(own_or_model(model, c), s),
         &mut mask[i * na..(i + 1) * na],
     );
+}
+
+/// The copy's world for what depends on the state alone (the legal actions): its own, or the
+/// model's.
+#[inline]
+fn own_or_model<'a>(model: &'a Model, c: &'a Copy) -> &'a World {
+    c.world.as_ref().unwrap_or(&model.world)
+}
+
+/// The world that steps a copy: its own, or `scratch` resumed at the copy's episode (`state`
+/// after `steps` steps).
+#[inline]
+fn world_for<'a>(
+    own: &'a mut Option<World>,
+    scratch: &'a mut World,
+    state: usize,
+    steps: usize,
+) -> &'a mut World {
+    match own {
+        Some(w) => w,
+        None => {
+            if let World::Grid(g) = scratch {
+                g.resume_at(state, steps);
+            }
+            scratch
+        }
+    }
+}
+
+/// Whether the copies of `world` can share scratch worlds: a gridworld under the `markov`
+/// rule (see the module docs).
+fn shares_worlds(world: &World) -> bool {
+    matches!(world, World::Grid(g) if g.spec().rule == aru_uav::reward::RewardRule::Markov)
 }
 
 impl VecEnv {
     /// Starts copy `i`'s episode and records its first observation and info.
     #[inline]
-    fn reset_copy(model: &Model, c: &mut Copy, out: &mut Out<'_>, i: usize) {
+    fn reset_copy(model: &Model, c: &mut Copy, scratch: &mut World, out: &mut Out<'_>, i: usize) {
+        let w = world_for(&mut c.world, scratch, c.state, c.steps);
         // Guarded by the callers: every copy is seeded before its first reset.
         if let Some(rng) = c.rng.as_mut() {
-            c.state = c.world.reset(rng);
+            c.state = w.reset(rng);
         } else {
-            c.state = c.world.start_state();
+            c.state = w.start_state();
         }
         c.meter.reset();
         c.steps = 0;
@@ -273,7 +321,7 @@ impl VecEnv {
         out.truncated[i] = false;
         out.state[i] = c.state as i64;
         out.metric[i] = f64::NAN;
-        out.position_m[3 * i..3 * i + 3].copy_from_slice(&c.world.position_m());
+        out.position_m[3 * i..3 * i + 3].copy_from_slice(&w.position_m());
         out.length_m[i] = 0.0;
         out.time_s[i] = 0.0;
         out.energy_j[i] = 0.0;
@@ -288,6 +336,7 @@ impl VecEnv {
         let VecEnv {
             model,
             copies,
+            scratch,
             mode,
             actions,
             out,
@@ -299,11 +348,11 @@ impl VecEnv {
         let model: &Model = model;
         let mode = *mode;
         if n < PARALLEL_MIN_ENVS || threads == 1 {
-            Self::step_range(model, mode, copies, actions, out.view());
+            Self::step_range(model, mode, copies, &mut scratch[0], actions, out.view());
             return;
         }
         let chunk = n.div_ceil(threads).max(PARALLEL_MIN_ENVS / 2);
-        Self::step_split(model, mode, copies, actions, out.view(), fd, na, chunk);
+        Self::step_split(model, mode, copies, scratch, actions, out.view(), fd, na, chunk);
     }
 
     /// [`VecEnv::step_range`] over halves on rayon's threads (`rayon::join`: no allocation)
@@ -313,23 +362,27 @@ impl VecEnv {
         model: &Model,
         mode: Autoreset,
         copies: &mut [Copy],
+        scratch: &mut [World],
         actions: &[i64],
         out: Out<'_>,
         fd: usize,
         na: usize,
         chunk: usize,
     ) {
-        if copies.len() <= chunk {
-            Self::step_range(model, mode, copies, actions, out);
+        // A chunk (or a range with one scratch world left) is stepped on this thread.
+        if copies.len() <= chunk || scratch.len() < 2 {
+            Self::step_range(model, mode, copies, &mut scratch[0], actions, out);
             return;
         }
         let k = copies.len() / 2;
         let (o1, o2) = out.split(k, fd, na);
         let (c1, c2) = copies.split_at_mut(k);
         let (a1, a2) = actions.split_at(k);
+        let half = scratch.len() / 2;
+        let (s1, s2) = scratch.split_at_mut(half);
         rayon::join(
-            || Self::step_split(model, mode, c1, a1, o1, fd, na, chunk),
-            || Self::step_split(model, mode, c2, a2, o2, fd, na, chunk),
+            || Self::step_split(model, mode, c1, s1, a1, o1, fd, na, chunk),
+            || Self::step_split(model, mode, c2, s2, a2, o2, fd, na, chunk),
         );
     }
 
@@ -338,6 +391,7 @@ impl VecEnv {
         model: &Model,
         mode: Autoreset,
         copies: &mut [Copy],
+        scratch: &mut World,
         actions: &[i64],
         mut out: Out<'_>,
     ) {
@@ -345,16 +399,17 @@ impl VecEnv {
         for (i, c) in copies.iter_mut().enumerate() {
             out.done[i] = false;
             if mode == Autoreset::NextStep && c.pending_reset {
-                Self::reset_copy(model, c, out, i);
+                Self::reset_copy(model, c, scratch, out, i);
                 continue;
             }
             // Every started copy has a stream (checked by `step`).
             let Some(rng) = c.rng.as_mut() else {
                 continue;
             };
+            let w = world_for(&mut c.world, scratch, c.state, c.steps);
             let o = step_world(
                 model,
-                &mut c.world,
+                w,
                 c.state,
                 actions[i] as usize,
                 &mut c.meter,
@@ -398,7 +453,7 @@ impl VecEnv {
                             c.steps,
                         );
                         if let Some(rng) = c.rng.as_mut() {
-                            c.state = c.world.reset(rng);
+                            c.state = world_for(&mut c.world, scratch, c.state, c.steps).reset(rng);
                         }
                         c.meter.reset();
                         c.steps = 0;
@@ -506,8 +561,9 @@ impl VecEnv {
             .unwrap_or_else(|| format!("scenario={scenario:?}"));
         let model = Model::new(config, scenario, &origin, observation, max_steps)?;
         let n = num_envs as usize;
-        // Every copy holds its own per-state tables: estimated and refused before they are
-        // built, with the command line's limit (ARU_MAX_MEMORY_MB, or half of the memory).
+        // A copy may hold its own world (its visit stamps; see the module docs on shared
+        // worlds): estimated as if every copy did, and refused before they are built, with the
+        // command line's limit (ARU_MAX_MEMORY_MB, or half of the memory).
         let states = aru_rl::Env::num_states(&model.world) as u64;
         let limit = aru_front::memory::default_limit_bytes();
         if let Err(m) = aru_experiment::limits::vector_env(states, n as u64).check(limit) {
@@ -519,9 +575,10 @@ impl VecEnv {
             ));
         }
         let start = model.world.start_state();
+        let shared = shares_worlds(&model.world);
         let copies = (0..n)
             .map(|_| Copy {
-                world: model.world.clone(),
+                world: (!shared).then(|| model.world.clone()),
                 rng: None,
                 state: start,
                 meter: model.flight_meter(),
@@ -531,9 +588,12 @@ impl VecEnv {
             })
             .collect();
         let out = Buffers::new(n, &model);
+        let chunks = 2 * rayon::current_num_threads().max(1).next_power_of_two();
+        let scratch = (0..chunks).map(|_| model.world.clone()).collect();
         Ok(VecEnv {
             model: Arc::new(model),
             copies,
+            scratch,
             mode,
             actions: vec![0; n],
             out,
@@ -598,12 +658,16 @@ impl VecEnv {
             }
         }
         let VecEnv {
-            model, copies, out, ..
+            model,
+            copies,
+            scratch,
+            out,
+            ..
         } = self;
         let mut view = out.view();
         for (i, c) in copies.iter_mut().enumerate() {
             if mask.as_ref().is_none_or(|m| m[i]) {
-                Self::reset_copy(model, c, &mut view, i);
+                Self::reset_copy(model, c, &mut scratch[0], &mut view, i);
                 view.done[i] = false;
             }
         }
@@ -646,9 +710,9 @@ impl VecEnv {
                     "copy {i} was never reset: call reset() first"
                 )));
             }
-            if !ignored && !self.model.is_legal(&c.world, c.state, x as usize) {
+            if !ignored && !self.model.is_legal(own_or_model(&self.model, c), c.state, x as usize) {
                 return Err(self.model.illegal_action(
-                    &c.world,
+                    own_or_model(&self.model, c),
                     c.state,
                     x as usize,
                     &format!("actions[{i}] = {x}"),

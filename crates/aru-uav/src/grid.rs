@@ -829,6 +829,19 @@ impl GridWorld {
         s
     }
 
+    /// Continues an episode in `state` (taken modulo the state count) after `steps` steps,
+    /// without a reset (no new visit epoch, no draw): under the `markov` rule the state and
+    /// the step count are all a step reads of the episode, so one world can step the
+    /// episodes of many copies in turn (the Python vector env's shared world). Under the
+    /// `paper` rule the cells visited are the world's own, not the resumed episode's.
+    pub fn resume_at(&mut self, state: usize, steps: usize) {
+        let s = state % self.visited.len();
+        let (ix, iy, l) = self.cell_of(s);
+        self.state = s;
+        (self.ix, self.iy, self.level) = (ix, iy, l);
+        self.steps = steps;
+    }
+
     /// The cell-state known model: under `markov` the environment in expectation (the new
     /// cell's expected reward minus the step's cost, plus the bonus at B); under `paper` the
     /// rule read as Markov (a move earns the new cell's expected reward if it gets strictly
