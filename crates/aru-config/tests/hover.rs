@@ -7,7 +7,12 @@ fn problems(sets: &[&str]) -> String {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     match load(&[], &sets) {
         Ok(_) => String::new(),
-        Err(e) => e.problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n"),
+        Err(e) => e
+            .problems
+            .iter()
+            .map(|p| p.to_string())
+            .collect::<Vec<_>>()
+            .join("\n"),
     }
 }
 

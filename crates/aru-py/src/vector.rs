@@ -352,7 +352,17 @@ impl VecEnv {
             return;
         }
         let chunk = n.div_ceil(threads).max(PARALLEL_MIN_ENVS / 2);
-        Self::step_split(model, mode, copies, scratch, actions, out.view(), fd, na, chunk);
+        Self::step_split(
+            model,
+            mode,
+            copies,
+            scratch,
+            actions,
+            out.view(),
+            fd,
+            na,
+            chunk,
+        );
     }
 
     /// [`VecEnv::step_range`] over halves on rayon's threads (`rayon::join`: no allocation)
@@ -407,14 +417,7 @@ impl VecEnv {
                 continue;
             };
             let w = world_for(&mut c.world, scratch, c.state, c.steps);
-            let o = step_world(
-                model,
-                w,
-                c.state,
-                actions[i] as usize,
-                &mut c.meter,
-                rng,
-            );
+            let o = step_world(model, w, c.state, actions[i] as usize, &mut c.meter, rng);
             let st = o.step;
             c.state = st.next_state;
             c.steps += 1;
@@ -710,7 +713,11 @@ impl VecEnv {
                     "copy {i} was never reset: call reset() first"
                 )));
             }
-            if !ignored && !self.model.is_legal(own_or_model(&self.model, c), c.state, x as usize) {
+            if !ignored
+                && !self
+                    .model
+                    .is_legal(own_or_model(&self.model, c), c.state, x as usize)
+            {
                 return Err(self.model.illegal_action(
                     own_or_model(&self.model, c),
                     c.state,
