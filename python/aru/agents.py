@@ -242,6 +242,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tasks", default="grid10-v0,grid20-v0", help="comma-separated task ids")
     p.add_argument("--agents", default="random,q-learning,dqn,ppo", help=f"comma-separated, of: {', '.join(AGENTS)}")
     p.add_argument("--seeds", type=int, default=3, help="training seeds 0 .. N-1")
+    p.add_argument("--seed-list", default="", help="comma-separated training seeds (overrides --seeds)")
+    p.add_argument("--set", action="append", default=[], metavar="AGENT.KEY=VALUE",
+                   help="change one of aru.agents.SETTINGS (a JSON value), e.g. dqn.exploration_fraction=0.6")
     p.add_argument("--budget-scale", type=float, default=1.0, help="times each task's env-step budget")
     p.add_argument("--budget", type=int, default=0, help="env-step budget for every task (overrides the scale)")
     p.add_argument("--flights", type=int, default=100)
@@ -357,6 +360,21 @@ def bench_order(agent: str) -> int:
     return AGENTS.index(agent) if agent in AGENTS else len(AGENTS)
 
 
+def merge(out: Path, dirs: list[Path]) -> list[dict[str, Any]]:
+    """Writes the runs of several ``compare --out`` directories (their ``results.json``) as one
+    table into ``out``; the settings and tuning trials are kept per source directory."""
+    runs: list[dict[str, Any]] = []
+    sources: dict[str, Any] = {}
+    for d in dirs:
+        r = json.loads((d / "results.json").read_text())
+        runs.extend(r["runs"])
+        sources[str(d)] = {k: r.get(k) for k in ("tuned", "tune_trials", "settings")}
+    out.mkdir(parents=True, exist_ok=True)
+    write_outputs(out, runs, {str(d): sources[str(d)]["tuned"] for d in dirs},
+                  [t for s in sources.values() for t in (s["tune_trials"] or [])])
+    return runs
+
+
 def run_compare(args: argparse.Namespace) -> int:
     tasks = [bench.task(t) for t in args.tasks.split(",") if t]
     agents = [a for a in args.agents.split(",") if a]
@@ -367,10 +385,18 @@ def run_compare(args: argparse.Namespace) -> int:
     for a in tune:
         if a not in TUNE_GRID:
             raise SystemExit(f"error: --tune agent {a!r} is not one of: {', '.join(TUNE_GRID)}")
+    seeds = [int(x) for x in args.seed_list.split(",") if x] if args.seed_list else list(range(args.seeds))
     out = Path(args.out) if args.out else None
     if out:
         out.mkdir(parents=True, exist_ok=True)
     tuned: dict[str, Any] = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        a, _, k = key.partition(".")
+        if a not in SETTINGS or k not in SETTINGS[a] or not value:
+            raise SystemExit(f"error: --set {item!r}: expected AGENT.KEY=VALUE with AGENT.KEY one of "
+                             f"{', '.join(f'{x}.{y}' for x in SETTINGS for y in SETTINGS[x])}")
+        tuned[a] = {**tuned.get(a, SETTINGS[a]), k: json.loads(value)}
     trials: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
     # The search first, on its task, with that task's budget.
@@ -385,7 +411,7 @@ def run_compare(args: argparse.Namespace) -> int:
     for t in tasks:
         budget = args.budget or max(1, int(t.budget_steps * args.budget_scale))
         for a in agents:
-            for seed in range(args.seeds):
+            for seed in seeds:
                 # Seed 0 of the tuning task with the chosen setting was a trial: reuse it (runs
                 # are deterministic; that seed is the one the setting was selected on).
                 same = [r for r in trials if r["task"] == t.id and r["agent"] == a and r["seed"] == seed

@@ -23,7 +23,8 @@ Student-t interval of the mean over training seeds.
 
 ``python -m aru.bench list`` lists the tasks; ``python -m aru.bench show TASK`` their optimum,
 random return and whether a stationary policy attains the optimum; ``python -m aru.bench
-compare ...`` trains agents on tasks at equal budgets (:mod:`aru.agents`).
+compare ...`` trains agents on tasks at equal budgets (:mod:`aru.agents`); ``python -m
+aru.bench merge OUT DIR...`` writes one table of several ``compare --out`` directories.
 """
 
 from __future__ import annotations
@@ -341,7 +342,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .agents import add_arguments
 
     add_arguments(c)
+    m = sub.add_parser("merge", help="one table from several compare --out directories")
+    m.add_argument("out")
+    m.add_argument("dirs", nargs="+")
     args = p.parse_args(argv)
+    if args.command == "merge":
+        from pathlib import Path
+
+        from .agents import merge, table
+
+        print(table(merge(Path(args.out), [Path(d) for d in args.dirs])))
+        return 0
     if args.command == "list":
         for t in TASKS.values():
             print(f"{t.id:12} {t.env_id:20} {t.observation:14} {t.budget_steps:>9,} steps  {t.description}")

@@ -144,3 +144,30 @@ def test_compare_smoke_at_a_tiny_budget(tmp_path, capsys):
     assert "| grid10-v0 | dqn |" in (tmp_path / "results.md").read_text()
     svg = (tmp_path / "grid10-v0-steps.svg").read_text()
     assert svg.startswith("<svg") and svg.count("<polyline") == 3  # q-learning, dqn, maskable-ppo
+
+
+@pytest.mark.sb3
+def test_tune_settings_seed_list_and_merge(tmp_path, capsys):
+    # The stated search runs every TUNE_GRID change on seed 0 and reuses the chosen one's run;
+    # --set and --seed-list pick settings and seeds; merge joins two result directories.
+    from aru import agents
+
+    a, b, m = tmp_path / "a", tmp_path / "b", tmp_path / "m"
+    assert bench.main(["compare", "--tasks", "grid10-v0", "--agents", "dqn", "--seeds", "1",
+                       "--budget", "400", "--flights", "2", "--tune", "dqn", "--out", str(a)]) == 0
+    ra = json.loads((a / "results.json").read_text())
+    assert [t["change"] for t in ra["tune_trials"]] == agents.TUNE_GRID["dqn"]
+    assert ra["runs"][0].get("tuning_trial") is True
+    assert bench.main(["compare", "--tasks", "grid10-v0", "--agents", "q-learning", "--seed-list", "2,5",
+                       "--budget", "400", "--flights", "2", "--set", "dqn.exploration_fraction=0.6",
+                       "--out", str(b)]) == 0
+    rb = json.loads((b / "results.json").read_text())
+    assert [r["seed"] for r in rb["runs"]] == [2, 5]
+    assert rb["tuned"]["dqn"]["exploration_fraction"] == 0.6
+    with pytest.raises(SystemExit, match="AGENT.KEY=VALUE"):
+        bench.main(["compare", "--agents", "dqn", "--set", "dqn.no_such_key=1"])
+    capsys.readouterr()
+    assert bench.main(["merge", str(m), str(a), str(b)]) == 0
+    merged = json.loads((m / "results.json").read_text())["runs"]
+    assert len(merged) == 3
+    assert "| grid10-v0 | q-learning | 2 |" in (m / "results.md").read_text()
