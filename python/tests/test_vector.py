@@ -169,3 +169,34 @@ def test_many_copies_are_stepped_in_chunks_on_threads_with_the_same_results():
             o, ri, tei, tri, inf = e.step(int(a[i]))
             assert (obs[i], r[i], te[i], tr[i]) == (o, ri, tei, tri)
             assert info["link_metric"][i] == inf["link_metric"]
+
+
+@pytest.mark.parametrize("rule", ["markov", "paper"])
+def test_shared_and_own_worlds_step_as_single_envs_through_resets(rule):
+    # Under "markov" the copies share scratch worlds (resumed at each copy's state and step
+    # count), under "paper" each has its own (the cells visited); either way copy i is a single
+    # env seeded with 11 + i, through many truncations (9 steps) and on both sides of a chunk.
+    config = {**SMALL_GRID, "grid.max_steps": 9, "grid.reward_rule": rule}
+    n = 600
+    envs = aru.UavVectorEnv(n, config=config)
+    obs, _ = envs.reset(seed=11)
+    picks = [0, 1, 299, 300, 599]
+    singles = {i: aru.UavEnv(config=config) for i in picks}
+    for i, e in singles.items():
+        assert e.reset(seed=11 + i)[0] == obs[i]
+    rng = np.random.default_rng(5)
+    resets = 0
+    for _ in range(40):
+        a = rng.integers(0, 4, size=n)
+        obs, r, te, tr, info = envs.step(a)
+        for i, e in singles.items():
+            if e._core.ended:
+                o, _ = e.reset()
+                assert obs[i] == o and r[i] == 0.0
+                resets += 1
+                continue
+            o, ri, tei, tri, inf = e.step(int(a[i]))
+            assert (obs[i], r[i], te[i], tr[i]) == (o, ri, tei, tri)
+            assert info["link_metric"][i] == inf["link_metric"]
+            np.testing.assert_array_equal(info["position_m"][i], inf["position_m"])
+    assert resets >= 10
