@@ -241,26 +241,34 @@ pub type Curve = (Vec<f64>, Vec<f64>, Option<(Vec<f64>, Vec<f64>)>);
 /// Mean and Student-t 95% band across runs of curves given as `(x, y)` points, the runs
 /// sharing their x values (the shortest run's length is used). No band for one run.
 pub fn mean_band_points(curves: &[Vec<(f64, f64)>]) -> Curve {
+    band_points(curves, |s| {
+        let h = s.half_width();
+        (s.mean, s.mean - h, s.mean + h)
+    })
+}
+
+/// Per common x value of `curves` (the shortest one's length; non-finite values skipped), the
+/// `(centre, lower, upper)` that `at` takes from the values' [`Spread`]; no band for one curve.
+fn band_points(curves: &[Vec<(f64, f64)>], at: impl Fn(&Spread) -> (f64, f64, f64)) -> Curve {
     let n = curves.iter().map(Vec::len).min().unwrap_or(0);
     let xs: Vec<f64> = curves
         .first()
         .map(|c| c[..n].iter().map(|p| p.0).collect())
         .unwrap_or_default();
-    let mut mean = Vec::with_capacity(n);
+    let mut centre = Vec::with_capacity(n);
     let mut lo = Vec::with_capacity(n);
     let mut hi = Vec::with_capacity(n);
     let mut col = Vec::with_capacity(curves.len());
     for i in 0..n {
         col.clear();
         col.extend(curves.iter().map(|c| c[i].1).filter(|v| v.is_finite()));
-        let s = spread(&col);
-        let h = s.half_width();
-        mean.push(s.mean);
-        lo.push(s.mean - h);
-        hi.push(s.mean + h);
+        let (c, l, h) = at(&spread(&col));
+        centre.push(c);
+        lo.push(l);
+        hi.push(h);
     }
     let band = (curves.len() > 1).then_some((lo, hi));
-    (xs, mean, band)
+    (xs, centre, band)
 }
 
 /// Median and interquartile band `[q1, q3]` across curves at each of their common x values
@@ -268,25 +276,7 @@ pub fn mean_band_points(curves: &[Vec<(f64, f64)>]) -> Curve {
 /// are bimodal across seeds (flights that land and flights that crash), where a mean and its
 /// interval would describe neither mode.
 pub fn median_band_points(curves: &[Vec<(f64, f64)>]) -> Curve {
-    let n = curves.iter().map(Vec::len).min().unwrap_or(0);
-    let xs: Vec<f64> = curves
-        .first()
-        .map(|c| c[..n].iter().map(|p| p.0).collect())
-        .unwrap_or_default();
-    let mut median = Vec::with_capacity(n);
-    let mut lo = Vec::with_capacity(n);
-    let mut hi = Vec::with_capacity(n);
-    let mut col = Vec::with_capacity(curves.len());
-    for i in 0..n {
-        col.clear();
-        col.extend(curves.iter().map(|c| c[i].1).filter(|v| v.is_finite()));
-        let s = spread(&col);
-        median.push(s.median);
-        lo.push(s.q1);
-        hi.push(s.q3);
-    }
-    let band = (curves.len() > 1).then_some((lo, hi));
-    (xs, median, band)
+    band_points(curves, |s| (s.median, s.q1, s.q3))
 }
 
 /// Mean and Student-t 95% band across runs, per episode, of `field` smoothed by a moving

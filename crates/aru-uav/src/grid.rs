@@ -1601,6 +1601,19 @@ pub(crate) mod tests {
     use rand_xoshiro::Xoshiro256PlusPlus;
 
     pub(crate) fn scene() -> Scene {
+        scene_with(
+            crate::scene::AccessInterference::CoChannel,
+            vec![[0.0, 400.0]],
+            30.0,
+        )
+    }
+
+    /// The test scene with the given access, towers and UAV fronthaul power.
+    fn scene_with(
+        access_interference: crate::scene::AccessInterference,
+        towers_xy_m: Vec<[f64; 2]>,
+        uav_tx_power_dbm: f64,
+    ) -> Scene {
         let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
         Scene::new(
             &SceneSpec {
@@ -1611,7 +1624,7 @@ pub(crate) mod tests {
                     subregion_y_m: 80.0,
                     cluster_offset_m: 30.0,
                     node_height_m: 1.5,
-                    towers_xy_m: vec![[0.0, 400.0]],
+                    towers_xy_m,
                     tower_height_m: 25.0,
                 },
                 access: m,
@@ -1620,9 +1633,9 @@ pub(crate) mod tests {
                 bandwidth_hz: 10e6,
                 noise_figure_db: 7.0,
                 node_tx_power_dbm: 20.0,
-                uav_tx_power_dbm: 30.0,
+                uav_tx_power_dbm,
                 tower_antennas: 100,
-                access_interference: crate::scene::AccessInterference::CoChannel,
+                access_interference,
                 objective: crate::scene::ObjectiveForm::Min,
             },
             &mut Xoshiro256PlusPlus::seed_from_u64(1),
@@ -2153,31 +2166,10 @@ pub(crate) mod tests {
 
     /// A scene like [`scene`] with orthogonal access, the given towers and the UAV's power.
     fn orthogonal_scene(towers_xy_m: Vec<[f64; 2]>, uav_tx_power_dbm: f64) -> Scene {
-        let m = A2gModel::new(Environment::TABLE_I, 6e9, LosModel::Corrected);
-        Scene::new(
-            &SceneSpec {
-                layout: LayoutSpec {
-                    x_m: 400.0,
-                    y_m: 400.0,
-                    subregion_x_m: 80.0,
-                    subregion_y_m: 80.0,
-                    cluster_offset_m: 30.0,
-                    node_height_m: 1.5,
-                    towers_xy_m,
-                    tower_height_m: 25.0,
-                },
-                access: m,
-                access_by_subregion: vec![],
-                fronthaul: m,
-                bandwidth_hz: 10e6,
-                noise_figure_db: 7.0,
-                node_tx_power_dbm: 20.0,
-                uav_tx_power_dbm,
-                tower_antennas: 100,
-                access_interference: crate::scene::AccessInterference::Orthogonal,
-                objective: crate::scene::ObjectiveForm::Min,
-            },
-            &mut Xoshiro256PlusPlus::seed_from_u64(1),
+        scene_with(
+            crate::scene::AccessInterference::Orthogonal,
+            towers_xy_m,
+            uav_tx_power_dbm,
         )
     }
 
