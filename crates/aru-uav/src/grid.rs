@@ -2182,7 +2182,7 @@ pub(crate) mod tests {
         for (towers, tx) in [
             (vec![[0.0, 400.0]], 17.0),
             (vec![[0.0, 400.0], [400.0, 0.0], [200.0, 200.0]], 0.0),
-            (vec![[0.0, 400.0]], 17.0),
+            (vec![[0.0, 400.0]], 40.0),
         ] {
             let sc = orthogonal_scene(towers, tx);
             for (nx, levels) in [(10, 1), (5, 3), (7, 1)] {
