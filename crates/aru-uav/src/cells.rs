@@ -242,7 +242,9 @@ pub(crate) struct TabulatedCell {
     pub(crate) first_table: u32,
 }
 
-/// The metric at a drawn position, with a fast path for `access-pl`: when every position a
+/// The metric at a drawn position, with a fast path for `access-pl` (and, with orthogonal access
+/// and the probabilistic LoS, for `e2e-rate`: the same access loss, the fronthaul loss from
+/// [`CellMetric::fronthaul_tables`], the rate from [`aru_radio::RateTable`]): when every position a
 /// cell can draw lies in one sub-region (checked at the extreme draws, `u = 0` and
 /// `u = U_MAX`, as the position is monotone in the draw and the sub-region lookup monotone in
 /// the position), that sub-region's access path loss is evaluated directly, skipping the
@@ -256,7 +258,8 @@ pub(crate) struct TabulatedCell {
 #[derive(Debug, Clone)]
 pub(crate) struct CellMetric {
     pub(crate) metric: Metric,
-    /// Per cell (`iy * nx + ix`): the sub-region, or `NO_SUBREGION`; empty unless `access-pl`.
+    /// Per cell (`iy * nx + ix`): the sub-region, or `NO_SUBREGION`; empty unless `access-pl`
+    /// or the `e2e-rate` fast path (orthogonal access, probabilistic LoS).
     pub(crate) subregion: std::sync::Arc<[usize]>,
     /// Per cell, when tables are on: the tabulated path (`first_table` `NO_TABLE` if none).
     pub(crate) tabulated: std::sync::Arc<[TabulatedCell]>,
