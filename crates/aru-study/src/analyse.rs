@@ -720,27 +720,23 @@ impl Study {
         let scene = limited.setup.world.scene();
         let altitude_m = limited.setup.world.centre_m(0)[2];
         let res_m = (scene.layout.x_m.min(scene.layout.y_m) / 80.0).max(1.0);
-        let sinr = sample(scene, Metric::Sinr, altitude_m, res_m);
-        let fronthaul = sample(scene, Metric::FronthaulRate, altitude_m, res_m);
-        let margin: Vec<f64> = sinr
-            .values
-            .iter()
-            .zip(&fronthaul.values)
-            .map(|(&s, &f)| f - aru_radio::shannon_rate_bps_hz(aru_radio::db_to_linear(s)))
-            .collect();
-        let share = |scene: &aru_uav::scene::Scene| {
-            let free_sinr = sample(scene, Metric::Sinr, altitude_m, res_m);
-            let free_fh = sample(scene, Metric::FronthaulRate, altitude_m, res_m);
-            let n = free_sinr
+        // The fronthaul rate minus the access rate at every map point (below 0: it binds).
+        let margin_of = |scene: &aru_uav::scene::Scene| {
+            let sinr = sample(scene, Metric::Sinr, altitude_m, res_m);
+            let fronthaul = sample(scene, Metric::FronthaulRate, altitude_m, res_m);
+            let m: Vec<f64> = sinr
                 .values
                 .iter()
-                .zip(&free_fh.values)
-                .filter(|&(&s, &f)| f < aru_radio::shannon_rate_bps_hz(aru_radio::db_to_linear(s)))
-                .count();
-            n as f64 / free_sinr.values.len().max(1) as f64
+                .zip(&fronthaul.values)
+                .map(|(&s, &f)| f - aru_radio::shannon_rate_bps_hz(aru_radio::db_to_linear(s)))
+                .collect();
+            (sinr.xs, sinr.ys, m)
         };
-        let binding_fraction =
-            margin.iter().filter(|&&m| m < 0.0).count() as f64 / margin.len().max(1) as f64;
+        let binding =
+            |m: &[f64]| m.iter().filter(|&&x| x < 0.0).count() as f64 / m.len().max(1) as f64;
+        let (xs, ys, margin) = margin_of(scene);
+        let binding_fraction = binding(&margin);
+        let free_binding_fraction = binding(&margin_of(free.setup.world.scene()).2);
         let towers = &scene.layout.towers_m;
         let path_stats = |t: &Trajectory| {
             let pts = &t.points_m[1..];
@@ -779,7 +775,7 @@ impl Study {
                 altitude_m,
                 map_points: margin.len(),
                 binding_fraction,
-                free_binding_fraction: share(free.setup.world.scene()),
+                free_binding_fraction,
                 cells_differing: differing,
                 mean_tower_distance_m: (d_opt, d_unc),
                 binding_cells: (b_opt, b_unc),
@@ -788,8 +784,8 @@ impl Study {
             },
             RelayMap {
                 margin: aru_experiment::map::Sampled {
-                    xs: sinr.xs,
-                    ys: sinr.ys,
+                    xs,
+                    ys,
                     values: margin,
                 },
                 optimal: t_opt,
