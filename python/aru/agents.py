@@ -63,7 +63,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
         "target_update_interval": 1_000,
         "exploration_fraction": 0.3,
         "exploration_final_eps": 0.02,
+        "n_steps": 1,
         "net_arch": [64, 64],
+        "normalize_reward": False,
     },
     "ppo": {
         "n_envs": 8,
@@ -73,27 +75,40 @@ SETTINGS: dict[str, dict[str, Any]] = {
         "n_epochs": 10,
         "gamma": 0.99,
         "ent_coef": 0.01,
+        "gae_lambda": 0.95,
         "net_arch": [64, 64],
+        "normalize_reward": False,
     },
 }
 SETTINGS["maskable-ppo"] = dict(SETTINGS["ppo"])
 
 #: The stated tuning search of ``--tune``: for each agent, the changes to :data:`SETTINGS`
-#: tried (the first, no change, is the default), each trained once on the tuning task
-#: (``--tune-task``, default the first task) with seed 0 and the task's budget; the setting
-#: with the best exact normalised score is then used for every task and seed. DQN: one factor
-#: at a time from the default (learning rate, exploration fraction, target update interval;
-#: ``train_freq=1`` is fixed, it is what made DQN land at all). PPO: the learning rate.
+#: tried (the first, no change, is the default), each trained on the tuning task
+#: (``--tune-task``, default the first task) with the seeds ``--tune-seeds`` (default 0) and
+#: the task's budget; the best (:func:`_tune`: the most seeds landing every flight, then the
+#: median normalised score) is then used for every task and seed. One factor at a time from
+#: the default, and for PPO the two that made seed 2 of grid20-v0 land, together:
+#:
+#: * DQN: a lower learning rate (the earlier search's choice), 10-step returns (``n_steps``:
+#:   the landing's value reaches the start 10 times faster), SB3's running reward scale.
+#:   ``train_freq=1`` is fixed: it is what made DQN land at all.
+#: * PPO and MaskablePPO: the learning rate, the reward scale, a wider network (128-128).
 TUNE_GRID: dict[str, list[dict[str, Any]]] = {
     "dqn": [
         {},
         {"learning_rate": 3e-4},
-        {"exploration_fraction": 0.6},
-        {"target_update_interval": 250},
+        {"n_steps": 10},
+        {"normalize_reward": True},
     ],
-    "ppo": [{}, {"learning_rate": 1e-3}],
-    "maskable-ppo": [{}, {"learning_rate": 1e-3}],
+    "ppo": [
+        {},
+        {"learning_rate": 1e-3},
+        {"normalize_reward": True},
+        {"net_arch": [128, 128]},
+        {"normalize_reward": True, "net_arch": [128, 128]},
+    ],
 }
+TUNE_GRID["maskable-ppo"] = list(TUNE_GRID["ppo"])
 
 AGENTS = ("random", "q-learning", "dqn", "ppo", "maskable-ppo")
 
@@ -168,10 +183,15 @@ def run_one(
         curve.append([steps, wall, bench.expected_return(task.make("index"), policy)])
         env = task.make("index")
     elif agent in ("dqn", "ppo", "maskable-ppo"):
-        policy, steps, wall, curve = _deep(task, agent, seed, budget, curve_points, settings)
+        policy, steps, wall, curve, sampled = _deep(task, agent, seed, budget, curve_points, settings)
     else:
         raise ValueError(f"agent = {agent!r} is not one of: {', '.join(AGENTS)}")
     out = bench.evaluate(env, policy, flights=flights, seed=seed)
+    if agent in ("ppo", "maskable-ppo") and sampled is not None:
+        # PPO's objective is the return of its sampling policy: measured exactly beside the
+        # greedy one (the table's), with its own flights.
+        s = bench.evaluate(env, sampled, flights=flights, seed=seed)
+        out["sampled"] = {k: s[k] for k in ("expected_return", "gap", "normalised_score", "landing_rate")}
     out.update({"task": task.id, "agent": agent, "seed": seed, "budget_steps": budget,
                 "steps_used": steps, "wall_s": wall, "curve": curve})
     return out
@@ -184,7 +204,7 @@ def _deep(
     budget: int,
     curve_points: int,
     settings: dict[str, Any] | None,
-) -> tuple[Any, int, float, list[list[float]]]:
+) -> tuple[Any, int, float, list[list[float]], np.ndarray | None]:
     import torch
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -197,6 +217,15 @@ def _deep(
     n_envs = s.pop("n_envs")
     net = s.pop("net_arch")
     venv = task.make_sb3(n_envs, seed)
+    if agent == "dqn" and s.get("n_steps") == 1:
+        # One-step targets: SB3's default, and the only kind before SB3 2.7 (the floor is 2.6).
+        s.pop("n_steps")
+    if s.pop("normalize_reward", False):
+        # SB3's running scale of the discounted return (rewards only; the observations are
+        # aru's features, already in [0, 1] or [-1, 1]).
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=s["gamma"])
     env = task.make()
     every = max(1, budget // max(1, curve_points))
     curve: list[list[float]] = []
@@ -226,6 +255,7 @@ def _deep(
         model = MaskablePPO("MlpPolicy", venv, **s, **kw)
     model.learn(total_timesteps=budget, callback=Curve())
     wall = time.perf_counter() - t0
+    sampled = _sampled_table(model, env, agent) if agent != "dqn" else None
     if agent == "maskable-ppo":
         masks = env.legal_actions().astype(bool)
         if env.observation.endswith("-time"):
@@ -234,8 +264,28 @@ def _deep(
         def policy(obs: Any) -> Any:
             return model.predict(obs, deterministic=True, action_masks=masks)[0]
 
-        return bench.policy_table(env, policy)[1], int(model.num_timesteps), wall, curve
-    return bench.policy_table(env, _greedy(model))[1], int(model.num_timesteps), wall, curve
+        return bench.policy_table(env, policy)[1], int(model.num_timesteps), wall, curve, sampled
+    return bench.policy_table(env, _greedy(model))[1], int(model.num_timesteps), wall, curve, sampled
+
+
+def _sampled_table(model: Any, env: Any, agent: str) -> np.ndarray | None:
+    """The policy PPO optimises and samples from while it trains: its action probabilities in
+    every state, ``(S, A)`` (masked for MaskablePPO), or ``None`` for the time-aware
+    observations (the protocol has no stochastic time-dependent policies)."""
+    import torch
+
+    u = env.unwrapped
+    if u.observation.endswith("-time"):
+        return None
+    obs, _ = bench._observations(u)
+    with torch.no_grad():
+        t = torch.as_tensor(np.asarray(obs))
+        if agent == "maskable-ppo":
+            d = model.policy.get_distribution(t, action_masks=u.legal_actions().astype(bool))
+        else:
+            d = model.policy.get_distribution(t)
+        p = d.distribution.probs.numpy().astype(np.float64)
+    return p / p.sum(axis=1, keepdims=True)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -252,31 +302,43 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tune", nargs="?", const="all", default="",
                    help="the stated search first (aru.agents.TUNE_GRID), for every deep agent or a comma-separated list")
     p.add_argument("--tune-task", default="", help="the task the search trains on (default: the first task)")
+    p.add_argument("--tune-seeds", default="0", help="comma-separated seeds each setting of the search trains on")
     p.add_argument("--out", default="", help="directory for results.json and results.md")
 
 
-def _tune(task: bench.Task, agent: str, budget: int, flights: int) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """The best of :data:`TUNE_GRID`'s settings for ``agent`` (seed 0 on ``task``) and every
-    trial's run (each with its ``change``)."""
-    best, best_score = SETTINGS[agent], -np.inf
+def _tune(task: bench.Task, agent: str, budget: int, flights: int,
+          seeds: list[int] | None = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The best of :data:`TUNE_GRID`'s settings for ``agent`` on ``task``, each trained on
+    ``seeds`` (default seed 0), and every trial's run (each with its ``change``). Best: the
+    most seeds whose greedy policy lands every flight, then the highest median normalised
+    score (a setting that lands on every seed beats one that is closer on some and never
+    lands on others); ties keep the earlier setting."""
+    seeds = seeds or [0]
+    best, best_score = SETTINGS[agent], (-1, -np.inf)
     trials: list[dict[str, Any]] = []
     for change in TUNE_GRID[agent]:
         s = {**SETTINGS[agent], **change}
-        r = run_one(task, agent, 0, budget, flights=flights, curve_points=5, settings=s)
-        r["change"] = change
-        trials.append(r)
-        print(f"tune {agent} on {task.id} {change or 'default'}: normalised score {r['normalised_score']:.4f}, "
-              f"landed {r.get('landing_rate', float('nan')):.0%}, {r['wall_s']:.1f} s", flush=True)
-        if r["normalised_score"] > best_score:
-            best, best_score = s, r["normalised_score"]
+        rs = []
+        for seed in seeds:
+            r = run_one(task, agent, seed, budget, flights=flights, curve_points=5, settings=s)
+            r["change"] = change
+            trials.append(r)
+            rs.append(r)
+            print(f"tune {agent} on {task.id} {change or 'default'} seed {seed}: normalised score "
+                  f"{r['normalised_score']:.4f}, landed {r.get('landing_rate', float('nan')):.0%}, "
+                  f"{r['wall_s']:.1f} s", flush=True)
+        score = (sum(1 for r in rs if r.get("landing_rate") == 1.0),
+                 float(np.median([r["normalised_score"] for r in rs])))
+        if score > best_score:
+            best, best_score = s, score
     return best, trials
 
 
 def table(runs: list[dict[str, Any]]) -> str:
     """The results as a Markdown table, one row per task and agent over seeds."""
     lines = [
-        "| task | agent | seeds | env steps (budget) | normalised score: median, IQM [95% bootstrap] | gap: median (IQM) | landing rate | wall s (mean) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| task | agent | seeds | env steps (budget) | normalised score: median, IQM [95% bootstrap] | gap: median (IQM) | landing rate | seeds landing every flight | sampled policy: normalised median, landing rate | wall s (mean) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys = sorted({(r["task"], r["agent"]) for r in runs}, key=lambda k: (k[0], bench_order(k[1])))
     for t, a in keys:
@@ -285,10 +347,15 @@ def table(runs: list[dict[str, Any]]) -> str:
         gap = bench.summarise([r["gap"] for r in rs])
         land = np.mean([r.get("landing_rate", np.nan) for r in rs])
         steps = int(np.mean([r["steps_used"] for r in rs]))
+        every = sum(1 for r in rs if r.get("landing_rate") == 1.0)
+        ss = [r["sampled"] for r in rs if "sampled" in r]
+        sampled = (f"{np.median([x['normalised_score'] for x in ss]):.4f}, "
+                   f"{np.mean([x['landing_rate'] for x in ss]):.0%}") if ss else "-"
         lines.append(
             f"| {t} | {a} | {len(rs)} | {steps:,} ({rs[0]['budget_steps']:,}) | "
             f"{sc['median']:.4f}, {sc['iqm']:.4f} [{sc['iqm_low']:.4f}, {sc['iqm_high']:.4f}] | "
-            f"{gap['median']:.4f} ({gap['iqm']:.4f}) | {land:.0%} | {np.mean([r['wall_s'] for r in rs]):.1f} |"
+            f"{gap['median']:.4f} ({gap['iqm']:.4f}) | {land:.0%} | {every}/{len(rs)} | {sampled} | "
+            f"{np.mean([r['wall_s'] for r in rs]):.1f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -386,6 +453,7 @@ def run_compare(args: argparse.Namespace) -> int:
         if a not in TUNE_GRID:
             raise SystemExit(f"error: --tune agent {a!r} is not one of: {', '.join(TUNE_GRID)}")
     seeds = [int(x) for x in args.seed_list.split(",") if x] if args.seed_list else list(range(args.seeds))
+    tune_seeds = [int(x) for x in args.tune_seeds.split(",") if x] or [0]
     out = Path(args.out) if args.out else None
     if out:
         out.mkdir(parents=True, exist_ok=True)
@@ -404,7 +472,7 @@ def run_compare(args: argparse.Namespace) -> int:
         tt = bench.task(args.tune_task) if args.tune_task else tasks[0]
         tbudget = args.budget or max(1, int(tt.budget_steps * args.budget_scale))
         for a in tune:
-            tuned[a], ts = _tune(tt, a, tbudget, args.flights)
+            tuned[a], ts = _tune(tt, a, tbudget, args.flights, tune_seeds)
             trials.extend(ts)
             if out:
                 write_outputs(out, runs, tuned, trials)
@@ -423,9 +491,11 @@ def run_compare(args: argparse.Namespace) -> int:
                     r = run_one(t, a, seed, budget, flights=args.flights,
                                 curve_points=args.curve_points, settings=tuned.get(a))
                 runs.append(r)
+                sampled = (f" (sampled policy: gap {r['sampled']['gap']:.4f}, landed "
+                           f"{r['sampled']['landing_rate']:.0%})") if "sampled" in r else ""
                 print(f"{t.id} {a} seed {seed}: gap {r['gap']:.4f}, normalised {r['normalised_score']:.4f}, "
-                      f"landed {r.get('landing_rate', float('nan')):.0%}, {r['steps_used']} steps, {r['wall_s']:.1f} s",
-                      flush=True)
+                      f"landed {r.get('landing_rate', float('nan')):.0%}{sampled}, {r['steps_used']} steps, "
+                      f"{r['wall_s']:.1f} s", flush=True)
                 if out:
                     write_outputs(out, runs, tuned, trials)
     print()

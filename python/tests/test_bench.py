@@ -141,6 +141,10 @@ def test_compare_smoke_at_a_tiny_budget(tmp_path, capsys):
         assert np.isfinite(r["gap"]) and r["gap"] >= -1e-9
         if r["agent"] in ("dqn", "q-learning"):
             assert r["steps_used"] <= 600
+    # PPO's sampling policy is measured beside its greedy one; the others have none.
+    (m,) = [r for r in runs if r["agent"] == "maskable-ppo"]
+    assert m["sampled"]["gap"] >= -1e-9 and 0.0 <= m["sampled"]["landing_rate"] <= 1.0
+    assert all("sampled" not in r for r in runs if r["agent"] != "maskable-ppo")
     assert "| grid10-v0 | dqn |" in (tmp_path / "results.md").read_text()
     svg = (tmp_path / "grid10-v0-steps.svg").read_text()
     assert svg.startswith("<svg") and svg.count("<polyline") == 3  # q-learning, dqn, maskable-ppo
@@ -171,3 +175,59 @@ def test_tune_settings_seed_list_and_merge(tmp_path, capsys):
     merged = json.loads((m / "results.json").read_text())["runs"]
     assert len(merged) == 3
     assert "| grid10-v0 | q-learning | 2 |" in (m / "results.md").read_text()
+
+
+@pytest.mark.sb3
+def test_the_sampled_policy_is_the_network_s_and_its_exact_return_is_what_it_flies(tmp_path):
+    # The (S, A) table of PPO's action probabilities is the policy the network samples: its
+    # argmax is the network's deterministic action in every state, and its exact expected
+    # return agrees with 4,000 flights drawn from it (within 4 standard errors).
+    import torch
+    from sb3_contrib import MaskablePPO
+
+    from aru import agents
+
+    torch.set_num_threads(1)
+    t = bench.task("mission-v0")
+    env = t.make()
+    model = MaskablePPO("MlpPolicy", t.make_sb3(2, 0), n_steps=64, batch_size=64, seed=0, device="cpu")
+    model.learn(total_timesteps=128)
+    p = agents._sampled_table(model, env, "maskable-ppo")
+    legal = env.unwrapped.legal_actions().astype(bool)
+    assert p.shape == legal.shape and np.allclose(p.sum(axis=1), 1.0)
+    assert (p[~legal] == 0.0).all()  # masked moves are never drawn
+    obs, _ = bench._observations(env.unwrapped)
+    greedy = model.predict(obs, deterministic=True, action_masks=legal)[0]
+    assert (p.argmax(axis=1) == greedy).all()
+    exact = bench.expected_return(env, p)
+    flown = bench.fly(env, p, flights=4000, seed=3)["returns"]
+    se = flown.std(ddof=1) / np.sqrt(len(flown))
+    assert abs(flown.mean() - exact) < 4 * se, (flown.mean(), exact, se)
+
+
+def test_the_search_prefers_landing_on_every_seed_then_the_median_score(monkeypatch):
+    # The stated search's choice, without training: runs made up per (change, seed).
+    from aru import agents
+
+    grid = [{}, {"learning_rate": 1e-3}, {"n_epochs": 5}]
+    made = {  # change index -> per seed (landing rate, normalised score)
+        0: [(1.0, 0.999), (0.0, 0.3), (1.0, 0.998)],  # closest where it lands, but not on seed 1
+        1: [(1.0, 0.990), (1.0, 0.991), (1.0, 0.992)],  # lands on all three
+        2: [(1.0, 0.995), (1.0, 0.996), (1.0, 0.990)],  # lands on all three, higher median
+    }
+
+    def fake_run_one(task, agent, seed, budget, *, flights, curve_points, settings):
+        k = next(i for i, c in enumerate(grid) if {**agents.SETTINGS["ppo"], **c} == settings)
+        land, score = made[k][seed]
+        return {"task": task.id, "agent": agent, "seed": seed, "budget_steps": budget,
+                "landing_rate": land, "normalised_score": score, "wall_s": 0.0}
+
+    monkeypatch.setattr(agents, "run_one", fake_run_one)
+    monkeypatch.setitem(agents.TUNE_GRID, "ppo", grid)
+    best, trials = agents._tune(bench.task("grid10-v0"), "ppo", 100, 0, [0, 1, 2])
+    assert best == {**agents.SETTINGS["ppo"], **grid[2]}
+    assert [(t["change"], t["seed"]) for t in trials] == [(c, s) for c in grid for s in (0, 1, 2)]
+    # With seed 1 alone, only the later two land: the first of them with the higher score.
+    made[1][1] = (1.0, 0.999)
+    best, _ = agents._tune(bench.task("grid10-v0"), "ppo", 100, 0, [1])
+    assert best == {**agents.SETTINGS["ppo"], **grid[1]}

@@ -835,8 +835,18 @@ impl GridWorld {
     /// episodes of many copies in turn (the Python vector env's shared world). Under the
     /// `paper` rule the cells visited are the world's own, not the resumed episode's.
     pub fn resume_at(&mut self, state: usize, steps: usize) {
-        let s = state % self.visited.len();
-        let (ix, iy, l) = self.cell_of(s);
+        let n = self.visited.len();
+        let s = if state < n { state } else { state % n };
+        // `cell_of` with one division on a 2-D grid (this runs at every step of every copy
+        // of the vector env, where `cell_of`'s five divisions were a tenth of the step).
+        let nx = self.grid.nx;
+        let (l, r) = if self.levels == 1 {
+            (0, s)
+        } else {
+            let per_level = nx * self.grid.ny;
+            (s / per_level, s % per_level)
+        };
+        let (ix, iy) = (r % nx, r / nx);
         self.state = s;
         (self.ix, self.iy, self.level) = (ix, iy, l);
         self.steps = steps;
@@ -2070,6 +2080,26 @@ pub(crate) mod tests {
             p.altitude_levels_m = vec![100.0, 150.0, 200.0, 250.0, 300.0];
         });
         assert!(big[0].contains("5000000 states"), "{big:?}");
+    }
+
+    #[test]
+    fn resume_at_puts_the_world_in_the_cell_of_the_state() {
+        // 2-D and 3-D, every state and one beyond the count (taken modulo it).
+        for levels in [vec![], vec![100.0, 150.0, 200.0]] {
+            let p = GridParams {
+                altitude_levels_m: levels,
+                ..crate::test_support::grid_params()
+            };
+            let spec = crate::test_support::grid_spec_of(&p, 120.0);
+            let mut w = GridWorld::new(&scene(), &spec).unwrap();
+            let n = w.num_states();
+            for state in (0..n).chain([n + 7]) {
+                w.resume_at(state, 3);
+                let s = state % n;
+                assert_eq!((w.state, w.steps), (s, 3));
+                assert_eq!((w.ix, w.iy, w.level), w.cell_of(s), "state {state}");
+            }
+        }
     }
 
     #[test]
