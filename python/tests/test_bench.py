@@ -231,3 +231,34 @@ def test_the_search_prefers_landing_on_every_seed_then_the_median_score(monkeypa
     made[1][1] = (1.0, 0.999)
     best, _ = agents._tune(bench.task("grid10-v0"), "ppo", 100, 0, [1])
     assert best == {**agents.SETTINGS["ppo"], **grid[1]}
+
+
+@pytest.mark.parametrize("task_id", ["grid20-v0", "grid40-v0"])
+def test_the_agents_discount_does_not_change_the_grid_tasks_optimum(task_id):
+    # The deep agents learn with gamma = 0.99 and are judged on the undiscounted optimum. On
+    # the grid tasks the two agree: the optimal policy of the discounted problem (value
+    # iteration here, on the known model) flown undiscounted attains aru's optimum exactly,
+    # so a gap is the agent's, not its discount's. (A short horizon does change it: 0.9.)
+    env = bench.task(task_id).make().unwrapped
+    km = env.known_model()
+    s, a, s2, p, r = (np.asarray(km[k]) for k in ("state", "action", "next_state", "prob", "reward"))
+    n, na = km["num_states"], km["num_actions"]
+    goal = np.zeros(n, dtype=bool)
+    goal[np.asarray(km["terminal"])] = True
+    legal = np.zeros((n, na), dtype=bool)
+    legal[s, a] = True
+    best = env.optimum()["value"]
+
+    def discounted_optimal(gamma):
+        v = np.zeros(n)
+        while True:
+            q = np.zeros((n, na))
+            np.add.at(q, (s, a), p * (r + gamma * np.where(goal[s2], 0.0, v[s2])))
+            q[~legal] = -np.inf
+            v2 = np.where(goal, 0.0, q.max(axis=1))
+            if np.abs(v2 - v).max() < 1e-12:
+                return q.argmax(axis=1)
+            v = v2
+
+    assert env.policy_expected_return(discounted_optimal(0.99)) == pytest.approx(best, abs=1e-9)
+    assert env.policy_expected_return(discounted_optimal(0.9)) < best - 100.0

@@ -84,6 +84,9 @@ pub struct Model {
     pub features: Features,
     /// Every action's bit.
     pub full_mask: u64,
+    /// The legal actions of every state of `world` (its bit set), looked up at every step
+    /// of every copy that shares it.
+    legal: Vec<u64>,
     /// Whether some state has an action that is not legal (the mission with
     /// `mission.invalid_moves = "masked"`).
     pub masks_actions: bool,
@@ -180,12 +183,14 @@ impl Model {
         }
         let na = world.num_actions();
         let full_mask = if na >= 64 { u64::MAX } else { (1u64 << na) - 1 };
-        let masks_actions = (0..n).any(|s| world.legal_actions(s) & full_mask != full_mask);
+        let legal: Vec<u64> = (0..n).map(|s| world.legal_actions(s) & full_mask).collect();
+        let masks_actions = legal.iter().any(|&m| m != full_mask);
         Ok(Model {
             kind,
             centres_m,
             features,
             full_mask,
+            legal,
             masks_actions,
             speed_mps: valid.spec().uav.speed_mps,
             power: valid.power_model(),
@@ -299,6 +304,11 @@ impl Model {
     /// The legal actions of `state` as a bit set (bit `a`: action `a` is legal).
     #[inline]
     pub fn legal_mask(&self, world: &World, state: usize) -> u64 {
+        if std::ptr::eq(world, &self.world) {
+            if let Some(&m) = self.legal.get(state) {
+                return m;
+            }
+        }
         world.legal_actions(state) & self.full_mask
     }
 
