@@ -13,7 +13,8 @@ measured with :mod:`aru.bench`'s exact protocol.
 
 Each run records the exact expected return of its greedy policy at a few points of training
 (the learning curve, in env steps and wall-clock seconds) and at the end, the landing rate and
-flown returns of ``--flights`` flights. Everything is seeded: SB3 with ``seed``, the env copies
+flown returns of ``--flights`` flights; a PPO or MaskablePPO run also the same numbers of the
+policy it samples from (``"sampled"``: the network's action probabilities in every state). Everything is seeded: SB3 with ``seed``, the env copies
 with ``seed + i``, aru's learner with ``rl.seed = seed``.
 """
 
@@ -30,7 +31,7 @@ import numpy as np
 from . import bench
 from ._aru import train
 
-__all__ = ["SETTINGS", "TUNE_GRID", "TABULAR", "AGENTS", "run_one", "run_compare", "add_arguments"]
+__all__ = ["SETTINGS", "TUNE_GRID", "CHOSEN", "chosen_settings", "TABULAR", "AGENTS", "run_one", "run_compare", "add_arguments"]
 
 #: aru's tuned tabular settings (configs/tuned.toml's [rl]).
 TABULAR = {
@@ -48,8 +49,10 @@ TABULAR = {
 #: The deep agents' settings. DQN: 4 copies and one gradient step per vector step
 #: (``train_freq=1``: one per 4 transitions; the old example's ``train_freq=4`` with 8 copies
 #: was one per 32, which never landed, issue 25), a target update every 1,000 steps,
-#: exploration over the first 30% of the budget. PPO: 8 copies, 256 steps each per update,
-#: entropy 0.01. The tuning search (``--tune``) is :data:`TUNE_GRID`.
+#: exploration over the first 30% of the budget, one-step targets. PPO: 8 copies, 256 steps
+#: each per update, entropy 0.01. ``normalize_reward``: SB3's ``VecNormalize`` scales the
+#: rewards (not the observations) by a running deviation of the discounted return. The
+#: tuning search (``--tune``) is :data:`TUNE_GRID`.
 SETTINGS: dict[str, dict[str, Any]] = {
     "dqn": {
         "n_envs": 4,
@@ -109,6 +112,23 @@ TUNE_GRID: dict[str, list[dict[str, Any]]] = {
     ],
 }
 TUNE_GRID["maskable-ppo"] = list(TUNE_GRID["ppo"])
+
+#: The changes to :data:`SETTINGS` the stated search chose (docs/benchmark.md, fourth run:
+#: ``--tune`` on grid20-v0 with seeds 0-5, every change of :data:`TUNE_GRID`). The agents
+#: run with these unless ``--tune`` searches again or ``--set`` changes them. SB3's reward
+#: scale is what made DQN and PPO land on every seed; MaskablePPO takes PPO's (on the grid
+#: tasks every action is legal and it is PPO; its own search was not run).
+CHOSEN: dict[str, dict[str, Any]] = {
+    "dqn": {"normalize_reward": True},
+    "ppo": {"normalize_reward": True},
+    "maskable-ppo": {"normalize_reward": True},
+}
+
+
+def chosen_settings(agent: str) -> dict[str, Any]:
+    """:data:`SETTINGS` of ``agent`` with the search's :data:`CHOSEN` changes."""
+    return {**SETTINGS[agent], **CHOSEN.get(agent, {})}
+
 
 AGENTS = ("random", "q-learning", "dqn", "ppo", "maskable-ppo")
 
@@ -213,7 +233,7 @@ def _deep(
     # PyTorch's default of one per core (measured), and runs are reproducible.
     torch.set_num_threads(1)
 
-    s = dict(SETTINGS[agent] if settings is None else settings)
+    s = dict(chosen_settings(agent) if settings is None else settings)
     n_envs = s.pop("n_envs")
     net = s.pop("net_arch")
     venv = task.make_sb3(n_envs, seed)
@@ -457,14 +477,15 @@ def run_compare(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     if out:
         out.mkdir(parents=True, exist_ok=True)
-    tuned: dict[str, Any] = {}
+    # Without --tune or --set, an agent runs with the recorded search's choice.
+    tuned: dict[str, Any] = {a: chosen_settings(a) for a in agents if a in SETTINGS}
     for item in args.set:
         key, _, value = item.partition("=")
         a, _, k = key.partition(".")
         if a not in SETTINGS or k not in SETTINGS[a] or not value:
             raise SystemExit(f"error: --set {item!r}: expected AGENT.KEY=VALUE with AGENT.KEY one of "
                              f"{', '.join(f'{x}.{y}' for x in SETTINGS for y in SETTINGS[x])}")
-        tuned[a] = {**tuned.get(a, SETTINGS[a]), k: json.loads(value)}
+        tuned[a] = {**tuned.get(a, chosen_settings(a)), k: json.loads(value)}
     trials: list[dict[str, Any]] = []
     runs: list[dict[str, Any]] = []
     # The search first, on its task, with that task's budget.

@@ -135,8 +135,14 @@ def test_compare_smoke_at_a_tiny_budget(tmp_path, capsys):
         "--out", str(tmp_path),
     ])
     assert rc == 0
-    runs = json.loads((tmp_path / "results.json").read_text())["runs"]
+    saved = json.loads((tmp_path / "results.json").read_text())
+    runs = saved["runs"]
     assert {r["agent"] for r in runs} == {"random", "q-learning", "dqn", "maskable-ppo"}
+    # Without --tune the deep agents run with the recorded search's choice.
+    from aru import agents
+
+    for a in ("dqn", "maskable-ppo"):
+        assert saved["tuned"][a] == {**agents.SETTINGS[a], **agents.CHOSEN[a]}
     for r in runs:
         assert np.isfinite(r["gap"]) and r["gap"] >= -1e-9
         if r["agent"] in ("dqn", "q-learning"):
