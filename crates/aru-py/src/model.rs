@@ -304,10 +304,10 @@ impl Model {
     /// The legal actions of `state` as a bit set (bit `a`: action `a` is legal).
     #[inline]
     pub fn legal_mask(&self, world: &World, state: usize) -> u64 {
-        if std::ptr::eq(world, &self.world) {
-            if let Some(&m) = self.legal.get(state) {
-                return m;
-            }
+        if std::ptr::eq(world, &self.world)
+            && let Some(&m) = self.legal.get(state)
+        {
+            return m;
         }
         world.legal_actions(state) & self.full_mask
     }
