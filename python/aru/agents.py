@@ -114,10 +114,10 @@ TUNE_GRID: dict[str, list[dict[str, Any]]] = {
 TUNE_GRID["maskable-ppo"] = list(TUNE_GRID["ppo"])
 
 #: The changes to :data:`SETTINGS` the stated search chose (docs/benchmark.md, fourth run:
-#: ``--tune`` on grid20-v0 with seeds 0-5, every change of :data:`TUNE_GRID`). The agents
+#: ``--tune`` on grid20-v0 over seeds 0-2, extended to 0-5 for PPO). The agents
 #: run with these unless ``--tune`` searches again or ``--set`` changes them. SB3's reward
-#: scale is what made DQN and PPO land on every seed; MaskablePPO takes PPO's (on the grid
-#: tasks every action is legal and it is PPO; its own search was not run).
+#: scale is what made DQN and PPO land on every seed; MaskablePPO's own search, on
+#: mission-v0 (seed 0), chose it too (no setting landed there).
 CHOSEN: dict[str, dict[str, Any]] = {
     "dqn": {"normalize_reward": True},
     "ppo": {"normalize_reward": True},
