@@ -462,6 +462,17 @@ def merge(out: Path, dirs: list[Path]) -> list[dict[str, Any]]:
     return runs
 
 
+def _seeds(flag: str, text: str) -> list[int]:
+    """A comma-separated list of seeds (integers >= 0), or a one-line error naming ``flag``."""
+    try:
+        seeds = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SystemExit(f"error: {flag} {text!r}: expected comma-separated integers >= 0, e.g. 0,1,2") from None
+    if any(x < 0 for x in seeds):
+        raise SystemExit(f"error: {flag} {text!r}: seeds must be >= 0")
+    return seeds
+
+
 def run_compare(args: argparse.Namespace) -> int:
     tasks = [bench.task(t) for t in args.tasks.split(",") if t]
     agents = [a for a in args.agents.split(",") if a]
@@ -472,8 +483,8 @@ def run_compare(args: argparse.Namespace) -> int:
     for a in tune:
         if a not in TUNE_GRID:
             raise SystemExit(f"error: --tune agent {a!r} is not one of: {', '.join(TUNE_GRID)}")
-    seeds = [int(x) for x in args.seed_list.split(",") if x] if args.seed_list else list(range(args.seeds))
-    tune_seeds = [int(x) for x in args.tune_seeds.split(",") if x] or [0]
+    seeds = _seeds("--seed-list", args.seed_list) if args.seed_list else list(range(args.seeds))
+    tune_seeds = _seeds("--tune-seeds", args.tune_seeds) or [0]
     out = Path(args.out) if args.out else None
     if out:
         out.mkdir(parents=True, exist_ok=True)

@@ -174,6 +174,10 @@ def test_tune_settings_seed_list_and_merge(tmp_path, capsys):
     rb = json.loads((b / "results.json").read_text())
     assert [r["seed"] for r in rb["runs"]] == [2, 5]
     assert rb["tuned"]["dqn"]["exploration_fraction"] == 0.6
+    with pytest.raises(SystemExit, match="--tune-seeds '0,x'"):
+        bench.main(["compare", "--agents", "dqn", "--tune", "dqn", "--tune-seeds", "0,x"])
+    with pytest.raises(SystemExit, match="--seed-list '-1'"):
+        bench.main(["compare", "--agents", "random", "--seed-list", "-1"])
     with pytest.raises(SystemExit, match="AGENT.KEY=VALUE"):
         bench.main(["compare", "--agents", "dqn", "--set", "dqn.no_such_key=1"])
     capsys.readouterr()

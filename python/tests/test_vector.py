@@ -157,18 +157,7 @@ def test_many_copies_are_stepped_in_chunks_on_threads_with_the_same_results():
     for i, e in singles.items():
         o, _ = e.reset(seed=7 + i)
         assert obs[i] == o
-    rng = np.random.default_rng(3)
-    for _ in range(60):
-        a = rng.integers(0, 4, size=n)
-        obs, r, te, tr, info = envs.step(a)
-        for i, e in singles.items():
-            if e._core.ended:
-                o, _ = e.reset()
-                assert obs[i] == o and r[i] == 0.0
-                continue
-            o, ri, tei, tri, inf = e.step(int(a[i]))
-            assert (obs[i], r[i], te[i], tr[i]) == (o, ri, tei, tri)
-            assert info["link_metric"][i] == inf["link_metric"]
+    _step_as_singles(envs, singles, n, seed=3, steps=60)
 
 
 @pytest.mark.parametrize("rule", ["markov", "paper"])
@@ -184,9 +173,17 @@ def test_shared_and_own_worlds_step_as_single_envs_through_resets(rule):
     singles = {i: aru.UavEnv(config=config) for i in picks}
     for i, e in singles.items():
         assert e.reset(seed=11 + i)[0] == obs[i]
-    rng = np.random.default_rng(5)
+    resets = _step_as_singles(envs, singles, n, seed=5, steps=40)
+    assert resets >= 10
+
+
+def _step_as_singles(envs, singles, n, *, seed, steps):
+    """Steps the vector env and the single envs of `singles` (copy index -> env) with the same
+    random actions, asserting equal outputs; a single env that ended is reset, as the vector
+    env's next step resets its copy. Returns the number of those resets."""
+    rng = np.random.default_rng(seed)
     resets = 0
-    for _ in range(40):
+    for _ in range(steps):
         a = rng.integers(0, 4, size=n)
         obs, r, te, tr, info = envs.step(a)
         for i, e in singles.items():
@@ -199,4 +196,4 @@ def test_shared_and_own_worlds_step_as_single_envs_through_resets(rule):
             assert (obs[i], r[i], te[i], tr[i]) == (o, ri, tei, tri)
             assert info["link_metric"][i] == inf["link_metric"]
             np.testing.assert_array_equal(info["position_m"][i], inf["position_m"])
-    assert resets >= 10
+    return resets

@@ -119,6 +119,39 @@ pub fn chart(
     .map_err(StudyError::figure(title))
 }
 
+/// The heat map of `s` over the area (x and y in metres) with `overlays`.
+pub(crate) fn heatmap_of<'a>(
+    title: &'a str,
+    s: &'a aru_experiment::map::Sampled,
+    overlays: Overlays,
+    colorbar_label: &'a str,
+) -> Heatmap<'a> {
+    Heatmap {
+        title,
+        x_label: "x (m)",
+        y_label: "y (m)",
+        colorbar_label,
+        xs: &s.xs,
+        ys: &s.ys,
+        values: &s.values,
+        overlays,
+    }
+}
+
+/// Marks A at the path's first point (when there is one) and B at `goal_m`.
+fn mark_a_b(overlays: &mut Overlays, start_m: Option<&[f64; 3]>, goal_m: [f64; 2]) {
+    if let Some(a) = start_m {
+        overlays.markers.push(Marker {
+            xy_m: [a[0], a[1]],
+            label: "A".into(),
+        });
+    }
+    overlays.markers.push(Marker {
+        xy_m: goal_m,
+        label: "B".into(),
+    });
+}
+
 /// A trajectory over the heat map of `metric` at `altitude_m`, with A and B marked.
 pub fn trajectory_map(
     scene: &Scene,
@@ -132,27 +165,9 @@ pub fn trajectory_map(
     let s = sample(scene, metric, altitude_m, res);
     let mut overlays = scene_overlays(scene);
     overlays.path_m = traj.points_m.iter().map(|p| [p[0], p[1]]).collect();
-    if let Some(a) = traj.points_m.first() {
-        overlays.markers.push(Marker {
-            xy_m: [a[0], a[1]],
-            label: "A".into(),
-        });
-    }
-    overlays.markers.push(Marker {
-        xy_m: goal_m,
-        label: "B".into(),
-    });
+    mark_a_b(&mut overlays, traj.points_m.first(), goal_m);
     aru_report::heatmap(
-        &Heatmap {
-            title,
-            x_label: "x (m)",
-            y_label: "y (m)",
-            colorbar_label: metric_label(metric),
-            xs: &s.xs,
-            ys: &s.ys,
-            values: &s.values,
-            overlays,
-        },
+        &heatmap_of(title, &s, overlays, metric_label(metric)),
         900,
         800,
     )
@@ -201,21 +216,8 @@ pub fn trajectory_figure(
         overlays.grid_y_m = world.cell_edges_m().1;
         overlays.towers_m.clear();
     }
-    aru_report::heatmap(
-        &Heatmap {
-            title,
-            x_label: "x (m)",
-            y_label: "y (m)",
-            colorbar_label: &label,
-            xs: &s.xs,
-            ys: &s.ys,
-            values: &s.values,
-            overlays,
-        },
-        900,
-        800,
-    )
-    .map_err(StudyError::figure(title))
+    aru_report::heatmap(&heatmap_of(title, &s, overlays, &label), 900, 800)
+        .map_err(StudyError::figure(title))
 }
 
 /// `aru map`'s figure: the metric over the area with the scene, the maximum and the
@@ -246,16 +248,12 @@ pub fn map_figure(
         m.summary.altitude_m
     );
     aru_report::heatmap(
-        &Heatmap {
-            title: &title,
-            x_label: "x (m)",
-            y_label: "y (m)",
-            colorbar_label: metric_label_for(m.metric, valid.spec().radio.objective),
-            xs: &s.xs,
-            ys: &s.ys,
-            values: &s.values,
+        &heatmap_of(
+            &title,
+            s,
             overlays,
-        },
+            metric_label_for(m.metric, valid.spec().radio.objective),
+        ),
         900,
         800,
     )
@@ -283,29 +281,18 @@ pub fn relay_figure(
             label: (*label).to_string(),
         });
     }
-    if let Some((_, t, _)) = paths.first()
-        && let Some(a) = t.points_m.first()
-    {
-        overlays.markers.push(Marker {
-            xy_m: [a[0], a[1]],
-            label: "A".into(),
-        });
-    }
-    overlays.markers.push(Marker {
-        xy_m: goal_m,
-        label: "B".into(),
-    });
+    mark_a_b(
+        &mut overlays,
+        paths.first().and_then(|(_, t, _)| t.points_m.first()),
+        goal_m,
+    );
     aru_report::heatmap(
-        &Heatmap {
+        &heatmap_of(
             title,
-            x_label: "x (m)",
-            y_label: "y (m)",
-            colorbar_label: "fronthaul - access rate (bit/s/Hz)",
-            xs: &margin.xs,
-            ys: &margin.ys,
-            values: &margin.values,
+            margin,
             overlays,
-        },
+            "fronthaul - access rate (bit/s/Hz)",
+        ),
         900,
         800,
     )

@@ -14,7 +14,7 @@ use aru_config::Builder;
 use aru_experiment::World;
 use aru_experiment::map::scenario_map;
 use aru_experiment::multi::{Learner, Reference, TeamStudy, small_team, study_team, team};
-use aru_report::{ColouredPath, Figure, Heatmap, Series};
+use aru_report::{ColouredPath, Figure, Series};
 use aru_uav::mission::Mission;
 use aru_uav::multi::{MultiMission, MultiParams};
 use serde::Serialize;
@@ -173,8 +173,12 @@ pub fn joint_trajectory_figure(
     cells: &[Vec<[usize; 2]>],
 ) -> Result<Figure, StudyError> {
     let (s, overlays, label) = joint_map(world, mission, altitude_m, cells);
-    aru_report::heatmap(&heatmap_of(title, &s, overlays, &label), 900, 800)
-        .map_err(StudyError::figure(title))
+    aru_report::heatmap(
+        &crate::figures::heatmap_of(title, &s, overlays, &label),
+        900,
+        800,
+    )
+    .map_err(StudyError::figure(title))
 }
 
 /// The same as pixels (Python's `render()`), `width_px x height_px`.
@@ -189,29 +193,11 @@ pub fn joint_trajectory_rgb(
     let altitude_m = mission.spec().altitude_m;
     let (s, overlays, label) = joint_map(world, mission, altitude_m, cells);
     aru_report::heatmap_rgb(
-        &heatmap_of(title, &s, overlays, &label),
+        &crate::figures::heatmap_of(title, &s, overlays, &label),
         width_px,
         height_px,
     )
     .map_err(StudyError::figure(title))
-}
-
-fn heatmap_of<'a>(
-    title: &'a str,
-    s: &'a aru_experiment::map::Sampled,
-    overlays: aru_report::Overlays,
-    label: &'a str,
-) -> Heatmap<'a> {
-    Heatmap {
-        title,
-        x_label: "x (m)",
-        y_label: "y (m)",
-        colorbar_label: label,
-        xs: &s.xs,
-        ys: &s.ys,
-        values: &s.values,
-        overlays,
-    }
 }
 
 fn joint_map(

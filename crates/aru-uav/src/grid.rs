@@ -2082,6 +2082,15 @@ pub(crate) mod tests {
         assert!(big[0].contains("5000000 states"), "{big:?}");
     }
 
+    /// The cells whose metric takes the per-cell fast path (inside one sub-region).
+    fn fast_cells(w: &GridWorld) -> usize {
+        w.cell_metric
+            .subregion
+            .iter()
+            .filter(|&&s| s != NO_SUBREGION)
+            .count()
+    }
+
     #[test]
     fn resume_at_puts_the_world_in_the_cell_of_the_state() {
         // 2-D and 3-D, every state and one beyond the count (taken modulo it).
@@ -2152,12 +2161,7 @@ pub(crate) mod tests {
                 sp.altitudes_m = [150.0, 60.0, 290.0][..levels].to_vec();
                 sp.path_loss_table = table;
                 let mut w = GridWorld::new(&sc, &sp).unwrap();
-                let fast = w
-                    .cell_metric
-                    .subregion
-                    .iter()
-                    .filter(|&&s| s != NO_SUBREGION)
-                    .count();
+                let fast = fast_cells(&w);
                 match (nx, ny) {
                     (7, 3) => assert!(fast < nx * ny),
                     _ => assert_eq!(fast, nx * ny),
@@ -2220,12 +2224,7 @@ pub(crate) mod tests {
                 sp.metric = Metric::E2eRate;
                 sp.altitudes_m = [150.0, 60.0, 290.0][..levels].to_vec();
                 let mut w = GridWorld::new(&sc, &sp).unwrap();
-                let fast = w
-                    .cell_metric
-                    .subregion
-                    .iter()
-                    .filter(|&&s| s != NO_SUBREGION)
-                    .count();
+                let fast = fast_cells(&w);
                 // 7 x 7: the cells straddling sub-regions take the scene's formula.
                 match nx {
                     7 => assert!(fast > 0 && fast < 49, "{fast}"),
